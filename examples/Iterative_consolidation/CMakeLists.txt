@@ -1,0 +1,15 @@
+# Every example is a complete program used verbatim by the manual; each is built and, when the
+# tests are enabled, run by CTest with no argument (it then generates its own input).
+file(GLOB ICON_EXAMPLE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+foreach(source ${ICON_EXAMPLE_SOURCES})
+  get_filename_component(name ${source} NAME_WE)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE IterativeConsolidation::IterativeConsolidation)
+  # The demo measures its result against the mesh with the test suite's scanner and metrics.
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/test/Iterative_consolidation)
+  target_compile_definitions(${name} PRIVATE ICON_DATA_DIR="${ICON_DATA_DIR}/data")
+  if(ICON_BUILD_TESTS)
+    add_test(NAME example_${name} COMMAND ${name})
+    set_tests_properties(example_${name} PROPERTIES TIMEOUT 600)
+  endif()
+endforeach()

@@ -1,0 +1,36 @@
+// Copyright (c) 2026 The Iterative Consolidation authors.
+// SPDX-License-Identifier: GPL-3.0-or-later
+//
+// The package's own named parameters, one line each: ICON_add_named_parameter(tag type, tag value,
+// function name). Like CGAL/STL_Extension/internal/parameters_interface.h this file has no include
+// guard on purpose: named_parameters.h includes it several times with different definitions of the
+// macro (tag enums, member functions, free functions).
+//
+// Each option is documented with the functions that read it; an option listed here that a function
+// does not read is ignored by that function, and its documentation says which ones it reads.
+
+// WLOP / OAWLOP (ALGORITHMS.md section 1 and 2)
+ICON_add_named_parameter(repulsion_weight_t, repulsion_weight, repulsion_weight)
+ICON_add_named_parameter(orientation_aware_t, orientation_aware, orientation_aware)
+ICON_add_named_parameter(wlop_kernel_t, wlop_kernel, wlop_kernel)
+ICON_add_named_parameter(normal_update_period_t, normal_update_period, normal_update_period)
+ICON_add_named_parameter(particle_is_static_map_t, particle_is_static_map, particle_is_static_map)
+ICON_add_named_parameter(initial_particles_t, initial_particles, initial_particles)
+
+// Normals and orientation (section 2 and 7)
+ICON_add_named_parameter(orientation_policy_t, orientation_policy, orientation_policy)
+ICON_add_named_parameter(orientation_neighbors_t, orientation_neighbors, orientation_neighbors)
+ICON_add_named_parameter(flip_orientation_t, flip_orientation, flip_orientation)
+
+// Mean-shift outlier removal (section 3)
+ICON_add_named_parameter(mean_shift_factor_t, mean_shift_factor, mean_shift_factor)
+ICON_add_named_parameter(mean_shift_iterations_t, mean_shift_iterations, mean_shift_iterations)
+
+// APSS (section 4)
+ICON_add_named_parameter(rotation_damping_t, rotation_damping, rotation_damping)
+ICON_add_named_parameter(repulsion_passes_t, repulsion_passes, repulsion_passes)
+ICON_add_named_parameter(spherical_parameter_t, spherical_parameter, spherical_parameter)
+
+// Up-sampling, selection and the driver (sections 5 and 6)
+ICON_add_named_parameter(selection_radius_t, selection_radius, selection_radius)
+ICON_add_named_parameter(stopping_ratio_t, stopping_ratio, stopping_ratio)

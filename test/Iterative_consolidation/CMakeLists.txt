@@ -1,0 +1,22 @@
+# One test binary (CGAL headers are heavy: every extra binary costs a full compile), one
+# translation unit per header under test, mirrored names: test_<header>.cpp.
+find_package(Catch2 2.13 REQUIRED)
+include(Catch)
+
+file(GLOB ICON_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+add_executable(icon_tests catch_main.cpp ${ICON_TEST_SOURCES})
+target_link_libraries(icon_tests PRIVATE IterativeConsolidation::IterativeConsolidation Catch2::Catch2)
+target_include_directories(icon_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(icon_tests PRIVATE ICON_DATA_DIR="${ICON_DATA_DIR}/data"
+  ICON_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+target_compile_options(icon_tests PRIVATE -Wall -Wextra)
+catch_discover_tests(icon_tests PROPERTIES TIMEOUT 900)
+
+# The installed package must be usable from a fresh consumer project.
+add_test(NAME consumer_project_against_installed_prefix
+  COMMAND ${CMAKE_COMMAND}
+    -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+    -DCONSUMER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_check
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/check_installed_package.cmake)
+set_tests_properties(consumer_project_against_installed_prefix PROPERTIES TIMEOUT 900)
