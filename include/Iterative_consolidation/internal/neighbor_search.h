@@ -1,0 +1,634 @@
+// Copyright (c) 2026 The Iterative Consolidation authors.
+// SPDX-License-Identifier: GPL-3.0-or-later
+//
+// Internal neighbour search over a contiguous array of Vec3 (DESIGN.md section 6):
+//
+//  - Uniform_grid: fixed-radius ball queries (WLOP, APSS, refinement). A CSR grid: points sorted by
+//    cell with a stable counting sort, one offsets array. Dense cell index when the bounding box
+//    allows it, hashed cell index otherwise (planar, linear or sparse sets of any size).
+//  - Kd_tree: k-nearest-neighbour queries (PCA, mean-shift, spacing, orientation). A flat
+//    nanoflann-style tree, median split on the widest axis, the k best in a caller-owned buffer
+//    (sorted insertion for small k, a bounded max-heap for large k).
+//
+// Both are built from `const Vec3*` + count, copy the points they need (so the caller may move or
+// free its array after build), never allocate in a query once the caller's buffers are warm, and
+// are safe to query concurrently from several threads through const methods once built.
+// Distances are always `squared_distance()` below, so results are bit-identical to a brute-force
+// loop using the same function.
+// Precondition everywhere: coordinates and query points are finite (operators validate input first).
+#ifndef ICON_INTERNAL_NEIGHBOR_SEARCH_H
+#define ICON_INTERNAL_NEIGHBOR_SEARCH_H
+
+#include <Iterative_consolidation/internal/types.h>
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+namespace ICon {
+namespace internal {
+
+/// Squared Euclidean distance, summed in the order x, y, z. Every engine in this file uses exactly
+/// this expression, so a brute-force loop calling it reproduces their distances bit for bit.
+inline double squared_distance(const Vec3& a, const Vec3& b)
+{
+  const double dx = a.x() - b.x();
+  const double dy = a.y() - b.y();
+  const double dz = a.z() - b.z();
+  return dx * dx + dy * dy + dz * dz;
+}
+
+// =====================================================================================================
+// Uniform grid
+// =====================================================================================================
+
+/// \brief CSR uniform grid for fixed-radius ball queries.
+///
+/// Build: O(n) time (bounding box, cell of every point, stable counting sort by cell), memory
+/// O(n + dense cells). The dense index is used only while it has at most
+/// `max(dense_cells_per_point * n, min_dense_cells)` cells; otherwise cells are addressed through an
+/// open-addressing hash table over the non-empty cells, so memory stays O(n) for any shape (a 1M-point
+/// tilted plane or diagonal line does not allocate a huge dense grid).
+/// `build()` reuses every buffer: rebuilding for particles that moved costs no allocation unless the
+/// point count or the grid grows.
+///
+/// Query: visits the cells overlapping the cube [q - r, q + r]^3 and tests each of their points,
+/// O(cells visited + points in them); when the cube covers more cells than are non-empty (huge
+/// radius) the non-empty cells are scanned instead, so a query never costs more than O(n + cells).
+/// No allocation.
+///
+/// Thread-safety: `build()` is not; const members may be called concurrently once built.
+class Uniform_grid
+{
+public:
+  /// Dense cells allowed per point before switching to the hashed cell index. 8 covers a 1M-point
+  /// noisy sphere at 30-60 neighbours per ball (about 4 cells per point) while capping the offsets
+  /// array at 32 bytes per point.
+  static constexpr double dense_cells_per_point = 8.0;
+  /// Small sets may always use a dense grid of this many cells (256 KiB of offsets).
+  static constexpr std::size_t min_dense_cells = std::size_t(1) << 16;
+  /// Cells per axis are capped at 2^21 so that a cell key packs into 63 bits; a requested cell size
+  /// smaller than extent / (2^21 - 8) (e.g. 0 for radius-0 queries) is enlarged, which only costs a
+  /// few extra distance tests.
+  static constexpr std::int64_t max_cells_per_axis = std::int64_t(1) << 21;
+
+  Uniform_grid() = default;
+  Uniform_grid(const Vec3* points, std::size_t n, double cell_size) { build(points, n, cell_size); }
+
+  /// Builds (or rebuilds, reusing buffers) the grid over `points[0..n)` with cubic cells of side
+  /// `cell_size`, normally the query radius. Queries of any radius are correct; radius == cell size
+  /// is the fast case (27 cells at most). Non-positive or too small sizes are enlarged (see
+  /// `max_cells_per_axis`); if all points coincide any positive size is used.
+  /// O(n) time; the points are copied in cell order, `points` need not outlive the grid.
+  void build(const Vec3* points, std::size_t n, double cell_size)
+  {
+    assert(n < std::size_t(std::numeric_limits<Index>::max()));
+    n_ = n;
+    cell_count_ = 0;
+    if(n == 0) {
+      dims_[0] = dims_[1] = dims_[2] = 0;
+      return;
+    }
+    Vec3 lo = points[0], hi = points[0];
+    for(std::size_t i = 1; i < n; ++i) {
+      lo = lo.cwiseMin(points[i]);
+      hi = hi.cwiseMax(points[i]);
+    }
+    origin_ = lo;
+    const double extent = (hi - lo).maxCoeff();
+    double c = cell_size;
+    const double min_c = extent / double(max_cells_per_axis - 8);
+    if(!(c >= min_c)) c = min_c;                  // also catches NaN
+    if(!(c > 0.0) || !std::isfinite(1.0 / c)) c = (extent > 0.0 ? extent : 1.0);
+    cell_size_ = c;
+    inv_cell_ = 1.0 / c;
+
+    double total = 1.0;
+    for(int d = 0; d < 3; ++d) {
+      dims_[d] = std::min<std::int64_t>(std::int64_t(raw_coord(hi[d], d)) + 1, max_cells_per_axis);
+      total *= double(dims_[d]);
+    }
+    const double dense_budget =
+      std::max(dense_cells_per_point * double(n), double(min_dense_cells));
+    hashed_ = !(total <= dense_budget && total < double(std::numeric_limits<Index>::max() - 1));
+
+    // Cell id of every point: dense linear index, or id of first appearance in the hash table
+    // (a deterministic function of the point order).
+    cell_of_.resize(n);
+    if(!hashed_) {
+      cell_count_ = std::size_t(total);
+      for(std::size_t i = 0; i < n; ++i) {
+        std::int64_t c3[3];
+        point_cell(points[i], c3);
+        cell_of_[i] = Index(c3[0] + dims_[0] * (c3[1] + dims_[1] * c3[2]));
+      }
+    } else {
+      reset_table(2 * n);
+      cell_keys_.clear();
+      for(std::size_t i = 0; i < n; ++i) {
+        std::int64_t c3[3];
+        point_cell(points[i], c3);
+        cell_of_[i] = insert_key(pack(c3));
+      }
+      cell_count_ = cell_keys_.size();
+      // Re-index into a table sized for the non-empty cells: smaller, so more cache-friendly.
+      if(table_size_for(2 * cell_count_) < table_keys_.size()) {
+        reset_table(2 * cell_count_);
+        for(Index id = 0; id < Index(cell_count_); ++id) place_key(cell_keys_[id], id);
+      }
+    }
+
+    // Stable counting sort by cell: within a cell, points keep increasing original index.
+    // offsets_[c] first holds the end of cell c; scattering backwards decrements it to the start,
+    // which keeps the sort stable without a second cursor array.
+    offsets_.assign(cell_count_ + 1, 0);
+    for(std::size_t i = 0; i < n; ++i) ++offsets_[cell_of_[i]];
+    for(std::size_t cidx = 1; cidx < cell_count_; ++cidx) offsets_[cidx] += offsets_[cidx - 1];
+    offsets_[cell_count_] = Index(n);
+    sorted_points_.resize(n);
+    sorted_ids_.resize(n);
+    for(std::size_t i = n; i-- > 0;) {
+      const Index pos = --offsets_[cell_of_[i]];
+      sorted_points_[pos] = points[i];
+      sorted_ids_[pos] = Index(i);
+    }
+  }
+
+  /// Calls `f(Index i, double squared_distance)` for every point i with
+  /// `squared_distance(points[i], q) <= radius * radius` (inclusive: radius 0 reports the points
+  /// equal to q; negative or NaN radius reports nothing). Each point is reported once.
+  ///
+  /// Order: cell by cell in increasing (z, y, x) cell coordinates (when the hashed index meets a
+  /// cube of more cells than are non-empty, cells in order of first appearance in the point array
+  /// instead), and within a cell by increasing original index. It depends only on the point array,
+  /// the cell size, q and radius: never on threads or timing. It is *not* sorted by distance or
+  /// index; sort if you need that.
+  /// Complexity: see the class. Thread-safe (const). No allocation.
+  template <class F>
+  void for_each_in_ball(const Vec3& q, double radius, F&& f) const
+  {
+    visit_ball(q, radius, [&](Index i, double d2) { f(i, d2); });
+  }
+
+  /// As `for_each_in_ball()`, but never reports the index `self` (the query's own point; its
+  /// duplicates at other indices are reported).
+  template <class F>
+  void for_each_in_ball_excluding(const Vec3& q, Index self, double radius, F&& f) const
+  {
+    visit_ball(q, radius, [&](Index i, double d2) {
+      if(i != self) f(i, d2);
+    });
+  }
+
+  /// Number of points with squared distance <= radius^2 to q. O(as a query), thread-safe.
+  std::size_t count_in_ball(const Vec3& q, double radius) const
+  {
+    std::size_t count = 0;
+    visit_ball(q, radius, [&](Index, double) { ++count; });
+    return count;
+  }
+
+  std::size_t size() const { return n_; }
+  bool empty() const { return n_ == 0; }
+  /// The cell size actually used (after the enlargements documented in `build()`).
+  double cell_size() const { return cell_size_; }
+  /// True when the cells are addressed through the hash table rather than a dense array.
+  bool is_hashed() const { return hashed_; }
+  /// Number of cells: dense cells, or non-empty cells when hashed.
+  std::size_t cell_count() const { return cell_count_; }
+  /// Original indices in cell order. Looping queries in this order (writing results into per-point
+  /// arrays) gives neighbouring queries neighbouring memory, which is faster on unordered scans.
+  const std::vector<Index>& indices_in_cell_order() const { return sorted_ids_; }
+
+private:
+  static constexpr std::uint64_t empty_key = ~std::uint64_t(0);
+
+  double raw_coord(double x, int d) const { return std::floor((x - origin_[d]) * inv_cell_); }
+
+  // Same monotone formula for points and query bounds: if x <= y then coord(x) <= coord(y), which
+  // is what makes the query cube enclose every reported point despite rounding.
+  void point_cell(const Vec3& p, std::int64_t c3[3]) const
+  {
+    for(int d = 0; d < 3; ++d) {
+      const double t = raw_coord(p[d], d);
+      c3[d] = t <= 0.0 ? 0 : (t >= double(dims_[d] - 1) ? dims_[d] - 1 : std::int64_t(t));
+    }
+  }
+
+  static std::uint64_t pack(const std::int64_t c3[3])
+  {
+    return std::uint64_t(c3[0]) | (std::uint64_t(c3[1]) << 21) | (std::uint64_t(c3[2]) << 42);
+  }
+
+  static std::size_t table_size_for(std::size_t min_size)
+  {
+    std::size_t s = 16;
+    while(s < min_size) s *= 2;
+    return s;
+  }
+
+  void reset_table(std::size_t min_size)
+  {
+    const std::size_t s = table_size_for(min_size);
+    table_keys_.assign(s, empty_key);
+    table_ids_.resize(s);
+    table_shift_ = 64;
+    for(std::size_t t = s; t > 1; t /= 2) --table_shift_;
+  }
+
+  std::size_t slot_of(std::uint64_t key) const
+  {
+    return std::size_t((key * 0x9E3779B97F4A7C15ull) >> table_shift_);  // Fibonacci hashing
+  }
+
+  Index insert_key(std::uint64_t key)
+  {
+    const std::size_t mask = table_keys_.size() - 1;
+    for(std::size_t s = slot_of(key);; s = (s + 1) & mask) {
+      if(table_keys_[s] == key) return table_ids_[s];
+      if(table_keys_[s] == empty_key) {
+        table_keys_[s] = key;
+        table_ids_[s] = Index(cell_keys_.size());
+        cell_keys_.push_back(key);
+        return table_ids_[s];
+      }
+    }
+  }
+
+  void place_key(std::uint64_t key, Index id)
+  {
+    const std::size_t mask = table_keys_.size() - 1;
+    std::size_t s = slot_of(key);
+    while(table_keys_[s] != empty_key) s = (s + 1) & mask;
+    table_keys_[s] = key;
+    table_ids_[s] = id;
+  }
+
+  // Cell id of a key, or -1 when the cell is empty.
+  std::int64_t find_key(std::uint64_t key) const
+  {
+    const std::size_t mask = table_keys_.size() - 1;
+    for(std::size_t s = slot_of(key);; s = (s + 1) & mask) {
+      const std::uint64_t k = table_keys_[s];
+      if(k == key) return std::int64_t(table_ids_[s]);
+      if(k == empty_key) return -1;
+    }
+  }
+
+  template <class G>
+  void scan(Index begin, Index end, const Vec3& q, double r2, G& g) const
+  {
+    for(Index j = begin; j < end; ++j) {
+      const double d2 = squared_distance(sorted_points_[j], q);
+      if(d2 <= r2) g(sorted_ids_[j], d2);
+    }
+  }
+
+  template <class G>
+  void visit_ball(const Vec3& q, double radius, G&& g) const
+  {
+    if(n_ == 0 || !(radius >= 0.0)) return;
+    const double r2 = radius * radius;
+    // A point whose rounded squared distance is <= r2 can lie a few ulps of r outside the exact
+    // ball; widening the cube by a relative 64 ulps keeps its cell inside the visited range.
+    const double re = radius * (1.0 + 64.0 * std::numeric_limits<double>::epsilon());
+    std::int64_t lo[3], hi[3];
+    double range_cells = 1.0;
+    for(int d = 0; d < 3; ++d) {
+      const double a = raw_coord(q[d] - re, d);
+      const double b = raw_coord(q[d] + re, d);
+      if(b < 0.0 || a > double(dims_[d] - 1)) return;   // cube misses the bounding box
+      lo[d] = a <= 0.0 ? 0 : std::int64_t(a);
+      hi[d] = b >= double(dims_[d] - 1) ? dims_[d] - 1 : std::int64_t(b);
+      range_cells *= double(hi[d] - lo[d] + 1);
+    }
+    if(!hashed_) {
+      // A row of cells along x is one contiguous run of the sorted arrays.
+      for(std::int64_t z = lo[2]; z <= hi[2]; ++z)
+        for(std::int64_t y = lo[1]; y <= hi[1]; ++y) {
+          const std::int64_t row = dims_[0] * (y + dims_[1] * z);
+          scan(offsets_[std::size_t(row + lo[0])], offsets_[std::size_t(row + hi[0] + 1)], q, r2, g);
+        }
+    } else if(range_cells > double(cell_count_)) {
+      // Huge cube: cheaper to walk the non-empty cells than the cube.
+      const std::uint64_t m21 = (std::uint64_t(1) << 21) - 1;
+      for(std::size_t cidx = 0; cidx < cell_count_; ++cidx) {
+        const std::uint64_t key = cell_keys_[cidx];
+        const std::int64_t x = std::int64_t(key & m21), y = std::int64_t((key >> 21) & m21),
+                           z = std::int64_t(key >> 42);
+        if(x < lo[0] || x > hi[0] || y < lo[1] || y > hi[1] || z < lo[2] || z > hi[2]) continue;
+        scan(offsets_[cidx], offsets_[cidx + 1], q, r2, g);
+      }
+    } else {
+      for(std::int64_t z = lo[2]; z <= hi[2]; ++z)
+        for(std::int64_t y = lo[1]; y <= hi[1]; ++y)
+          for(std::int64_t x = lo[0]; x <= hi[0]; ++x) {
+            const std::int64_t c3[3] = {x, y, z};
+            const std::int64_t id = find_key(pack(c3));
+            if(id >= 0) scan(offsets_[std::size_t(id)], offsets_[std::size_t(id) + 1], q, r2, g);
+          }
+    }
+  }
+
+  std::size_t n_ = 0;
+  Vec3 origin_ = Vec3::Zero();
+  double cell_size_ = 1.0, inv_cell_ = 1.0;
+  std::int64_t dims_[3] = {0, 0, 0};
+  bool hashed_ = false;
+  std::size_t cell_count_ = 0;
+
+  std::vector<Index> offsets_;          // CSR: points of cell c are [offsets_[c], offsets_[c+1])
+  std::vector<Vec3> sorted_points_;     // points in cell order (contiguous scans)
+  std::vector<Index> sorted_ids_;       // original index of each sorted point
+  std::vector<Index> cell_of_;          // build scratch, kept for cheap rebuilds
+  std::vector<std::uint64_t> cell_keys_;          // hashed: packed (x, y, z) of each cell id
+  std::vector<std::uint64_t> table_keys_;         // hashed: open addressing, linear probing
+  std::vector<Index> table_ids_;
+  int table_shift_ = 60;
+};
+
+// =====================================================================================================
+// k-nearest neighbours
+// =====================================================================================================
+
+/// One kNN result.
+struct Neighbor
+{
+  Index index;
+  double squared_distance;
+};
+
+/// The tie rule of every kNN query: by squared distance, then by index.
+inline bool neighbor_less(const Neighbor& a, const Neighbor& b)
+{
+  return a.squared_distance < b.squared_distance ||
+         (a.squared_distance == b.squared_distance && a.index < b.index);
+}
+
+/// `neighbor_less` as a function object (a function pointer handed to std::push_heap is not inlined).
+struct Neighbor_less
+{
+  bool operator()(const Neighbor& a, const Neighbor& b) const { return neighbor_less(a, b); }
+};
+
+/// \brief Caller-owned, reusable result buffer of a kNN query (one per thread).
+///
+/// After a query it holds the results sorted by (squared distance, index). Its storage grows to the
+/// largest k used and is then reused: no allocation per query after warm-up.
+class Knn_buffer
+{
+public:
+  std::size_t size() const { return items_.size(); }
+  bool empty() const { return items_.empty(); }
+  const Neighbor& operator[](std::size_t i) const { return items_[i]; }
+  std::vector<Neighbor>::const_iterator begin() const { return items_.begin(); }
+  std::vector<Neighbor>::const_iterator end() const { return items_.end(); }
+  const std::vector<Neighbor>& neighbors() const { return items_; }
+  /// Pre-allocates for queries up to k results.
+  void reserve(std::size_t k) { items_.reserve(k); }
+
+private:
+  friend class Kd_tree;
+  std::vector<Neighbor> items_;
+};
+
+/// \brief Flat kd-tree for exact k-nearest-neighbour queries (nanoflann-style).
+///
+/// Build: O(n log n); median split (nth_element on (coordinate, index)) along the widest axis of each
+/// node's points, leaves of at most `leaf_size` points, points copied in leaf order. Buffers are
+/// reused across rebuilds.
+/// Query: depth-first, near child first, far child pruned with the exact box distance; the running
+/// k best are kept in the caller's Knn_buffer. About O(log n + k^2) for k <= 48, O(log n + k log k)
+/// above, on well-spread data. Ties are resolved by (squared distance, index), so the result is
+/// unique and identical to a brute-force sort: also on duplicated or all-coincident points, where
+/// subtrees are pruned by their smallest index.
+/// Thread-safety: `build()` is not; const members may be called concurrently once built, each thread
+/// with its own Knn_buffer.
+class Kd_tree
+{
+public:
+  /// Leaves of 4 to 32 points were within 10 % of each other on noisy spheres of 50k and 200k
+  /// points at k = 20 (doc/Iterative_consolidation/benchmarks.md); 12 was among the fastest.
+  static constexpr std::size_t default_leaf_size = 12;
+  /// "No index excluded".
+  static constexpr Index no_index = std::numeric_limits<Index>::max();
+
+  Kd_tree() = default;
+  Kd_tree(const Vec3* points, std::size_t n, std::size_t leaf_size = default_leaf_size)
+  {
+    build(points, n, leaf_size);
+  }
+
+  /// Builds (or rebuilds, reusing buffers) the tree over `points[0..n)`; the points are copied.
+  void build(const Vec3* points, std::size_t n, std::size_t leaf_size = default_leaf_size)
+  {
+    assert(n < std::size_t(no_index));
+    n_ = n;
+    leaf_size_ = std::max<std::size_t>(leaf_size, 1);
+    nodes_.clear();
+    items_.resize(n);
+    for(std::size_t i = 0; i < n; ++i) items_[i] = Item{points[i], Index(i)};
+    perm_.resize(n);
+    if(n == 0) return;
+    nodes_.reserve(2 * (n / leaf_size_ + 1));
+    build_node(0, Index(n));
+    for(std::size_t j = 0; j < n; ++j) perm_[j] = items_[j].id;
+  }
+
+  /// The min(k, n) points nearest to q, sorted by (squared distance, index), into `out`
+  /// (previous content replaced). k == 0 or an empty tree gives no result. The point equal to q, if
+  /// any, is included (distance 0). O(see class), thread-safe, no allocation once `out` is warm.
+  void knn(const Vec3& q, std::size_t k, Knn_buffer& out) const { search(q, no_index, k, out); }
+
+  /// As `knn()` but the point of index `self` is skipped ("k nearest other points"): min(k, n - 1)
+  /// results when self < n. Duplicates of q at other indices are kept (distance 0).
+  void knn_excluding(const Vec3& q, Index self, std::size_t k, Knn_buffer& out) const
+  {
+    search(q, self, k, out);
+  }
+
+  std::size_t size() const { return n_; }
+  bool empty() const { return n_ == 0; }
+  /// Original indices in leaf order (a spatial order). Looping queries in this order, writing
+  /// results into per-point arrays, keeps the tree's working set in cache on unordered scans.
+  const std::vector<Index>& indices_in_leaf_order() const { return perm_; }
+
+private:
+  struct Node
+  {
+    double split;     // inner: left points have coord <= split, right points coord >= split
+    Index first, last;  // leaf: points [first, last) of items_
+    Index right;        // inner: index of the right child (the left child is the next node)
+    Index min_index;    // smallest original index in the subtree (tie pruning)
+    int dim;            // split axis, or -1 for a leaf
+  };
+
+  Index build_node(Index first, Index last)
+  {
+    const Index id = Index(nodes_.size());
+    nodes_.push_back(Node{0.0, first, last, 0, 0, -1});
+    if(std::size_t(last - first) <= leaf_size_) {
+      Index m = items_[first].id;
+      for(Index j = first + 1; j < last; ++j) m = std::min(m, items_[j].id);
+      nodes_[id].min_index = m;
+      return id;
+    }
+    Vec3 lo = items_[first].p, hi = lo;
+    for(Index j = first + 1; j < last; ++j) {
+      lo = lo.cwiseMin(items_[j].p);
+      hi = hi.cwiseMax(items_[j].p);
+    }
+    int dim = 0;
+    const Vec3 ext = hi - lo;
+    if(ext[1] > ext[dim]) dim = 1;
+    if(ext[2] > ext[dim]) dim = 2;
+    // Median on (coordinate, index): balanced even when all points coincide, and on equal
+    // coordinates the left subtree holds the smaller indices, which lets ties be pruned.
+    const Index mid = first + (last - first) / 2;
+    std::nth_element(items_.begin() + first, items_.begin() + mid, items_.begin() + last,
+                     [dim](const Item& a, const Item& b) {
+                       const double ca = a.p[dim], cb = b.p[dim];
+                       return ca < cb || (ca == cb && a.id < b.id);
+                     });
+    const double split = items_[mid].p[dim];
+    const Index left = build_node(first, mid);
+    const Index right = build_node(mid, last);
+    Node& nd = nodes_[id];
+    nd.split = split;
+    nd.dim = dim;
+    nd.right = right;
+    nd.min_index = std::min(nodes_[left].min_index, nodes_[right].min_index);
+    return id;
+  }
+
+  /// Up to this k the k best are kept in an ascending array with insertion (branch-predictable:
+  /// measured 1.8 -> 1.3 us per k = 20 query on 50k points against a binary heap); above it, in a
+  /// bounded max-heap.
+  static constexpr std::size_t max_k_sorted_insertion = 48;
+
+  struct Context
+  {
+    Vec3 q;
+    Index self;
+    std::size_t k;
+    std::vector<Neighbor>* best;   // the k best so far: ascending array, or max-heap (front = worst)
+    bool sorted_insertion;
+    double off[3];                 // signed distance from q to the current node's box, per axis
+    double worst;                  // squared distance of the worst kept once k are kept, else +inf
+    Index worst_index;             // its index
+  };
+
+  static const Neighbor& worst_of(const Context& c)
+  {
+    return c.sorted_insertion ? c.best->back() : c.best->front();
+  }
+
+  // Can a subtree at box distance `bound` (squared) with smallest index `min_index` improve the
+  // current k best? Equality in distance must still be explored when a smaller index may be inside.
+  static bool may_improve(const Context& c, double bound, Index min_index)
+  {
+    // worst = +inf while fewer than k are kept, so this also covers a buffer not yet full.
+    return bound < c.worst || (bound == c.worst && min_index < c.worst_index);
+  }
+
+  void search(const Vec3& q, Index self, std::size_t k, Knn_buffer& out) const
+  {
+    std::vector<Neighbor>& best = out.items_;
+    best.clear();
+    const std::size_t available = (self < n_) ? n_ - 1 : n_;
+    k = std::min(k, available);
+    if(k == 0) return;
+    best.reserve(k);
+    Context c{q, self, k, &best, k <= max_k_sorted_insertion, {0.0, 0.0, 0.0},
+              std::numeric_limits<double>::infinity(), no_index};
+    descend(0, c);
+    if(!c.sorted_insertion) std::sort_heap(best.begin(), best.end(), Neighbor_less());
+  }
+
+  // Replaces the worst kept neighbour and restores the max-heap with a single sift-down (cheaper
+  // than pop_heap + push_heap; same heap invariant, so the final sort_heap is unchanged).
+  static void replace_top(std::vector<Neighbor>& heap, const Neighbor& cand)
+  {
+    const std::size_t size = heap.size();
+    std::size_t hole = 0;
+    for(;;) {
+      std::size_t child = 2 * hole + 1;
+      if(child >= size) break;
+      if(child + 1 < size && neighbor_less(heap[child], heap[child + 1])) ++child;
+      if(!neighbor_less(cand, heap[child])) break;
+      heap[hole] = heap[child];
+      hole = child;
+    }
+    heap[hole] = cand;
+  }
+
+  void descend(Index node, Context& c) const
+  {
+    const Node& nd = nodes_[node];
+    if(nd.dim < 0) {
+      std::vector<Neighbor>& best = *c.best;
+      for(Index j = nd.first; j < nd.last; ++j) {
+        const Item& item = items_[j];
+        const double d2 = squared_distance(item.p, c.q);
+        if(d2 > c.worst) continue;   // the common case once k are kept: reject early
+        const Index id = item.id;
+        if(id == c.self) continue;
+        const Neighbor cand{id, d2};
+        if(best.size() == c.k && !neighbor_less(cand, worst_of(c))) continue;
+        if(c.sorted_insertion) {
+          // Ascending array: shift the larger ones up (a predictable loop; no final sort).
+          std::size_t i = best.size();
+          if(i < c.k) best.push_back(cand);
+          else --i;
+          for(; i > 0 && neighbor_less(cand, best[i - 1]); --i) best[i] = best[i - 1];
+          best[i] = cand;
+        } else if(best.size() < c.k) {
+          best.push_back(cand);
+          std::push_heap(best.begin(), best.end(), Neighbor_less());
+        } else {
+          replace_top(best, cand);
+        }
+        if(best.size() == c.k) {
+          c.worst = worst_of(c).squared_distance;
+          c.worst_index = worst_of(c).index;
+        }
+      }
+      return;
+    }
+    const int d = nd.dim;
+    const double diff = c.q[d] - nd.split;
+    const Index near_child = diff < 0.0 ? node + 1 : nd.right;
+    const Index far_child = diff < 0.0 ? nd.right : node + 1;
+    descend(near_child, c);
+    // Box distance of the far child: this axis' offset becomes |q - split|, the others are
+    // inherited. Summed in x, y, z order with |offset| <= |coordinate difference| on every axis, so
+    // by monotonicity of rounding it never exceeds a computed squared_distance() inside the box:
+    // pruning is exact, not approximate.
+    const double saved = c.off[d];
+    c.off[d] = diff;
+    const double bound = c.off[0] * c.off[0] + c.off[1] * c.off[1] + c.off[2] * c.off[2];
+    if(may_improve(c, bound, nodes_[far_child].min_index)) descend(far_child, c);
+    c.off[d] = saved;
+  }
+
+  std::size_t n_ = 0;
+  std::size_t leaf_size_ = default_leaf_size;
+  struct Item
+  {
+    Vec3 p;
+    Index id;
+  };
+
+  std::vector<Node> nodes_;
+  std::vector<Item> items_;    // points in leaf order with their original index (one cache line walk)
+  std::vector<Index> perm_;    // the same indices alone, for indices_in_leaf_order()
+};
+
+} // namespace internal
+} // namespace ICon
+
+#endif // ICON_INTERNAL_NEIGHBOR_SEARCH_H
