@@ -10,6 +10,7 @@ packages=(
   libtbb-dev                # oneTBB 2021
   libboost-dev              # Boost 1.74 (graph, property maps)
   catch2                    # Catch2 v2 test framework
+  zlib1g-dev                # PNG output of tools/render_points (figures of the manual)
   libcgal-demo              # CGAL's data set: meshes and real scans used by the demo and tests
 )
 
