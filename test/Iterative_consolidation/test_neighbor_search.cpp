@@ -6,6 +6,8 @@
 // comparisons: every engine computes distances with internal::squared_distance, as the reference does.
 #include <Iterative_consolidation/internal/neighbor_search.h>
 
+#include <CGAL/tags.h>
+
 #include <catch2/catch.hpp>
 #include <tbb/parallel_for.h>
 
@@ -484,5 +486,27 @@ TEST_CASE("neighbor_search: rebuilding with moved points", "[neighbor_search]")
       p.resize(p.size() / 2);
     else
       for(std::size_t i = 0, m = p.size(); i < m; ++i) p.push_back(p[i] + Vec3(0.5, 0.0, 0.0));
+  }
+}
+
+TEST_CASE("neighbor_search: the parallel kd-tree build gives the sequential tree", "[neighbor_search]")
+{
+  // Large enough for several levels of concurrent subtree builds, with duplicates.
+  const Vec3_array p = with_duplicates(sphere_surface(150000, 43));
+  Kd_tree seq, par;
+  seq.build<CGAL::Sequential_tag>(p.data(), p.size());
+  par.build<CGAL::Parallel_tag>(p.data(), p.size());
+  CHECK(par.indices_in_leaf_order() == seq.indices_in_leaf_order());
+  Knn_buffer a, b;
+  std::size_t mismatch = 0;
+  for(std::size_t i = 0; i < p.size(); i += 101) {
+    seq.knn(p[i], 20, a);
+    par.knn(p[i], 20, b);
+    if(as_pairs(a) != as_pairs(b)) ++mismatch;
+  }
+  CHECK(mismatch == 0);
+  for(std::size_t i = 0; i < p.size(); i += 15013) {
+    par.knn(p[i], 12, b);
+    CHECK(as_pairs(b) == brute_knn(p, p[i], 12, Kd_tree::no_index));
   }
 }

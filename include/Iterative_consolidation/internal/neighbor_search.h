@@ -19,7 +19,14 @@
 #ifndef ICON_INTERNAL_NEIGHBOR_SEARCH_H
 #define ICON_INTERNAL_NEIGHBOR_SEARCH_H
 
+#include <Iterative_consolidation/internal/parallel.h>
 #include <Iterative_consolidation/internal/types.h>
+
+#include <CGAL/tags.h>
+
+#ifdef CGAL_LINKED_WITH_TBB
+#include <tbb/parallel_invoke.h>
+#endif
 
 #include <algorithm>
 #include <cassert>
@@ -27,6 +34,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <utility>
 #include <vector>
 
 namespace ICon {
@@ -424,19 +432,23 @@ public:
   }
 
   /// Builds (or rebuilds, reusing buffers) the tree over `points[0..n)`; the points are copied.
+  /// With a parallel `ConcurrencyTag` the subtrees of large nodes are built concurrently; the tree
+  /// is the same, node for node, as the sequential build's (every node's slot is known in advance:
+  /// the shape of a median-split tree depends only on the point count).
+  template <typename ConcurrencyTag = CGAL::Sequential_tag>
   void build(const Vec3* points, std::size_t n, std::size_t leaf_size = default_leaf_size)
   {
     assert(n < std::size_t(no_index));
     n_ = n;
     leaf_size_ = std::max<std::size_t>(leaf_size, 1);
-    nodes_.clear();
     items_.resize(n);
-    for(std::size_t i = 0; i < n; ++i) items_[i] = Item{points[i], Index(i)};
     perm_.resize(n);
+    for_each_index<ConcurrencyTag>(n, [&](std::size_t i) { items_[i] = Item{points[i], Index(i)}; }, 4096);
+    node_count_cache_.clear();
+    nodes_.resize(n == 0 ? 0 : subtree_nodes(n));
     if(n == 0) return;
-    nodes_.reserve(2 * (n / leaf_size_ + 1));
-    build_node(0, Index(n));
-    for(std::size_t j = 0; j < n; ++j) perm_[j] = items_[j].id;
+    build_node(0, 0, Index(n), is_parallel<ConcurrencyTag>());
+    for_each_index<ConcurrencyTag>(n, [&](std::size_t j) { perm_[j] = items_[j].id; }, 4096);
   }
 
   /// The min(k, n) points nearest to q, sorted by (squared distance, index), into `out`
@@ -467,15 +479,30 @@ private:
     int dim;            // split axis, or -1 for a leaf
   };
 
-  Index build_node(Index first, Index last)
+  /// Nodes of the subtree of a node holding m points (leaves of at most leaf_size_ points, median
+  /// split m -> m/2 + (m - m/2)). At each depth only two sizes occur, so the cache stays tiny.
+  std::size_t subtree_nodes(std::size_t m)
   {
-    const Index id = Index(nodes_.size());
-    nodes_.push_back(Node{0.0, first, last, 0, 0, -1});
+    if(m <= leaf_size_) return 1;
+    for(const auto& e : node_count_cache_)
+      if(e.first == m) return e.second;
+    const std::size_t count = 1 + subtree_nodes(m / 2) + subtree_nodes(m - m / 2);
+    node_count_cache_.emplace_back(m, count);
+    return count;
+  }
+
+  /// Below this many points a subtree is built on the calling thread (spawning costs more).
+  static constexpr Index parallel_build_threshold = 32768;
+
+  // Builds the subtree of items_[first, last) rooted at node `id` (nodes in preorder: the left
+  // child is id + 1); returns one past the last node id of the subtree.
+  Index build_node(Index id, Index first, Index last, bool parallel)
+  {
     if(std::size_t(last - first) <= leaf_size_) {
       Index m = items_[first].id;
       for(Index j = first + 1; j < last; ++j) m = std::min(m, items_[j].id);
-      nodes_[id].min_index = m;
-      return id;
+      nodes_[id] = Node{0.0, first, last, 0, m, -1};
+      return id + 1;
     }
     Vec3 lo = items_[first].p, hi = lo;
     for(Index j = first + 1; j < last; ++j) {
@@ -495,14 +522,22 @@ private:
                        return ca < cb || (ca == cb && a.id < b.id);
                      });
     const double split = items_[mid].p[dim];
-    const Index left = build_node(first, mid);
-    const Index right = build_node(mid, last);
-    Node& nd = nodes_[id];
-    nd.split = split;
-    nd.dim = dim;
-    nd.right = right;
-    nd.min_index = std::min(nodes_[left].min_index, nodes_[right].min_index);
-    return id;
+    Index right, end;
+#ifdef CGAL_LINKED_WITH_TBB
+    if(parallel && last - first > parallel_build_threshold) {
+      right = id + 1 + Index(subtree_nodes(mid - first));
+      tbb::parallel_invoke([&] { build_node(id + 1, first, mid, true); },
+                           [&] { end = build_node(right, mid, last, true); });
+    } else
+#endif
+    {
+      (void)parallel;
+      right = build_node(id + 1, first, mid, false);
+      end = build_node(right, mid, last, false);
+    }
+    nodes_[id] = Node{split, first, last, right,
+                      std::min(nodes_[id + 1].min_index, nodes_[right].min_index), dim};
+    return end;
   }
 
   /// Up to this k the k best are kept in an ascending array with insertion (branch-predictable:
@@ -624,6 +659,7 @@ private:
   };
 
   std::vector<Node> nodes_;
+  std::vector<std::pair<std::size_t, std::size_t>> node_count_cache_;  // (points, nodes) of subtree_nodes()
   std::vector<Item> items_;    // points in leaf order with their original index (one cache line walk)
   std::vector<Index> perm_;    // the same indices alone, for indices_in_leaf_order()
 };
