@@ -85,6 +85,11 @@ TEST_CASE("validation: collinear points, at any scale and offset", "[validation]
     CHECK_NOTHROW(check_points("pca", line, req));
   }
   CHECK(ICon::internal::planarity_spread(grid(6)) > 0.5);
+  // exactly collinear up to the rounding of the coordinates, whose spread the eigen solver reports
+  // at ~1e-8, not 0
+  Vec3_array rounded;
+  for (int i = 0; i < 1000; ++i) rounded.emplace_back(0.1 * i, 0.2 * i, -0.3 * i);
+  CHECK_THROWS_WITH(check_points("pca", rounded, req), Contains("collinear"));
 }
 
 TEST_CASE("validation: parameter checks", "[validation]") {

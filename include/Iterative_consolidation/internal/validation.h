@@ -68,21 +68,31 @@ inline std::size_t count_distinct(const Vec3_array& points) {
 }
 
 /// Ratio sqrt(lambda_mid / lambda_max) of the covariance of `points`: 0 for collinear sets, up to
-/// 1 for sets that spread in two directions. Scale- and translation-invariant.
+/// 1 for sets that spread in two directions. Scale- and translation-invariant: coordinates are
+/// taken relative to the first point and the covariance is normalised to unit trace.
 inline double planarity_spread(const Vec3_array& points) {
+  if (points.empty()) return 0.0;
+  const Vec3 base = points.front();
   Vec3 mean = Vec3::Zero();
-  for (const Vec3& p : points) mean += p;
+  for (const Vec3& p : points) mean += p - base;
   mean /= double(points.size());
   Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-  for (const Vec3& p : points) cov += (p - mean) * (p - mean).transpose();
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov, Eigen::EigenvaluesOnly);
+  for (const Vec3& p : points) {
+    const Vec3 d = (p - base) - mean;
+    cov.noalias() += d * d.transpose();
+  }
+  const double trace = cov.trace();
+  if (!(trace > 0.0)) return 0.0;
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov / trace, Eigen::EigenvaluesOnly);
   const Vec3 l = eig.eigenvalues().cwiseMax(0.0);  // increasing
   return l[2] > 0.0 ? std::sqrt(l[1] / l[2]) : 0.0;
 }
 
-/// Collinearity threshold on planarity_spread. A set that is collinear up to the rounding of its
-/// coordinates spreads by about ulp(max |coordinate|) across the line: the threshold is that
-/// rounding level relative to the set's extent (with a margin of 64 ulps), and never below 1e-9.
+/// Collinearity threshold on planarity_spread. The eigenvalues of a unit-trace covariance carry an
+/// absolute error of a few ulps (~1e-16), so the spread of an exactly collinear set comes out at
+/// up to sqrt(1e-16) = 1e-8: the threshold is 1e-6 (lambda_mid / lambda_max = 1e-12), raised when
+/// the coordinates' own rounding (64 ulps of the largest coordinate, relative to the extent) is
+/// larger, as for a line of small extent far from the origin.
 inline double collinear_spread_threshold(const Vec3_array& points) {
   double max_abs = 0.0;
   Vec3 lo = points.front(), hi = points.front();
@@ -93,7 +103,7 @@ inline double collinear_spread_threshold(const Vec3_array& points) {
   }
   const double extent = (hi - lo).norm();
   const double rounding = 64.0 * std::numeric_limits<double>::epsilon() * max_abs;
-  return extent > 0.0 ? std::max(1e-9, rounding / extent) : 1.0;
+  return extent > 0.0 ? std::max(1e-6, rounding / extent) : 1.0;
 }
 
 /// Validates `points` (already read from the user's range) against `req`. Throws Invalid_input

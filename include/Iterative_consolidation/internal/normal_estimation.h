@@ -1,0 +1,457 @@
+// Copyright (c) 2026 The Iterative Consolidation authors.
+// SPDX-License-Identifier: GPL-3.0-or-later
+//
+// Internal normal-estimation engine on local arrays (ALGORITHMS.md section 2, thesis Appendix B and
+// Algorithm 2). Nothing here validates: the public functions (estimate_pca_normals.h,
+// estimate_orientation_aware_normals.h, orient_normals_from_reference.h) and the other operators
+// (OAWLOP) validate their input first and call these engines on finite, local coordinates.
+//
+//  - pca_normals:                    unoriented PCA normal from the k nearest neighbours (+ the point)
+//  - pca_normals_in_ball:            the same from a fixed-radius ball (CGAL's `neighbor_radius`)
+//  - orientation_aware_pca_normals:  one OAPCA pass (Jacobi), neighbours with n.n_j < 0 left out
+//  - orient_from_reference:          sign of particle normals from the reference (input) normals
+//  - estimate_particle_normals:      Algorithm 2 in full (PCA, sign from the reference, one OAPCA pass)
+//  - spatial_order / Spatial_permutation: Z-order visiting order (speed only, never results)
+//
+// Every engine writes slot i from reads only, so the result is bit-identical for Sequential_tag,
+// Parallel_tag and any thread count. Neighbour buffers are per block of points (never per query).
+#ifndef ICON_INTERNAL_NORMAL_ESTIMATION_H
+#define ICON_INTERNAL_NORMAL_ESTIMATION_H
+
+#include <Iterative_consolidation/internal/neighbor_search.h>
+#include <Iterative_consolidation/internal/parallel.h>
+#include <Iterative_consolidation/internal/types.h>
+
+#include <CGAL/tags.h>
+
+#include <Eigen/Core>
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <utility>
+#include <vector>
+
+#ifdef CGAL_LINKED_WITH_TBB
+#include <tbb/parallel_sort.h>
+#endif
+
+namespace ICon {
+namespace internal {
+
+/// Points per block of the parallel loops of this file (one neighbour buffer per block).
+constexpr std::size_t normal_block_size = 512;
+
+/// A neighbourhood is treated as collinear when lambda_mid <= collinear_eigen_ratio * lambda_max
+/// (spread sqrt(lambda_mid / lambda_max) below 1e-6: the rounding level of a covariance normalised
+/// to unit trace is about 1e-16, so anything below is a line up to rounding). Its normal is then the
+/// deterministic perpendicular of the line direction (`perpendicular_of`).
+constexpr double collinear_eigen_ratio = 1e-12;
+
+/// When computeDirect's two smallest eigenvalues are closer than this (relative to the unit trace),
+/// the closed-form eigenvector is ill-conditioned and the iterative solver is used instead.
+constexpr double close_eigen_gap = 1e-6;
+
+/// Algorithm 2 fallback (ALGORITHMS.md section 2.3 [R]): the weighted average reference normal
+/// `a` is said to vanish for particle normal n when |n . a| <= vanishing_average_ratio * sum(w):
+/// the neighbours' normals cancel to less than a quarter of what a consistent neighbourhood gives
+/// (a particle between two sheets, or a PCA normal nearly perpendicular to the average). The sign
+/// is then taken from the nearest reference normal.
+constexpr double vanishing_average_ratio = 0.25;
+
+/// Fallback normal of an all-coincident neighbourhood (no direction is defined).
+inline Vec3 fallback_normal() { return Vec3(0.0, 0.0, 1.0); }
+
+/// A deterministic unit vector perpendicular to the unit vector u: u x e, with e the axis of
+/// smallest |u| component (first such axis on ties).
+inline Vec3 perpendicular_of(const Vec3& u)
+{
+  const Vec3 a = u.cwiseAbs();
+  int axis = 0;
+  if(a[1] < a[axis]) axis = 1;
+  if(a[2] < a[axis]) axis = 2;
+  const Vec3 v = u.cross(Vec3::Unit(axis));
+  const double len = v.norm();
+  return len > 0.0 ? Vec3(v / len) : fallback_normal();
+}
+
+/// Deterministic sign of an unoriented normal: its largest-magnitude component (first on ties) is
+/// made positive. Only a convention, so that results never depend on the eigensolver's whims.
+inline Vec3 canonical_sign(const Vec3& n)
+{
+  const Vec3 a = n.cwiseAbs();
+  int axis = 0;
+  if(a[1] > a[axis]) axis = 1;
+  if(a[2] > a[axis]) axis = 2;
+  return n[axis] < 0.0 ? Vec3(-n) : n;
+}
+
+/// Points processed between two progress reports of the public functions (a few milliseconds).
+constexpr std::size_t progress_chunk_size = std::size_t(1) << 16;
+
+/// Calls `f(first, last)` on consecutive chunks of [0, n) and `report(fraction done)` after each;
+/// stops and returns false as soon as `report` returns false (a cancel).
+template <class Report, class F>
+bool for_each_chunk(std::size_t n, Report&& report, F&& f)
+{
+  for(std::size_t first = 0; first < n; first += progress_chunk_size) {
+    const std::size_t last = std::min(n, first + progress_chunk_size);
+    f(first, last);
+    if(!report(double(last) / double(n))) return false;
+  }
+  return true;
+}
+
+/// Morton (Z-order) code of 21-bit cell coordinates.
+inline std::uint64_t morton_code(std::uint64_t x, std::uint64_t y, std::uint64_t z)
+{
+  auto spread = [](std::uint64_t v) {
+    v &= 0x1fffff;
+    v = (v | v << 32) & 0x1f00000000ffffull;
+    v = (v | v << 16) & 0x1f0000ff0000ffull;
+    v = (v | v << 8) & 0x100f00f00f00f00full;
+    v = (v | v << 4) & 0x10c30c30c30c30c3ull;
+    v = (v | v << 2) & 0x1249249249249249ull;
+    return v;
+  };
+  return spread(x) | (spread(y) << 1) | (spread(z) << 2);
+}
+
+/// The indices of `points` sorted along a Z-order curve over their bounding box (ties by index).
+/// The per-point loops of this file visit the points in this order: consecutive queries then share
+/// tree nodes and neighbours in cache, which halves the time on unordered scans (measured: 3.2 s ->
+/// 1.6 s for PCA on 1M shuffled points). The order affects speed only: each point's result is
+/// computed on its own, so results are identical in any order.
+template <class ConcurrencyTag = CGAL::Sequential_tag>
+std::vector<Index> spatial_order(const Vec3_array& points)
+{
+  const std::size_t n = points.size();
+  std::vector<Index> order(n);
+  if(n == 0) return order;
+  Vec3 lo = points[0], hi = points[0];
+  for(const Vec3& p : points) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  const double extent = (hi - lo).maxCoeff();
+  const double scale = extent > 0.0 ? double((1u << 21) - 1) / extent : 0.0;
+  std::vector<std::pair<std::uint64_t, Index>> code(n);
+  for_each_index<ConcurrencyTag>(n, [&](std::size_t i) {
+    const Vec3 c = (points[i] - lo) * scale;
+    auto q = [](double v) { return std::uint64_t(std::clamp(v, 0.0, double((1u << 21) - 1))); };
+    code[i] = {morton_code(q(c.x()), q(c.y()), q(c.z())), Index(i)};
+  }, 4096);
+  // (code, index) pairs are distinct: the sorted sequence is unique, whatever the sort.
+#ifdef CGAL_LINKED_WITH_TBB
+  if constexpr(is_parallel<ConcurrencyTag>())
+    tbb::parallel_sort(code.begin(), code.end());
+  else
+#endif
+    std::sort(code.begin(), code.end());
+  for_each_index<ConcurrencyTag>(n, [&](std::size_t i) { order[i] = code[i].second; }, 4096);
+  return order;
+}
+
+/// A local copy of a point array permuted into spatial_order(), for the public functions: the
+/// tree is built on the permuted copy, so that the points a query touches are near each other in
+/// memory too (measured: PCA on 200k shuffled points 0.27 s -> 0.2 s, 2 threads). Results are
+/// computed on the permuted arrays and scattered back to the caller's order; the caller's points are
+/// never reordered. kNN ties are then broken by spatial rank instead of input index, which is also
+/// independent of the input order.
+struct Spatial_permutation {
+  std::vector<Index> order;     // position j holds original index order[j]
+  std::vector<Index> identity;  // 0, 1, ..., n-1 (the loop order over the permuted arrays)
+
+  template <class ConcurrencyTag>
+  Spatial_permutation(const Vec3_array& points, ConcurrencyTag)
+      : order(spatial_order<ConcurrencyTag>(points)), identity(points.size())
+  {
+    for(std::size_t j = 0; j < identity.size(); ++j) identity[j] = Index(j);
+  }
+  template <class T>
+  std::vector<T> gather(const std::vector<T>& in) const
+  {
+    std::vector<T> out(order.size());
+    for(std::size_t j = 0; j < order.size(); ++j) out[j] = in[order[j]];
+    return out;
+  }
+  template <class T>
+  std::vector<T> scatter(const std::vector<T>& in) const
+  {
+    std::vector<T> out(order.size());
+    for(std::size_t j = 0; j < order.size(); ++j) out[order[j]] = in[j];
+    return out;
+  }
+};
+
+/// Result of a plane fit: unit normal (smallest-eigenvalue eigenvector, sign canonical) and the
+/// surface variation lambda_0 / (lambda_0 + lambda_1 + lambda_2) (0 = flat, 1/3 = isotropic).
+struct Plane_normal
+{
+  Vec3 normal;
+  double surface_variation;
+};
+
+/// Normal of the least-squares plane of a covariance matrix `cov` (any scale; symmetric, PSD up to
+/// rounding). Never NaN: all-zero covariance -> fallback_normal(); collinear -> perpendicular_of(line).
+inline Plane_normal normal_of_covariance(const Eigen::Matrix3d& cov_in)
+{
+  const double trace = cov_in.trace();
+  if(!(trace > 0.0) || !std::isfinite(trace)) return {fallback_normal(), 0.0};
+  const Eigen::Matrix3d cov = cov_in / trace;  // unit trace: thresholds below are relative
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+  eig.computeDirect(cov);
+  Vec3 l = eig.eigenvalues();  // increasing
+  Eigen::Matrix3d v = eig.eigenvectors();
+  if(!(l[1] - l[0] > close_eigen_gap) || !v.allFinite()) {
+    eig.compute(cov);
+    l = eig.eigenvalues();
+    v = eig.eigenvectors();
+  }
+  const double lmax = std::max(l[2], 0.0);
+  if(!(lmax > 0.0)) return {fallback_normal(), 0.0};
+  const double var = std::clamp(l[0], 0.0, 1.0);
+  if(l[1] <= collinear_eigen_ratio * lmax) {
+    Vec3 u = v.col(2);
+    const double len = u.norm();
+    return {len > 0.0 ? canonical_sign(perpendicular_of(u / len)) : fallback_normal(), var};
+  }
+  Vec3 n = v.col(0);
+  const double len = n.norm();
+  if(!(len > 0.0) || !n.allFinite()) return {fallback_normal(), var};
+  return {canonical_sign(n / len), var};
+}
+
+/// PCA normal of a set of points given by indices (`index_of(j)` for j in [0, count)) into `points`,
+/// with `include(j)` selecting the ones that enter the covariance. Mean and covariance in two passes,
+/// relative to `origin`.
+template <class IndexOf, class Include>
+Plane_normal pca_plane(const Vec3_array& points, const Vec3& origin, std::size_t count,
+                       IndexOf&& index_of, Include&& include, std::size_t* used = nullptr)
+{
+  Vec3 mean = Vec3::Zero();
+  std::size_t m = 0;
+  for(std::size_t j = 0; j < count; ++j)
+    if(include(j)) {
+      mean += points[index_of(j)] - origin;
+      ++m;
+    }
+  if(used) *used = m;
+  if(m == 0) return {fallback_normal(), 0.0};
+  mean /= double(m);
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for(std::size_t j = 0; j < count; ++j)
+    if(include(j)) {
+      const Vec3 d = (points[index_of(j)] - origin) - mean;
+      cov.noalias() += d * d.transpose();
+    }
+  return normal_of_covariance(cov);
+}
+
+/// pca_normals() on the points order[first..last) only (order: e.g. spatial_order(points)).
+template <class ConcurrencyTag>
+void pca_normals_in_range(const Vec3_array& points, const Kd_tree& tree, std::size_t k, Vec3_array& normals,
+                          const std::vector<Index>& order, std::size_t first, std::size_t last,
+                          std::vector<double>* surface_variation = nullptr)
+{
+  for_each_block<ConcurrencyTag>(last - first, normal_block_size, [&](std::size_t b, std::size_t e) {
+    Knn_buffer buf;
+    buf.reserve(k + 1);
+    for(std::size_t j = first + b; j < first + e; ++j) {
+      const std::size_t i = order[j];
+      tree.knn(points[i], k + 1, buf);
+      const Plane_normal pn = pca_plane(
+          points, points[i], buf.size(), [&](std::size_t q) { return buf[q].index; },
+          [](std::size_t) { return true; });
+      normals[i] = pn.normal;
+      if(surface_variation) (*surface_variation)[i] = pn.surface_variation;
+    }
+  });
+}
+
+/// \brief Unoriented PCA normal of each `points[i]` (thesis Appendix B, CGAL's pca_estimate_normals).
+///
+/// The neighbourhood is the k nearest neighbours of points[i] in `tree` (built on `points`), the point
+/// itself included: k+1 points in total, as CGAL. The normal is the eigenvector of the smallest
+/// eigenvalue of their covariance. Sign: canonical_sign() (deterministic, not meaningful).
+/// Degenerate neighbourhoods give a deterministic fallback (never NaN): all coincident ->
+/// (0, 0, 1), collinear -> a fixed perpendicular of the line.
+/// `surface_variation` (optional) receives lambda_0 / sum(lambda) per point.
+/// `normals` is resized to points.size(). Deterministic for any thread count.
+template <class ConcurrencyTag>
+void pca_normals(const Vec3_array& points, const Kd_tree& tree, std::size_t k, Vec3_array& normals,
+                 std::vector<double>* surface_variation = nullptr)
+{
+  normals.resize(points.size());
+  if(surface_variation) surface_variation->resize(points.size());
+  const std::vector<Index> order = spatial_order<ConcurrencyTag>(points);
+  pca_normals_in_range<ConcurrencyTag>(points, tree, k, normals, order, 0, points.size(), surface_variation);
+}
+
+/// \brief PCA normals from a fixed-radius neighbourhood (CGAL's `neighbor_radius` mode).
+///
+/// Neighbourhood of points[i]: every point of `grid` (built on `points`) within `radius`, the point
+/// itself included; when `k_cap > 0` only the k_cap+1 nearest of them (ties by index) are kept, as
+/// CGAL caps the ball at k; when the ball holds fewer than 3 points, the 3 nearest points (from
+/// `tree`) are used instead (CGAL's fallback for PCA). Same fallbacks and sign as pca_normals().
+template <class ConcurrencyTag>
+void pca_normals_in_ball(const Vec3_array& points, const Uniform_grid& grid, const Kd_tree& tree,
+                         double radius, std::size_t k_cap, Vec3_array& normals)
+{
+  constexpr std::size_t min_ball_points = 3;  // a plane needs 3 points (CGAL's PCA fallback)
+  const std::size_t n = points.size();
+  normals.resize(n);
+  for_each_block<ConcurrencyTag>(n, normal_block_size, [&](std::size_t b, std::size_t e) {
+    std::vector<Neighbor> ball;
+    Knn_buffer buf;
+    for(std::size_t i = b; i < e; ++i) {
+      ball.clear();
+      grid.for_each_in_ball(points[i], radius,
+                            [&](Index j, double d2) { ball.push_back(Neighbor{j, d2}); });
+      if(k_cap > 0 && ball.size() > k_cap + 1) {
+        std::nth_element(ball.begin(), ball.begin() + std::ptrdiff_t(k_cap), ball.end(), neighbor_less);
+        ball.resize(k_cap + 1);
+      }
+      if(ball.size() < min_ball_points) {
+        tree.knn(points[i], min_ball_points, buf);
+        ball.assign(buf.begin(), buf.end());
+      }
+      // Fixed summation order (by (distance, index)) so that the grid's visiting order is irrelevant.
+      std::sort(ball.begin(), ball.end(), neighbor_less);
+      normals[i] = pca_plane(
+                       points, points[i], ball.size(), [&](std::size_t j) { return ball[j].index; },
+                       [](std::size_t) { return true; })
+                       .normal;
+    }
+  });
+}
+
+/// The OAPCA pass on the points order[first..last) only: reads `old`, writes `normals` (may not alias).
+template <class ConcurrencyTag>
+void orientation_aware_pca_normals_in_range(const Vec3_array& points, const Kd_tree& tree, std::size_t k,
+                                            const Vec3_array& old, Vec3_array& normals,
+                                            const std::vector<Index>& order, std::size_t first, std::size_t last)
+{
+  constexpr std::size_t min_plane_points = 3;
+  for_each_block<ConcurrencyTag>(last - first, normal_block_size, [&](std::size_t b, std::size_t e) {
+    Knn_buffer buf;
+    buf.reserve(k + 1);
+    for(std::size_t j = first + b; j < first + e; ++j) {
+      const std::size_t i = order[j];
+      tree.knn(points[i], k + 1, buf);
+      const Vec3& ni = old[i];
+      std::size_t used = 0;
+      const Plane_normal pn = pca_plane(
+          points, points[i], buf.size(), [&](std::size_t q) { return buf[q].index; },
+          [&](std::size_t q) { return buf[q].index == i || ni.dot(old[buf[q].index]) >= 0.0; }, &used);
+      if(used < min_plane_points) {
+        normals[i] = ni;
+        continue;
+      }
+      normals[i] = ni.dot(pn.normal) < 0.0 ? Vec3(-pn.normal) : pn.normal;
+    }
+  });
+}
+
+/// \brief One orientation-aware PCA pass (thesis Appendix B, ALGORITHMS.md section 2.2).
+///
+/// Jacobi: reads the normals given, writes the new ones. For each i, the k nearest neighbours of
+/// points[i] (itself included, k+1 points) whose normal satisfies normals[i] . normals[j] >= 0 enter
+/// the covariance; neighbours with normals[i] . normals[j] < 0 (the other side of a thin plate) are
+/// left out. The eigenvector is re-signed to agree with the previous normals[i] (an eigenvector has
+/// no sign). When fewer than 3 points remain, normals[i] is kept unchanged (no plane is defined).
+/// Input normals need not be unit; output normals are unit (or the unchanged input).
+template <class ConcurrencyTag>
+void orientation_aware_pca_normals(const Vec3_array& points, const Kd_tree& tree, std::size_t k,
+                                   Vec3_array& normals)
+{
+  const Vec3_array old = normals;
+  const std::vector<Index> order = spatial_order<ConcurrencyTag>(points);
+  orientation_aware_pca_normals_in_range<ConcurrencyTag>(points, tree, k, old, normals, order, 0, points.size());
+}
+
+/// Gaussian weight theta(r) = exp(-16 r^2 / h^2) (WLOP kernel, thesis Eq. 3.2; ALGORITHMS E16);
+/// h <= 0 means unweighted (1).
+inline double theta_weight(double squared_distance, double h)
+{
+  return h > 0.0 ? std::exp(-16.0 * squared_distance / (h * h)) : 1.0;
+}
+
+/// orient_from_reference() visiting the particles in `order` (a permutation of their indices).
+template <class ConcurrencyTag>
+void orient_from_reference_in_order(const Vec3_array& particles, Vec3_array& particle_normals,
+                                    const Vec3_array& reference_points, const Vec3_array& reference_normals,
+                                    const Kd_tree& reference_tree, std::size_t k_ref, double h,
+                                    const std::vector<Index>& order)
+{
+  (void)reference_points;
+  const std::size_t n = particles.size();
+  for_each_block<ConcurrencyTag>(n, normal_block_size, [&](std::size_t b, std::size_t e) {
+    Knn_buffer buf;
+    buf.reserve(k_ref);
+    for(std::size_t j = b; j < e; ++j) {
+      const std::size_t i = order[j];
+      reference_tree.knn(particles[i], k_ref, buf);
+      if(buf.empty()) continue;
+      Vec3& ni = particle_normals[i];
+      Vec3 a = Vec3::Zero();
+      double wsum = 0.0;
+      for(const Neighbor& nb : buf) {
+        const double w = theta_weight(nb.squared_distance, h);
+        a += w * reference_normals[nb.index];
+        wsum += w;
+      }
+      double s = ni.dot(a);
+      if(!(std::abs(s) > vanishing_average_ratio * wsum * ni.norm()))
+        s = ni.dot(reference_normals[buf[0].index]);
+      if(s < 0.0) ni = -ni;
+    }
+  });
+}
+
+/// \brief Signs `particle_normals` from the reference normals (Algorithm 2, ALGORITHMS.md 2.3).
+///
+/// For particle i: a = sum_j w_j n_j over the k_ref nearest reference points (from
+/// `reference_tree`, built on `reference_points`), w_j = theta_weight(r_j^2, h); particle_normals[i]
+/// is negated when particle_normals[i] . a < 0. When the average vanishes,
+/// |n_i . a| <= vanishing_average_ratio * sum w_j (opposite sheets cancel, or all weights underflow),
+/// the sign of n_i . n_nearest is used instead (nearest reference point). A zero dot leaves the
+/// normal as it is. Only signs change. Deterministic for any thread count.
+template <class ConcurrencyTag>
+void orient_from_reference(const Vec3_array& particles, Vec3_array& particle_normals,
+                           const Vec3_array& reference_points, const Vec3_array& reference_normals,
+                           const Kd_tree& reference_tree, std::size_t k_ref, double h)
+{
+  orient_from_reference_in_order<ConcurrencyTag>(particles, particle_normals, reference_points, reference_normals,
+                                                 reference_tree, k_ref, h, spatial_order<ConcurrencyTag>(particles));
+}
+
+/// \brief Algorithm 2 in full (ALGORITHMS.md section 2.3): PCA normals of the particles from their
+/// k nearest particles (`particle_tree` built on `particles`), signs from the reference normals
+/// (orient_from_reference with k_ref and h), then one OAPCA pass among the particles.
+/// `particle_normals` is resized to particles.size().
+template <class ConcurrencyTag>
+void estimate_particle_normals(const Vec3_array& particles, const Kd_tree& particle_tree, std::size_t k,
+                               const Vec3_array& reference_points, const Vec3_array& reference_normals,
+                               const Kd_tree& reference_tree, std::size_t k_ref, double h,
+                               Vec3_array& particle_normals)
+{
+  // One spatial order for the three passes (they are called every OAWLOP iteration).
+  const std::size_t n = particles.size();
+  const std::vector<Index> order = spatial_order<ConcurrencyTag>(particles);
+  particle_normals.resize(n);
+  pca_normals_in_range<ConcurrencyTag>(particles, particle_tree, k, particle_normals, order, 0, n);
+  orient_from_reference_in_order<ConcurrencyTag>(particles, particle_normals, reference_points, reference_normals,
+                                                 reference_tree, k_ref, h, order);
+  const Vec3_array old = particle_normals;
+  orientation_aware_pca_normals_in_range<ConcurrencyTag>(particles, particle_tree, k, old, particle_normals, order, 0,
+                                                         n);
+}
+
+} // namespace internal
+} // namespace ICon
+
+#endif // ICON_INTERNAL_NORMAL_ESTIMATION_H

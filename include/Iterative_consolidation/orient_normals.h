@@ -1,0 +1,656 @@
+// Copyright (c) 2026 The Iterative Consolidation authors.
+// SPDX-License-Identifier: GPL-3.0-or-later
+//
+// Consistent orientation of the normals of a whole point cloud (ALGORITHMS.md section 7).
+#ifndef ICON_ORIENT_NORMALS_H
+#define ICON_ORIENT_NORMALS_H
+
+#include <Iterative_consolidation/exceptions.h>
+#include <Iterative_consolidation/internal/callback.h>
+#include <Iterative_consolidation/internal/neighbor_search.h>
+#include <Iterative_consolidation/internal/normal_estimation.h>
+#include <Iterative_consolidation/internal/parallel.h>
+#include <Iterative_consolidation/internal/point_range.h>
+#include <Iterative_consolidation/internal/types.h>
+#include <Iterative_consolidation/internal/validation.h>
+#include <Iterative_consolidation/named_parameters.h>
+
+#include <CGAL/tags.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <numeric>
+#include <vector>
+
+namespace ICon {
+
+/// \ingroup PkgIconNormals
+/// The orientation policies of `orient_normals()` (option `orientation_policy`).
+enum class Orientation_policy {
+  /// Hoppe et al. 1992: minimum spanning tree of the symmetrised kNN graph with edge cost
+  /// 1 - |n_i . n_j|, signs propagated along the tree. The default.
+  MINIMUM_SPANNING_TREE,
+  /// In the spirit of [HLZ*09] (ALGORITHMS.md 7.2): priority-driven propagation in which fronts stop
+  /// at thin features (regions on either side are then related by a vote over all their edges, with
+  /// the "back to back" rule across the feature), alternated with orientation-aware PCA, which also
+  /// re-estimates the normals.
+  PRIORITY_PROPAGATION
+};
+
+/// \ingroup PkgIconNormals
+/// What `orient_normals()` did.
+struct Orientation_report {
+  /// Connected components of the neighbour graph; each was oriented (and seeded outward) on its own.
+  std::size_t number_of_components = 0;
+  /// Components whose outward direction could not be decided from their own geometry (an open
+  /// sheet, a plane); they were oriented away from the centroid of the whole cloud, or, failing
+  /// that, so that their highest point's normal points up (+z), as CGAL does.
+  std::size_t number_of_ambiguous_components = 0;
+  /// Graph edges recognised as joining two facing sheets of a thin feature (PRIORITY_PROPAGATION only).
+  std::size_t number_of_thin_feature_edges = 0;
+  /// False when the callback cancelled the operation (the normals are then left unchanged).
+  bool completed = true;
+};
+
+namespace internal {
+
+/// Outward test of a component (ALGORITHMS.md 7.1 [R], "or better" than an extreme point): by the
+/// divergence theorem, for a closed surface with outward normals sum_i a_i n_i . (p_i - c) = 3 V > 0
+/// for any c (a_i the area of sample i, estimated by its squared k-th neighbour distance). The sign
+/// is trusted when the sum is at least `outward_confidence` times the sum of the absolute terms.
+constexpr double outward_confidence = 0.1;
+
+/// Thin-feature detection (PRIORITY_PROPAGATION): the signed heights n_i . (p_j - p_i) of i's
+/// neighbours are split at their largest gap; when that gap exceeds `thin_gap_factor` times the RMS
+/// spread of the heights on i's own side (and `thin_min_gap` of the neighbourhood radius), with at
+/// least `thin_min_points` neighbours beyond it, those neighbours lie on a facing sheet.
+constexpr double thin_gap_factor = 4.0;
+constexpr double thin_min_gap = 0.05;
+constexpr std::size_t thin_min_points = 3;
+
+/// Symmetrised k-nearest-neighbour graph: the undirected edge {i, j} exists when j is among the k
+/// nearest other points of i OR i among those of j (Hoppe's Riemannian graph without the EMST).
+/// Unlike CGAL's mst_orient_normals (edge only when j in kNN(i) and j > i) it does not depend on the
+/// point order. Each edge is stored once, from the endpoint whose list produced it.
+struct Knn_graph {
+  std::size_t n = 0, k = 0;
+  std::vector<Index> knn;        // n * k neighbour indices (sorted by (distance, index))
+  std::vector<double> knn_d2;    // their squared distances
+  std::vector<Index> edge_a, edge_b;  // undirected edges, a produced it from its list
+};
+
+template <class ConcurrencyTag>
+void build_knn_graph(const Vec3_array& points, const Kd_tree& tree, std::size_t k, Knn_graph& g)
+{
+  const std::size_t n = points.size();
+  k = std::min(k, n - 1);
+  g.n = n;
+  g.k = k;
+  g.knn.resize(n * k);
+  g.knn_d2.resize(n * k);
+  const std::vector<Index> order = spatial_order<ConcurrencyTag>(points);
+  for_each_block<ConcurrencyTag>(n, normal_block_size, [&](std::size_t b, std::size_t e) {
+    Knn_buffer buf;
+    buf.reserve(k);
+    for(std::size_t j = b; j < e; ++j) {
+      const std::size_t i = order[j];
+      tree.knn_excluding(points[i], Index(i), k, buf);
+      for(std::size_t r = 0; r < k; ++r) {
+        g.knn[i * k + r] = buf[r].index;
+        g.knn_d2[i * k + r] = buf[r].squared_distance;
+      }
+    }
+  });
+  // Is i among the k nearest of j? Exact test against j's k-th neighbour under the (distance, index)
+  // order of the tree (squared_distance is symmetric bit for bit).
+  auto in_knn_of = [&](Index i, Index j, double d2) {
+    const Neighbor last{g.knn[j * k + k - 1], g.knn_d2[j * k + k - 1]};
+    const Neighbor cand{i, d2};
+    return !neighbor_less(last, cand);
+  };
+  auto keep = [&](std::size_t i, std::size_t r) {
+    const Index j = g.knn[i * k + r];
+    return Index(i) < j || !in_knn_of(Index(i), j, g.knn_d2[i * k + r]);
+  };
+  std::vector<std::size_t> count(n + 1, 0);
+  for_each_index<ConcurrencyTag>(n, [&](std::size_t i) {
+    std::size_t c = 0;
+    for(std::size_t r = 0; r < k; ++r) c += keep(i, r);
+    count[i + 1] = c;
+  });
+  for(std::size_t i = 0; i < n; ++i) count[i + 1] += count[i];
+  g.edge_a.resize(count[n]);
+  g.edge_b.resize(count[n]);
+  for_each_index<ConcurrencyTag>(n, [&](std::size_t i) {
+    std::size_t pos = count[i];
+    for(std::size_t r = 0; r < k; ++r)
+      if(keep(i, r)) {
+        g.edge_a[pos] = Index(i);
+        g.edge_b[pos] = g.knn[i * k + r];
+        ++pos;
+      }
+  });
+}
+
+/// Union-find with path halving and union by size.
+class Disjoint_sets {
+public:
+  explicit Disjoint_sets(std::size_t n) : parent_(n), size_(n, 1) { std::iota(parent_.begin(), parent_.end(), Index(0)); }
+  Index find(Index x) {
+    while(parent_[x] != x) {
+      parent_[x] = parent_[parent_[x]];
+      x = parent_[x];
+    }
+    return x;
+  }
+  bool unite(Index a, Index b) {
+    a = find(a);
+    b = find(b);
+    if(a == b) return false;
+    if(size_[a] < size_[b] || (size_[a] == size_[b] && b < a)) std::swap(a, b);
+    parent_[b] = a;
+    size_[a] += size_[b];
+    return true;
+  }
+private:
+  std::vector<Index> parent_;
+  std::vector<Index> size_;
+};
+
+/// Stable LSD radix sort of `order` (edge ids) by the 32-bit keys key[id]: equal keys keep their
+/// relative order, so the result is (key, id) order when `order` starts increasing. 4 passes of 8 bits.
+inline void radix_sort_by_key(const std::vector<std::uint32_t>& key, std::vector<Index>& order)
+{
+  std::vector<Index> tmp(order.size());
+  for(int pass = 0; pass < 4; ++pass) {
+    const int shift = 8 * pass;
+    std::size_t hist[257] = {0};
+    for(Index id : order) ++hist[((key[id] >> shift) & 0xFFu) + 1];
+    if(hist[1] == order.size()) continue;  // this byte is constant: nothing moves
+    for(int b = 0; b < 256; ++b) hist[b + 1] += hist[b];
+    for(Index id : order) tmp[hist[(key[id] >> shift) & 0xFFu]++] = id;
+    order.swap(tmp);
+  }
+}
+
+/// Monotone 32-bit key of a non-negative float weight (IEEE bits of a positive float sort as integers).
+inline std::uint32_t weight_key(double w)
+{
+  float f = float(std::max(w, 0.0));
+  std::uint32_t u;
+  std::memcpy(&u, &f, sizeof u);
+  return u;
+}
+
+/// Minimum spanning forest (Kruskal) of the graph under the 32-bit keys; returns the tree edges as
+/// ids into g.edge_a/edge_b, and the component representative of every point in `component`
+/// (the smallest point index of its component).
+inline void spanning_forest(const Knn_graph& g, const std::vector<std::uint32_t>& key,
+                            std::vector<Index>& tree_edges, std::vector<Index>& component)
+{
+  const std::size_t m = g.edge_a.size();
+  std::vector<Index> order(m);
+  std::iota(order.begin(), order.end(), Index(0));
+  radix_sort_by_key(key, order);
+  Disjoint_sets ds(g.n);
+  tree_edges.clear();
+  tree_edges.reserve(g.n);
+  for(Index id : order)
+    if(ds.unite(g.edge_a[id], g.edge_b[id])) {
+      tree_edges.push_back(id);
+      if(tree_edges.size() + 1 == g.n) break;
+    }
+  // Representative = smallest index of the component.
+  component.assign(g.n, std::numeric_limits<Index>::max());
+  std::vector<Index> smallest(g.n, std::numeric_limits<Index>::max());
+  for(std::size_t i = 0; i < g.n; ++i) {
+    const Index r = ds.find(Index(i));
+    if(smallest[r] == std::numeric_limits<Index>::max()) smallest[r] = Index(i);
+    component[i] = smallest[r];
+  }
+}
+
+/// Propagates signs along the forest. `flip_rule(edge id, from, to)` returns true when, with
+/// normals[from] final, normals[to] must be negated. Roots: the component representatives.
+template <class FlipRule>
+void propagate_on_forest(const Knn_graph& g, const std::vector<Index>& tree_edges,
+                         const std::vector<Index>& component, Vec3_array& normals, FlipRule&& flip_rule)
+{
+  const std::size_t n = g.n;
+  std::vector<Index> start(n + 1, 0), adj(2 * tree_edges.size());
+  for(Index id : tree_edges) {
+    ++start[g.edge_a[id] + 1];
+    ++start[g.edge_b[id] + 1];
+  }
+  for(std::size_t i = 0; i < n; ++i) start[i + 1] += start[i];
+  std::vector<Index> cursor(start.begin(), start.end() - 1);
+  for(Index id : tree_edges) {
+    adj[cursor[g.edge_a[id]]++] = id;
+    adj[cursor[g.edge_b[id]]++] = id;
+  }
+  std::vector<unsigned char> done(n, 0);
+  std::vector<Index> stack;
+  for(std::size_t s = 0; s < n; ++s) {
+    if(component[s] != Index(s)) continue;
+    done[s] = 1;
+    stack.push_back(Index(s));
+    while(!stack.empty()) {
+      const Index u = stack.back();
+      stack.pop_back();
+      for(Index t = start[u]; t < start[u + 1]; ++t) {
+        const Index id = adj[t];
+        const Index v = g.edge_a[id] == u ? g.edge_b[id] : g.edge_a[id];
+        if(done[v]) continue;
+        if(flip_rule(id, u, v)) normals[v] = -normals[v];
+        done[v] = 1;
+        stack.push_back(v);
+      }
+    }
+  }
+}
+
+/// Orients each component outward (see `outward_confidence`); returns the number of ambiguous ones.
+inline std::size_t orient_components_outward(const Vec3_array& points, const Knn_graph& g,
+                                             const std::vector<Index>& component, Vec3_array& normals)
+{
+  const std::size_t n = points.size();
+  // Area proxy of each sample: squared distance to its k-th neighbour (k >= 1).
+  auto area = [&](std::size_t i) { return g.k > 0 ? g.knn_d2[i * g.k + g.k - 1] : 1.0; };
+  std::vector<Index> comp_id(n);
+  std::vector<Index> reps;
+  {
+    std::vector<Index> id_of(n, std::numeric_limits<Index>::max());
+    for(std::size_t i = 0; i < n; ++i) {
+      const Index r = component[i];
+      if(id_of[r] == std::numeric_limits<Index>::max()) {
+        id_of[r] = Index(reps.size());
+        reps.push_back(r);
+      }
+      comp_id[i] = id_of[r];
+    }
+  }
+  const std::size_t c = reps.size();
+  std::vector<Vec3> centroid(c, Vec3::Zero());
+  std::vector<double> weight(c, 0.0), flux(c, 0.0), abs_flux(c, 0.0), gflux(c, 0.0), gabs(c, 0.0);
+  std::vector<Index> top(c, std::numeric_limits<Index>::max());
+  Vec3 gcentroid = Vec3::Zero();
+  double gweight = 0.0;
+  for(std::size_t i = 0; i < n; ++i) {
+    const double a = area(i);
+    centroid[comp_id[i]] += a * points[i];
+    weight[comp_id[i]] += a;
+    gcentroid += a * points[i];
+    gweight += a;
+    Index& t = top[comp_id[i]];
+    if(t == std::numeric_limits<Index>::max() || points[i].z() > points[t].z()) t = Index(i);
+  }
+  for(std::size_t j = 0; j < c; ++j) centroid[j] = weight[j] > 0.0 ? Vec3(centroid[j] / weight[j]) : points[reps[j]];
+  if(gweight > 0.0) gcentroid /= gweight;
+  for(std::size_t i = 0; i < n; ++i) {
+    const Index j = comp_id[i];
+    const double a = area(i);
+    const double f = a * normals[i].dot(points[i] - centroid[j]);
+    flux[j] += f;
+    abs_flux[j] += std::abs(f);
+    const double fg = a * normals[i].dot(points[i] - gcentroid);
+    gflux[j] += fg;
+    gabs[j] += std::abs(fg);
+  }
+  std::size_t ambiguous = 0;
+  std::vector<signed char> flip(c, 0);
+  for(std::size_t j = 0; j < c; ++j) {
+    if(std::abs(flux[j]) > outward_confidence * abs_flux[j] && abs_flux[j] > 0.0)
+      flip[j] = flux[j] < 0.0;
+    else {
+      ++ambiguous;
+      if(std::abs(gflux[j]) > outward_confidence * gabs[j] && gabs[j] > 0.0)
+        flip[j] = gflux[j] < 0.0;
+      else
+        flip[j] = normals[top[j]].z() < 0.0;
+    }
+  }
+  for(std::size_t i = 0; i < n; ++i)
+    if(flip[comp_id[i]]) normals[i] = -normals[i];
+  return ambiguous;
+}
+
+/// Hoppe MST orientation on local arrays; `normals` are unit, any signs. Returns the report.
+template <class ConcurrencyTag>
+Orientation_report orient_normals_mst(const Vec3_array& points, const Kd_tree& tree, std::size_t k,
+                                      Vec3_array& normals, Knn_graph* graph_out = nullptr)
+{
+  Knn_graph local;
+  Knn_graph& g = graph_out ? *graph_out : local;
+  build_knn_graph<ConcurrencyTag>(points, tree, k, g);
+  const std::size_t m = g.edge_a.size();
+  std::vector<std::uint32_t> key(m);
+  for_each_index<ConcurrencyTag>(m, [&](std::size_t e) {
+    key[e] = weight_key(1.0 - std::abs(normals[g.edge_a[e]].dot(normals[g.edge_b[e]])));
+  });
+  std::vector<Index> tree_edges, component;
+  spanning_forest(g, key, tree_edges, component);
+  propagate_on_forest(g, tree_edges, component, normals, [&](Index, Index u, Index v) {
+    return normals[u].dot(normals[v]) < 0.0;
+  });
+  Orientation_report rep;
+  rep.number_of_ambiguous_components = orient_components_outward(points, g, component, normals);
+  for(std::size_t i = 0; i < g.n; ++i) rep.number_of_components += (component[i] == Index(i));
+  return rep;
+}
+
+/// Thin-feature detection of point i (PRIORITY_PROPAGATION): the heights t_j = n_i . (p_j - p_i) of
+/// its k neighbours and itself (t = 0) are split in two clusters by the best 1-D two-means cut. The
+/// neighbourhood straddles two facing sheets ("slab") when the within-cluster variance is at most
+/// `thin_bimodality` of the total (a Gaussian height profile, i.e. noise, leaves 36%), both clusters
+/// hold at least `thin_min_points` points, and their means are more than `thin_min_gap` times the
+/// neighbourhood radius apart.
+constexpr double thin_bimodality = 0.12;
+
+struct Thin_cut {
+  bool slab = false;
+  bool self_above = false;  // is p_i in the upper cluster
+  double cut = 0.0;         // heights > cut are in the upper cluster
+  // Is a neighbour at height t (along n_i) on the other sheet?
+  bool other(double t) const { return slab && ((t > cut) != self_above); }
+};
+
+template <class ConcurrencyTag>
+void detect_thin_features(const Vec3_array& points, const Knn_graph& g, const Vec3_array& normals,
+                          std::vector<Thin_cut>& cuts)
+{
+  const std::size_t n = g.n, k = g.k;
+  cuts.assign(n, Thin_cut());
+  for_each_block<ConcurrencyTag>(n, normal_block_size, [&](std::size_t b, std::size_t e) {
+    std::vector<double> h, prefix;
+    h.reserve(k + 1);
+    prefix.reserve(k + 2);
+    for(std::size_t i = b; i < e; ++i) {
+      h.clear();
+      h.push_back(0.0);
+      for(std::size_t r = 0; r < k; ++r) h.push_back(normals[i].dot(points[g.knn[i * k + r]] - points[i]));
+      std::sort(h.begin(), h.end());
+      const std::size_t m = h.size();
+      double mean = 0.0;
+      for(double t : h) mean += t;
+      mean /= double(m);
+      double total = 0.0;
+      for(double t : h) total += (t - mean) * (t - mean);
+      if(!(total > 0.0)) continue;
+      prefix.assign(1, 0.0);
+      for(double t : h) prefix.push_back(prefix.back() + (t - mean));
+      // Two-means on sorted values: maximise the between-cluster sum of squares over the cut.
+      double best = -1.0;
+      std::size_t at = 0;
+      for(std::size_t c = thin_min_points; c + thin_min_points <= m; ++c) {
+        const double s = prefix[c];  // sum of (t - mean) over the lower c values
+        const double between = s * s / double(c) + s * s / double(m - c);
+        if(between > best) { best = between; at = c; }
+      }
+      if(best < 0.0) continue;
+      const double within = total - best;
+      const double lo_mean = mean + prefix[at] / double(at);
+      const double hi_mean = mean - prefix[at] / double(m - at);
+      const double radius = std::sqrt(g.knn_d2[i * k + k - 1]);
+      if(within <= thin_bimodality * total && hi_mean - lo_mean > thin_min_gap * radius) {
+        cuts[i].slab = true;
+        cuts[i].cut = 0.5 * (h[at - 1] + h[at]);
+        cuts[i].self_above = 0.0 > cuts[i].cut;
+      }
+    }
+  });
+}
+
+/// PRIORITY_PROPAGATION on local arrays (see Orientation_policy). `normals` unit, any signs; on
+/// return they are re-estimated by OAPCA and oriented. Per round:
+///  1. thin features are detected (detect_thin_features); an edge is *thin* when one end lies on
+///     the other sheet of the other end's slab, *safe* when it is not thin and either no slab is
+///     near (neither end nor any of their neighbours is a slab) or both ends are slabs that see each
+///     other on their own sheet (one end's word is not enough: a tilted normal misplaces a few
+///     points of the other sheet);
+///  2. regions: the spanning forest of the safe edges under the priority cost
+///     1 - |n_i . n_j| + sigma_i + sigma_j (sigma: surface variation; confident, flat, agreeing
+///     neighbours first), signs propagated inside each region (fronts stop at thin features);
+///  3. regions are oriented relative to each other by a vote over all the edges between them
+///     (thin edges vote "back to back": each normal points away from the other point; the other
+///     edges vote Hoppe's n_i . n_j > 0), along the maximum spanning forest of the vote magnitudes:
+///     one wrong edge cannot flip a sheet;
+///  4. each connected component is turned outward; one OAPCA pass re-estimates the normals.
+template <class ConcurrencyTag>
+Orientation_report orient_normals_priority(const Vec3_array& points, const Kd_tree& tree, std::size_t k,
+                                           std::size_t rounds, Vec3_array& normals,
+                                           Progress* progress = nullptr)
+{
+  Knn_graph g;
+  build_knn_graph<ConcurrencyTag>(points, tree, k, g);
+  const std::size_t n = g.n, m = g.edge_a.size();
+  std::vector<double> variation;
+  {
+    Vec3_array tmp;
+    pca_normals<ConcurrencyTag>(points, tree, g.k, tmp, &variation);
+  }
+  Orientation_report rep;
+  std::vector<Thin_cut> cuts;
+  std::vector<unsigned char> thin(m), safe(m), near(n);
+  std::vector<std::uint32_t> key(m);
+  std::vector<Index> tree_edges, region, component;
+  rounds = std::max<std::size_t>(rounds, 1);
+  for(std::size_t round = 0; round < rounds; ++round) {
+    detect_thin_features<ConcurrencyTag>(points, g, normals, cuts);
+    for_each_index<ConcurrencyTag>(n, [&](std::size_t i) {
+      bool s = cuts[i].slab;
+      for(std::size_t r = 0; r < g.k && !s; ++r) s = cuts[g.knn[i * g.k + r]].slab;
+      near[i] = s;
+    });
+    for_each_index<ConcurrencyTag>(m, [&](std::size_t e) {
+      const Index a = g.edge_a[e], b = g.edge_b[e];
+      const Vec3 d = points[b] - points[a];
+      const bool other_ab = cuts[a].other(normals[a].dot(d)), other_ba = cuts[b].other(-normals[b].dot(d));
+      thin[e] = other_ab || other_ba;
+      safe[e] = !thin[e] && ((!near[a] && !near[b]) || (cuts[a].slab && cuts[b].slab));
+      const double cost = (1.0 - std::abs(normals[a].dot(normals[b]))) + variation[a] + variation[b];
+      key[e] = safe[e] ? weight_key(cost) : std::numeric_limits<std::uint32_t>::max();
+    });
+    // 2. Regions: spanning forest of the safe edges only.
+    {
+      Knn_graph safe_graph;
+      safe_graph.n = n;
+      safe_graph.k = g.k;
+      for(std::size_t e = 0; e < m; ++e)
+        if(safe[e]) {
+          safe_graph.edge_a.push_back(g.edge_a[e]);
+          safe_graph.edge_b.push_back(g.edge_b[e]);
+        }
+      std::vector<std::uint32_t> skey;
+      skey.reserve(safe_graph.edge_a.size());
+      for(std::size_t e = 0; e < m; ++e)
+        if(safe[e]) skey.push_back(key[e]);
+      spanning_forest(safe_graph, skey, tree_edges, region);
+      propagate_on_forest(safe_graph, tree_edges, region, normals,
+                          [&](Index, Index u, Index v) { return normals[u].dot(normals[v]) < 0.0; });
+    }
+    // 3. Votes between regions over the unsafe edges.
+    struct Vote { Index ra, rb; double v; };
+    std::vector<Vote> votes;
+    for(std::size_t e = 0; e < m; ++e) {
+      if(safe[e]) continue;
+      const Index a = g.edge_a[e], b = g.edge_b[e];
+      Index ra = region[a], rb = region[b];
+      if(ra == rb) continue;
+      const double w = std::abs(normals[a].dot(normals[b])) + 1e-3;
+      bool wants_flip;
+      if(thin[e]) {
+        const Vec3 d = points[b] - points[a];
+        wants_flip = (normals[a].dot(d) < 0.0) == (normals[b].dot(d) < 0.0);
+      } else {
+        wants_flip = normals[a].dot(normals[b]) < 0.0;
+      }
+      if(ra > rb) std::swap(ra, rb);
+      votes.push_back(Vote{ra, rb, wants_flip ? -w : w});
+    }
+    std::sort(votes.begin(), votes.end(), [](const Vote& x, const Vote& y) {
+      return x.ra < y.ra || (x.ra == y.ra && x.rb < y.rb);
+    });
+    Knn_graph region_graph;
+    region_graph.n = n;
+    std::vector<double> region_vote;
+    for(std::size_t t = 0; t < votes.size();) {
+      std::size_t u = t;
+      double sum = 0.0;
+      while(u < votes.size() && votes[u].ra == votes[t].ra && votes[u].rb == votes[t].rb) sum += votes[u++].v;
+      region_graph.edge_a.push_back(votes[t].ra);
+      region_graph.edge_b.push_back(votes[t].rb);
+      region_vote.push_back(sum);
+      t = u;
+    }
+    {
+      std::vector<std::uint32_t> rkey(region_vote.size());
+      for(std::size_t e = 0; e < region_vote.size(); ++e) rkey[e] = weight_key(1.0 / (1.0 + std::abs(region_vote[e])));
+      std::vector<Index> rtree, rcomp;
+      spanning_forest(region_graph, rkey, rtree, rcomp);
+      // Region flips, propagated over the region forest. Its nodes are point ids: only the region
+      // representatives carry edges, the other points are isolated roots.
+      Vec3_array sign(n, Vec3(1.0, 0.0, 0.0));
+      propagate_on_forest(region_graph, rtree, rcomp, sign,
+                          [&](Index id, Index u, Index v) {
+                            const double want = region_vote[id] < 0.0 ? -sign[u].x() : sign[u].x();
+                            return want * sign[v].x() < 0.0;
+                          });
+      for(std::size_t i = 0; i < n; ++i)
+        if(sign[region[i]].x() < 0.0) normals[i] = -normals[i];
+    }
+    // 4. Components of the whole graph, outward; then OAPCA.
+    {
+      std::vector<std::uint32_t> all(m, 0);
+      spanning_forest(g, all, tree_edges, component);
+    }
+    rep.number_of_ambiguous_components = orient_components_outward(points, g, component, normals);
+    orientation_aware_pca_normals<ConcurrencyTag>(points, tree, g.k, normals);
+    if(progress && !progress->report(double(round + 1) / double(rounds + 1))) {
+      rep.completed = false;
+      return rep;
+    }
+  }
+  rep.number_of_components = 0;
+  for(std::size_t i = 0; i < g.n; ++i) rep.number_of_components += (component[i] == Index(i));
+  rep.number_of_thin_feature_edges = std::size_t(std::count(thin.begin(), thin.end(), 1));
+  return rep;
+}
+
+} // namespace internal
+
+/// \ingroup PkgIconNormals
+/// \brief Orients the normals of `points` consistently, outward on closed surfaces
+/// (ALGORITHMS.md section 7; Hoppe et al. 1992, [HLZ*09]).
+///
+/// The normals read through `normal_map` (unoriented, e.g. from `estimate_pca_normals()`) are
+/// re-signed so that neighbours agree. The neighbour graph is the *symmetrised* graph of the k
+/// nearest neighbours ({i, j} is an edge when either is among the other's k nearest), so the
+/// result does not depend on the order of the points (CGAL's `mst_orient_normals` keeps an edge
+/// only when j is in kNN(i) and j > i). Every connected component of the graph is oriented on its
+/// own and turned outward: by the divergence theorem, outward normals of a closed surface satisfy
+/// sum_i a_i n_i . (p_i - c) = 3 V > 0 (a_i: area of sample i); a component for which this sum is
+/// not decisive (an open sheet) is turned away from the centroid of the whole cloud, and failing
+/// that so that its highest point's normal points up. The points are never reordered.
+///
+/// Policies (option `orientation_policy`):
+/// - `Orientation_policy::MINIMUM_SPANNING_TREE` (default): minimum spanning forest (Kruskal) under
+///   the cost 1 - |n_i . n_j|; a child is flipped when n_parent . n_child < 0. Only signs change.
+///   Default because it is as reliable as the alternative on closed, noisy shapes, several times
+///   faster, and does not change normal directions (doc/Iterative_consolidation/normals.md).
+/// - `Orientation_policy::PRIORITY_PROPAGATION`: priority-driven propagation in the spirit of
+///   [HLZ*09] (internal::orient_normals_priority): thin features are detected from a two-means split
+///   of each neighbourhood's height profile; fronts propagate by priority (cost
+///   1 - |n_i . n_j| + sigma_i + sigma_j, sigma the surface variation) inside regions and stop at thin
+///   features; regions are then oriented relative to each other by a vote over all the edges between
+///   them (across a thin feature: "normals point away from each other"); each round ends with one
+///   orientation-aware PCA pass, which changes normal directions too; `number_of_iterations` rounds.
+///   Keeps the two sheets of a slab outward on both sides and orients thin parts (legs, antlers) that
+///   defeat the MST; slower, and unreliable on a closed plate thinner than the sampling.
+///
+/// \tparam ConcurrencyTag `CGAL::Sequential_tag`, `CGAL::Parallel_tag` or
+///   `CGAL::Parallel_if_available_tag`; the result is bit-identical for all of them.
+/// \param points the points, with normals (read and written through `normal_map`).
+/// \param k number of neighbours of the graph (>= 2; CGAL's `mst_orient_normals` parameter).
+/// \param np named parameters:
+///   - `point_map`: point of an element; default: `CGAL::Identity_property_map` (as CGAL).
+///   - `normal_map`: normal of an element; required (default only for ranges that carry one, as
+///     `CGAL::Point_set_3`).
+///   - `geom_traits`: kernel; default: deduced from the point type.
+///   - `orientation_policy`: an `ICon::Orientation_policy`; default `MINIMUM_SPANNING_TREE`.
+///   - `number_of_iterations`: rounds (propagation + OAPCA) of PRIORITY_PROPAGATION; default 1 (later
+///     rounds re-propagate from the OAPCA normals; on a closed thin plate they can reconnect the two
+///     faces through the rim); ignored by the MST policy.
+///   - `flip_orientation`: `bool`, negate every normal at the end (the user's inside/outside
+///     choice); default `false`.
+///   - `callback`: `std::function<bool(double)>`, progress in [0, 1], false cancels; on cancel the
+///     normals are left unchanged. Default: none.
+/// \returns an `Orientation_report` (components, ambiguous components, thin-feature edges).
+/// \throws ICon::Invalid_input before anything is modified when: the range is empty or has fewer than
+///   k + 1 points, k < 2, a point or normal is not finite, a normal is zero, fewer than 3 distinct
+///   points, or the points are collinear.
+template <typename ConcurrencyTag = CGAL::Parallel_if_available_tag, typename PointRange,
+          typename NamedParameters = parameters::Default_named_parameters>
+Orientation_report orient_normals(PointRange& points, unsigned int k,
+                                  const NamedParameters& np = parameters::default_values())
+{
+  using parameters::choose_parameter;
+  using parameters::get_parameter;
+  constexpr const char* fn = "orient_normals";
+  using Access = internal::Point_range_access<PointRange, NamedParameters>;
+  static_assert(Access::has_normal_map(), "orient_normals needs a normal_map");
+  Access access(points, np);
+  const Orientation_policy policy = choose_parameter(
+      get_parameter(np, internal_np::orientation_policy), Orientation_policy::MINIMUM_SPANNING_TREE);
+  const std::size_t rounds = choose_parameter(get_parameter(np, CGAL::internal_np::number_of_iterations), 1u);
+  const bool flip = choose_parameter(get_parameter(np, internal_np::flip_orientation), false);
+  internal::Progress progress(np);
+
+  internal::require(k >= 2, fn, "k must be at least 2");
+  internal::Vec3_array pts, normals;
+  access.read_points(pts);
+  access.read_normals(normals);
+  internal::check_points(fn, pts, internal::Input_requirements{std::size_t(k) + 1, 1, true, true});
+  internal::check_finite(fn, normals, "normal");
+  const internal::Vec3_array original = normals;
+  for(std::size_t i = 0; i < normals.size(); ++i) {
+    const double len = normals[i].norm();
+    internal::require(len > 0.0, fn, "normal " + std::to_string(i) + " is zero");
+    normals[i] /= len;
+  }
+  internal::to_local(internal::make_local_frame(pts), pts);
+  if(!progress.report(0.0)) return Orientation_report{0, 0, 0, false};
+
+  const internal::Spatial_permutation perm(pts, ConcurrencyTag());
+  const internal::Vec3_array sorted = perm.gather(pts);
+  internal::Vec3_array sorted_normals = perm.gather(normals);
+  internal::Kd_tree tree;
+  tree.build<ConcurrencyTag>(sorted.data(), sorted.size());
+  Orientation_report rep;
+  if(policy == Orientation_policy::PRIORITY_PROPAGATION) {
+    internal::Progress sub(progress, 0.0, 0.95);
+    rep = internal::orient_normals_priority<ConcurrencyTag>(sorted, tree, k, rounds, sorted_normals, &sub);
+    if(!rep.completed) return rep;
+  } else {
+    rep = internal::orient_normals_mst<ConcurrencyTag>(sorted, tree, k, sorted_normals);
+  }
+  normals = perm.scatter(sorted_normals);
+  if(policy == Orientation_policy::MINIMUM_SPANNING_TREE)  // only signs change: keep the user's vectors
+    for(std::size_t i = 0; i < normals.size(); ++i)
+      normals[i] = normals[i].dot(original[i]) < 0.0 ? internal::Vec3(-original[i]) : original[i];
+  if(flip)
+    for(internal::Vec3& v : normals) v = -v;
+  if(!progress.report(1.0)) {
+    rep.completed = false;
+    return rep;
+  }
+  access.write_normals(normals);
+  return rep;
+}
+
+} // namespace ICon
+
+#endif // ICON_ORIENT_NORMALS_H
