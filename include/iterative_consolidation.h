@@ -19,7 +19,17 @@
 #include <Iterative_consolidation/internal/spacing.h>
 #include <Iterative_consolidation/internal/validation.h>
 
-// Point-set IO
-// (added as the modules land)
+// Normals (doc/Iterative_consolidation/normals.md)
+#include <Iterative_consolidation/estimate_pca_normals.h>
+#include <Iterative_consolidation/estimate_orientation_aware_normals.h>
+#include <Iterative_consolidation/orient_normals.h>
+#include <Iterative_consolidation/orient_normals_from_reference.h>
+
+// WLOP and orientation-aware WLOP (doc/Iterative_consolidation/wlop.md)
+#include <Iterative_consolidation/wlop_simplify_and_regularize.h>
+
+// Point-set IO (doc/Iterative_consolidation/io.md)
+#include <Iterative_consolidation/IO/read_points.h>
+#include <Iterative_consolidation/IO/write_points.h>
 
 #endif // ICON_ITERATIVE_CONSOLIDATION_H

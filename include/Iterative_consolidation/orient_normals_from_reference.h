@@ -11,6 +11,7 @@
 #include <Iterative_consolidation/internal/normal_estimation.h>
 #include <Iterative_consolidation/internal/parallel.h>
 #include <Iterative_consolidation/internal/point_range.h>
+#include <Iterative_consolidation/internal/spacing.h>
 #include <Iterative_consolidation/internal/types.h>
 #include <Iterative_consolidation/internal/validation.h>
 #include <Iterative_consolidation/named_parameters.h>
@@ -24,31 +25,11 @@
 namespace ICon {
 namespace internal {
 
-/// Neighbours of the L_avg estimate (ALGORITHMS.md notation: mean distance from a particle to its
-/// 20 nearest particles) and the factor of the WLOP support h = 2 L_avg (Decisions, item 1).
-constexpr std::size_t l_avg_neighbors = 20;
-constexpr double support_over_l_avg = 2.0;
-
-/// h = 2 L_avg of `points` (tree built on them), summed in a thread-independent order.
+/// h = 2 L_avg of `points` (tree built on them): the WLOP support of the thesis (section 6.2).
 template <class ConcurrencyTag>
 double derived_support_size(const Vec3_array& points, const Kd_tree& tree)
 {
-  const std::size_t n = points.size();
-  const std::size_t k = std::min(l_avg_neighbors, n - 1);
-  if(k == 0) return 0.0;
-  std::vector<double> mean_dist(n);
-  for_each_block<ConcurrencyTag>(n, normal_block_size, [&](std::size_t b, std::size_t e) {
-    Knn_buffer buf;
-    buf.reserve(k);
-    for(std::size_t i = b; i < e; ++i) {
-      tree.knn_excluding(points[i], Index(i), k, buf);
-      double s = 0.0;
-      for(const Neighbor& nb : buf) s += std::sqrt(nb.squared_distance);
-      mean_dist[i] = s / double(buf.size());
-    }
-  });
-  const double total = deterministic_sum<ConcurrencyTag, double>(n, [&](std::size_t i) { return mean_dist[i]; });
-  return support_over_l_avg * total / double(n);
+  return support_over_l_avg * mean_knn_spacing<ConcurrencyTag>(points, tree, l_avg_neighbors);
 }
 
 } // namespace internal

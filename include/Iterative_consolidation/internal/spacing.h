@@ -42,6 +42,8 @@ inline Bounding_box bounding_box(const Vec3_array& points) {
 /// k of L_avg (thesis section 6.2: "the average distance of each particle to its 20 nearest
 /// particles"), from which the support h = 2 L_avg of WLOP/OAWLOP and APSS is derived.
 constexpr std::size_t l_avg_neighbors = 20;
+/// h = support_over_l_avg * L_avg (ALGORITHMS.md, Decisions item 1).
+constexpr double support_over_l_avg = 2.0;
 
 /// Per-point mean distance to the k nearest *other* points of `tree` (built on `points`), in
 /// `out[i]`. Points with no other point get 0.
