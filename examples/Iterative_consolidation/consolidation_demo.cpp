@@ -1,0 +1,154 @@
+// The main job of the README: a simulated scan of one of CGAL's meshes (occlusion holes, grazing
+// dropout, depth noise, outliers) is consolidated with what the package implements, and the
+// result is measured against the mesh: holes (completeness), outliers, uniformity, accuracy,
+// normals, time.
+//
+// Usage: consolidation_demo [--mesh NAME] [--views N] [--noise F] [--outliers F]
+//                           [--particles PERCENT] [--seed S] [--output-dir DIR]
+//   NAME: a mesh of CGAL's data set (cow, bear, triceratops, homer, elk, knot1, diplodocus,
+//   fandisk; default cow); a torus is used when the data set is not installed.
+#include <iterative_consolidation.h>
+#include <Iterative_consolidation/IO/write_points.h>
+#include <Iterative_consolidation/estimate_pca_normals.h>
+#include <Iterative_consolidation/orient_normals.h>
+#include <Iterative_consolidation/wlop_simplify_and_regularize.h>
+
+#include <support/metrics.h>
+#include <support/scanner.h>
+
+#include <CGAL/property_map.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <iostream>
+#include <iterator>
+#include <optional>
+#include <thread>
+#include <string>
+#include <vector>
+
+namespace {
+
+using ICon_test::Point_3;
+using ICon_test::Point_with_normal;
+using ICon_test::Vector_3;
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+struct Options {
+  std::string mesh = "cow";
+  int views = 4;
+  double noise = 0.0025;     // depth noise, fraction of the bounding-box diagonal
+  double outliers = 0.02;    // uniform outliers, fraction of the scanned points
+  double particles = 20.0;   // percentage of the scan kept as particles
+  unsigned seed = 1;
+  std::string output_dir = ".";
+};
+
+Options parse(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) { std::cerr << "consolidation_demo: " << a << " needs a value\n"; std::exit(2); }
+      return argv[++i];
+    };
+    if (a == "--mesh") o.mesh = value();
+    else if (a == "--views") o.views = std::stoi(value());
+    else if (a == "--noise") o.noise = std::stod(value());
+    else if (a == "--outliers") o.outliers = std::stod(value());
+    else if (a == "--particles") o.particles = std::stod(value());
+    else if (a == "--seed") o.seed = unsigned(std::stoul(value()));
+    else if (a == "--output-dir") o.output_dir = value();
+    else { std::cerr << "consolidation_demo: unknown option " << a << "\n"; std::exit(2); }
+  }
+  return o;
+}
+
+void print_row(const char* name, double scan, double result, const char* fmt) {
+  char a[32], b[32];
+  std::snprintf(a, sizeof a, fmt, scan);
+  std::snprintf(b, sizeof b, fmt, result);
+  std::printf("  %-34s %14s %14s\n", name, a, b);
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+  const Options opt = parse(argc, argv);
+
+  // ---- ground truth and scan
+  std::optional<ICon_test::Surface_mesh> mesh = ICon_test::load_development_mesh(opt.mesh);
+  std::string mesh_name = opt.mesh;
+  if (!mesh) {
+    std::cout << "CGAL's data set (libcgal-demo) not found: scanning an analytic torus instead\n";
+    mesh = ICon_test::make_torus_mesh();
+    mesh_name = "torus";
+  }
+  ICon_test::Scanner_options so;
+  so.n_viewpoints = opt.views;
+  so.grid_resolution = 200;
+  so.depth_noise = opt.noise;
+  so.outlier_fraction = opt.outliers;
+  so.n_clusters = 3;
+  so.cluster_size = 30;
+  so.seed = opt.seed;
+  const ICon_test::Scan scan = ICon_test::scan(*mesh, so);
+  std::vector<Point_with_normal> points;
+  for (std::size_t i = 0; i < scan.points.size(); ++i) points.emplace_back(scan.points[i], Vector_3(0, 0, 0));
+  const ICon_test::Mesh_reference reference(*mesh);
+
+  const auto point_map = CGAL::First_of_pair_property_map<Point_with_normal>();
+  const auto normal_map = CGAL::Second_of_pair_property_map<Point_with_normal>();
+  const auto maps = ICon::parameters::point_map(point_map).normal_map(normal_map);
+  std::cout << "Scan of '" << mesh_name << "': " << scan.points.size() << " points from " << opt.views
+            << " viewpoints (" << scan.n_inliers << " on the surface, "
+            << scan.points.size() - scan.n_inliers << " outliers), depth noise " << 100 * opt.noise
+            << "% of the diagonal\n";
+  ICon::IO::write_points(opt.output_dir + "/" + mesh_name + "_scan.ply", points, ICon::parameters::point_map(point_map));
+
+  // ---- normals: PCA, then a consistent outward orientation
+  auto t0 = Clock::now();
+  ICon::estimate_pca_normals(points, 18, maps);
+  ICon::orient_normals(points, 18, maps);
+  const double t_normals = seconds_since(t0);
+  // the scan's own normals, for the "before" column
+  const ICon_test::Cloud_report before = ICon_test::evaluate(points, reference);
+
+  // ---- orientation-aware WLOP: denoised, evenly spread particles with normals
+  t0 = Clock::now();
+  std::vector<Point_with_normal> particles;
+  ICon::wlop_simplify_and_regularize(points, std::back_inserter(particles),
+                                     maps.select_percentage(opt.particles).random_seed(opt.seed));
+  const double t_wlop = seconds_since(t0);
+  const ICon_test::Cloud_report after = ICon_test::evaluate(particles, reference);
+  const std::string out = opt.output_dir + "/" + mesh_name + "_consolidated.ply";
+  ICon::IO::write_points(out, particles, maps);
+
+  // ---- what changed
+  std::printf("\n  %-34s %14s %14s\n", "", "scan", "consolidated");
+  print_row("points", double(before.n_points), double(after.n_points), "%.0f");
+  print_row("holes: mesh area not covered, 1%", 100 * (1 - before.completeness.at_one_percent),
+            100 * (1 - after.completeness.at_one_percent), "%.2f %%");
+  print_row("holes: mesh area not covered, 0.5%", 100 * (1 - before.completeness.at_half_percent),
+            100 * (1 - after.completeness.at_half_percent), "%.2f %%");
+  print_row("outliers (> 1% of diagonal)", 100 * before.outlier_fraction, 100 * after.outlier_fraction, "%.2f %%");
+  print_row("distance to mesh, mean (% diag)", 100 * before.accuracy.mean, 100 * after.accuracy.mean, "%.3f");
+  print_row("distance to mesh, p95 (% diag)", 100 * before.accuracy.p95, 100 * after.accuracy.p95, "%.3f");
+  print_row("uniformity: CV of NN distance", before.uniformity.cv, after.uniformity.cv, "%.3f");
+  print_row("normal error, mean (degrees)", before.normals.mean_unoriented_degrees,
+            after.normals.mean_unoriented_degrees, "%.2f");
+  print_row("normals oriented outward", 100 * before.normals.orientation_consistency,
+            100 * after.normals.orientation_consistency, "%.2f %%");
+  std::printf("\n  time: normals %.2f s, orientation-aware WLOP %.2f s (%u threads max)\n", t_normals, t_wlop,
+              std::thread::hardware_concurrency());
+  std::printf("  wrote %s\n", out.c_str());
+  std::printf("\n  Pipeline stages run: PCA normals, MST orientation, orientation-aware WLOP.\n"
+              "  Not yet implemented (open issues): mean-shift outlier removal, APSS repulsion,\n"
+              "  up-sampling (hole filling) and the iterative driver.\n");
+  return 0;
+}

@@ -1,0 +1,470 @@
+// Copyright (c) 2026 The Iterative Consolidation authors.
+// SPDX-License-Identifier: GPL-3.0-or-later
+//
+// The WLOP / OAWLOP relaxation engine on local arrays (ALGORITHMS.md sections 1 and 2, decision 1).
+// The public function ICon::wlop_simplify_and_regularize() and the iterative driver both
+// call it: the driver keeps a Wlop_reference (the attracting set P, its grid and densities) and
+// relaxes its alive particles with the static ones in every sum.
+//
+// Update of an alive particle x_i (Jacobi: every particle reads iteration k, writes k + 1), with
+// R = `radius` (CGAL's `neighbor_radius`), h = 2 R the WLOP support, theta(r) = exp(-16 r^2 / h^2)
+// = exp(-4 r^2 / R^2) (the same Gaussian as CGAL's for the same R):
+//
+//  Wlop_kernel::wlop (corrected thesis Eq. 3.3, errata E1 and E2), sums over the ball of radius
+//  wlop_support_cutoff * h = R (theta = e^-4 there; see the constant):
+//    x_i <- sum_j p_j a_ij / sum_j a_ij + mu sum_{q != i} (x_i - x_q) b_iq / sum_q b_iq
+//    a_ij = theta_OA(x_i, p_j) / (v_j r_ij),  b_iq = w_q theta(r_iq) / r_iq
+//    (theta / r of the attraction is tabulated: Wlop_attraction_table)
+//    v_j = 1 + sum_{l != j} theta(|p_j - p_l|)   (input density, once; option input_density)
+//    w_q = 1 + sum_{q' != q} theta(|x_q - x_q'|) (particle density, every iteration, statics included)
+//    theta_OA = theta if n_xi . n_pj > 0 else 0 (Eq. 3.4, orientation-aware mode only)
+//    orientation-aware mode also restricts the repulsion of opposite-normal particles
+//    (n_xi . n_xq <= 0) to the tangent plane of x_i (see the comment in wlop_relax)
+//    r -> 0 guard: terms with r < wlop_coincident_ratio * h are skipped (coincident points: the
+//    Weiszfeld step is singular there), and 1/r uses max(r, wlop_*_min_distance_ratio * h)
+//    (ALGORITHMS.md 1.5-1.6). All relative to h: scale-invariant.
+//
+//  Wlop_kernel::cgal_compatible (CGAL 5.5.1, ALGORITHMS.md 1.4), sums over the ball of radius R:
+//    exp(-4 d^2/R^2) attraction weight (no 1/r), optional 1/rho_j (input_density), theta/r^2
+//    repulsion weighted by the self-inclusive sample density, CGAL's absolute epsilons (1e-10 on
+//    squared distances, 1e-8 in rho_j, 1e-10 on weight sums) and its "fewer than 3 ball hits, no
+//    repulsion" rule. Scale-dependent on purpose (that is CGAL's formula).
+//
+// Every stage runs through for_each_index<ConcurrencyTag> writing per-particle slots; nothing is
+// reduced across particles, so the result is bit-identical for any tag and thread count.
+#ifndef ICON_INTERNAL_WLOP_ENGINE_H
+#define ICON_INTERNAL_WLOP_ENGINE_H
+
+#include <Iterative_consolidation/internal/callback.h>
+#include <Iterative_consolidation/internal/neighbor_search.h>
+#include <Iterative_consolidation/internal/normal_estimation.h>
+#include <Iterative_consolidation/internal/parallel.h>
+#include <Iterative_consolidation/internal/types.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <numeric>
+#include <utility>
+#include <vector>
+
+namespace ICon {
+
+/// \ingroup PkgIconRef
+/// Kernel policy of WLOP / OAWLOP (named parameter `wlop_kernel`).
+enum class Wlop_kernel {
+  /// The corrected thesis Eq. 3.3 (WLOP of Huang et al. 2009): L1 attraction theta / (v_j r)
+  /// (1/r clamped at 0.2 h), repulsion w_q theta / r, h = 2 * neighbor_radius, sums over the ball
+  /// of radius h / 2 (see wlop_support_cutoff). The default.
+  wlop,
+  /// CGAL 5.5's `wlop_simplify_and_regularize_point_set` formula, reproduced exactly (for
+  /// regression against CGAL): Gaussian-mean attraction, theta / r^2 repulsion, ball of radius
+  /// neighbor_radius, CGAL's absolute epsilons.
+  cgal_compatible
+};
+
+namespace internal {
+
+/// Terms closer than this fraction of h are treated as coincident and skipped (Wlop_kernel::wlop).
+constexpr double wlop_coincident_ratio = 1e-6;
+/// r -> 0 guard of the L1 attraction weight theta / (v_j r): 1/r uses max(r, this * h), i.e. a
+/// Huber-type weight, flat (mean-like) inside 0.2 h and L1 (Weiszfeld) beyond. Measured
+/// (doc/Iterative_consolidation/wlop.md): with the lab code's 1e-3 clamp, particles that start on
+/// input points stay stuck to single noisy points (mean distance to a noisy sphere 2x CGAL's);
+/// 0.2 h gives 0.89x CGAL's distance and a lower CV; 0.3 h and more shrink curved surfaces.
+constexpr double wlop_attraction_min_distance_ratio = 0.2;
+/// r -> 0 guard of the repulsion weight w_q theta / r: 1/r uses max(r, this * h) (the lab code's
+/// clamp, ALGORITHMS.md 1.5); a larger clamp weakens short-range repulsion and lets particles pair.
+constexpr double wlop_repulsion_min_distance_ratio = 1e-3;
+/// The WLOP sums run over the ball of radius wlop_support_cutoff * h = R (CGAL's ball), where
+/// theta = e^-4 = 0.018; the tail beyond holds erfc(2) = 0.5% of the L1 weight mass of a uniform
+/// surface sampling. Measured (doc/Iterative_consolidation/wlop.md) against 0.75 h (theta = e^-9)
+/// and h: mean distance and CV within +-4% (either sign) on noisy sphere, torus and cow scan, thin
+/// sheets identical, for 2.25x (4x) less work.
+constexpr double wlop_support_cutoff = 0.5;
+/// CGAL 5.5.1's absolute epsilons (cgal_compatible only; wlop_simplify_and_regularize_point_set.h).
+constexpr double cgal_min_squared_distance = 1e-10;        // attraction and repulsion terms
+constexpr double cgal_density_min_squared_distance = 1e-8; // input density rho_j
+constexpr double cgal_min_weight_sum = 1e-10;              // both sums
+constexpr std::size_t cgal_min_repulsion_hits = 3;         // "fewer than 3 ball hits": no repulsion
+/// Default number of WLOP iterations (CGAL's default; thesis E12).
+constexpr unsigned wlop_default_iterations = 35;
+/// Default repulsion weight mu (thesis, CGAL's hard-coded value).
+constexpr double wlop_default_repulsion_weight = 0.45;
+/// Default period (in iterations) of the particle normal re-estimation in orientation-aware mode,
+/// chosen by measurement (doc/Iterative_consolidation/wlop.md).
+constexpr unsigned wlop_default_normal_update_period = 5;
+/// k of the particle PCA / OAPCA (ALGORITHMS.md 2.2: 16-20) and of the reference orientation
+/// (Algorithm 2: 18 nearest input points).
+constexpr std::size_t wlop_normal_neighbors = 20;
+constexpr std::size_t wlop_reference_neighbors = 18;
+
+/// \brief The L1 attraction weight of Wlop_kernel::wlop, tabulated in t = r^2 / R^2 in [0, 1]
+/// (R = h / 2 = the ball radius of the sums):
+///   g(t) = exp(-4 t) / max(sqrt(t), 2 * wlop_attraction_min_distance_ratio)
+/// = R * theta(r) / max(r, wlop_attraction_min_distance_ratio * h). The common factor 1/R cancels in
+/// the normalised sum. Linear interpolation on 12800 intervals, with the clamp's kink (t = 0.16) on
+/// a node: relative error below 1e-7 (checked in test_wlop.cpp), 3-4x cheaper than exp + sqrt +
+/// division. A pure function of t: scale-invariant and identical on every thread.
+class Wlop_attraction_table {
+public:
+  static constexpr std::size_t intervals = 12800;  // 0.16 * 12800 = 2048: the kink is a node
+  Wlop_attraction_table() : values_(intervals + 2) {
+    const double clamp = 2.0 * wlop_attraction_min_distance_ratio;  // sqrt(t) clamp, 0.4
+    for (std::size_t i = 0; i < values_.size(); ++i) values_[i] = exact(double(i) / double(intervals), clamp);
+  }
+  static double exact(double t, double clamp = 2.0 * wlop_attraction_min_distance_ratio) {
+    return std::exp(-4.0 * t) / std::max(std::sqrt(t), clamp);
+  }
+  /// g(t) for t in [0, 1] (the ball); t > 1 (rounding at the ball's boundary) reads g(1).
+  double operator()(double t) const { return evaluate(values_.data(), t); }
+  /// The node values (intervals + 2 of them), for hot loops that evaluate g without a reference.
+  const double* data() const { return values_.data(); }
+  /// Same as operator() on the raw node array of data().
+  static double evaluate(const double* values, double t) {
+    const double u = (t < 1.0 ? t : 1.0) * double(intervals);
+    const std::size_t i = std::size_t(u);
+    const double f = u - double(i);
+    return values[i] + f * (values[i + 1] - values[i]);
+  }
+  static const Wlop_attraction_table& instance() {
+    static const Wlop_attraction_table table;
+    return table;
+  }
+
+private:
+  std::vector<double> values_;
+};
+
+/// Settings of one relaxation (the public function fills them from named parameters).
+struct Wlop_settings {
+  Wlop_kernel kernel = Wlop_kernel::wlop;
+  double radius = 0.0;                         ///< R > 0; the WLOP support is h = 2R
+  double repulsion_weight = wlop_default_repulsion_weight;  ///< mu in [0, 0.5)
+  unsigned iterations = wlop_default_iterations;
+  bool orientation_aware = false;              ///< Eq. 3.4 gate (needs reference normals)
+  unsigned normal_update_period = wlop_default_normal_update_period;  ///< >= 1
+  bool input_density = true;                   ///< divide by v_j (wlop) / rho_j (cgal_compatible)
+  std::size_t normal_neighbors = wlop_normal_neighbors;
+  std::size_t reference_neighbors = wlop_reference_neighbors;
+
+  /// h: the WLOP support (2R), or R for cgal_compatible.
+  double support() const { return kernel == Wlop_kernel::wlop ? 2.0 * radius : radius; }
+  /// Radius of the ball every sum runs over: wlop_support_cutoff * h, or R for cgal_compatible.
+  double ball_radius() const { return kernel == Wlop_kernel::wlop ? wlop_support_cutoff * 2.0 * radius : radius; }
+};
+
+/// The attracting set P of a relaxation: points (and normals) stored in grid cell order (so that
+/// the ball sums read memory sequentially), its grid, the inverse input densities, and a kd-tree for
+/// the orientation of particle normals. Build once, relax any number of particle sets against it.
+class Wlop_reference {
+public:
+  /// Copies `points` (and `normals`, may be null) and prepares the sums of `s` (kernel, radius,
+  /// input_density). `normals` are needed for the orientation-aware gate and for particle normals.
+  template <typename ConcurrencyTag>
+  void build(const Vec3_array& points, const Vec3_array* normals, const Wlop_settings& s) {
+    kernel_ = s.kernel;
+    radius_ = s.radius;
+    support_ = s.support();
+    ball_ = s.ball_radius();
+    // Grid once on the caller's order, then permute into cell order and rebuild: the stable
+    // counting sort then keeps that order, so grid index == array index.
+    grid_.build(points.data(), points.size(), ball_);
+    const std::vector<Index>& order = grid_.indices_in_cell_order();
+    points_.resize(points.size());
+    for (std::size_t k = 0; k < order.size(); ++k) points_[k] = points[order[k]];
+    if (normals) {
+      normals_.resize(points.size());
+      for (std::size_t k = 0; k < order.size(); ++k) normals_[k] = (*normals)[order[k]];
+    } else {
+      normals_.clear();
+    }
+    grid_.build(points_.data(), points_.size(), ball_);
+    tree_built_ = false;
+
+    inverse_density_.clear();
+    if (!s.input_density) return;
+    inverse_density_.assign(points_.size(), 1.0);
+    const double R = radius_;
+    if (kernel_ == Wlop_kernel::cgal_compatible) {
+      const double c = -4.0 / (R * R);
+      for_each_index<ConcurrencyTag>(points_.size(), [&](std::size_t j) {
+        double density = 1.0;
+        grid_.for_each_in_ball(points_[j], R, [&](Index, double d2) {
+          if (d2 < cgal_density_min_squared_distance) return;
+          density += std::exp(d2 * c);
+        });
+        inverse_density_[j] = 1.0 / density;
+      });
+    } else {
+      const double h = support_;
+      const double c = -16.0 / (h * h);
+      for_each_index<ConcurrencyTag>(points_.size(), [&](std::size_t j) {
+        double density = 1.0;
+        grid_.for_each_in_ball_excluding(points_[j], Index(j), ball_,
+                                         [&](Index, double d2) { density += std::exp(d2 * c); });
+        inverse_density_[j] = 1.0 / density;
+      });
+    }
+  }
+
+  const Vec3_array& points() const { return points_; }
+  const Vec3_array& normals() const { return normals_; }
+  bool has_normals() const { return !normals_.empty(); }
+  const Uniform_grid& grid() const { return grid_; }
+  const std::vector<double>& inverse_density() const { return inverse_density_; }
+  Wlop_kernel kernel() const { return kernel_; }
+  double radius() const { return radius_; }
+
+  /// kd-tree over points() (for particle normal orientation), built on first use.
+  template <typename ConcurrencyTag>
+  const Kd_tree& tree() {
+    if (!tree_built_) {
+      tree_.build<ConcurrencyTag>(points_.data(), points_.size());
+      tree_built_ = true;
+    }
+    return tree_;
+  }
+
+private:
+  Wlop_kernel kernel_ = Wlop_kernel::wlop;
+  double radius_ = 0.0, support_ = 0.0, ball_ = 0.0;
+  Vec3_array points_, normals_;
+  Uniform_grid grid_;
+  std::vector<double> inverse_density_;
+  Kd_tree tree_;
+  bool tree_built_ = false;
+};
+
+/// Normals of `particles` by Algorithm 2 (PCA among particles, sign from the reference normals,
+/// one OAPCA pass), h = support.
+template <typename ConcurrencyTag>
+void wlop_particle_normals(const Vec3_array& particles, Wlop_reference& ref, const Wlop_settings& s,
+                           Kd_tree& particle_tree, Vec3_array& normals) {
+  particle_tree.build<ConcurrencyTag>(particles.data(), particles.size());
+  estimate_particle_normals<ConcurrencyTag>(particles, particle_tree, s.normal_neighbors, ref.points(),
+                                            ref.normals(), ref.template tree<ConcurrencyTag>(), s.reference_neighbors,
+                                            2.0 * s.radius, normals);
+}
+
+static_assert(sizeof(Vec3) == 3 * sizeof(double), "the hot loops read Vec3 arrays as packed doubles");
+
+/// Weighted sum of points and of weights, in scalars (kept in registers by the hot loops).
+struct Accumulator {
+  double x = 0.0, y = 0.0, z = 0.0, s = 0.0;
+  void add(const double* p, double weight) {
+    x += p[0] * weight;
+    y += p[1] * weight;
+    z += p[2] * weight;
+    s += weight;
+  }
+};
+
+/// \brief Relaxes `particles` against `ref` for `s.iterations` Jacobi iterations.
+///
+/// `is_static` (empty: all alive) flags particles that stay fixed but count in the repulsion sums
+/// and in the densities w_q. `particle_normals`: in orientation-aware mode, the particles' current
+/// normals (empty: estimated first by Algorithm 2); they are re-estimated every
+/// `s.normal_update_period` iterations and once more at the end. Outside orientation-aware mode
+/// they are only computed at the end, and only when `want_normals` (needs reference normals).
+/// `progress` is reported after every iteration from the calling thread; a cancel returns false
+/// and leaves `particles` and `particle_normals` unchanged. Returns true when done.
+/// Preconditions (checked by the callers): s.radius > 0, mu in [0, 0.5), finite coordinates,
+/// ref built with the same kernel and radius, reference normals present when orientation-aware.
+template <typename ConcurrencyTag>
+bool wlop_relax(Wlop_reference& ref, Vec3_array& particles, Vec3_array& particle_normals,
+                const std::vector<std::uint8_t>& is_static, const Wlop_settings& s, bool want_normals,
+                Progress& progress) {
+  const std::size_t m = particles.size();
+  const bool oa = s.orientation_aware && ref.has_normals();
+  const bool cgal = s.kernel == Wlop_kernel::cgal_compatible;
+  const double R = s.radius;
+  const double h = s.support();
+  const double ball = s.ball_radius();    // radius of every sum
+  const double mu = s.repulsion_weight;
+  const bool statics = !is_static.empty();
+
+  Vec3_array cur = particles, next = particles;
+  Vec3_array normals;
+  Kd_tree particle_tree;
+  if (oa) {
+    if (particle_normals.size() == m) normals = particle_normals;
+    else wlop_particle_normals<ConcurrencyTag>(cur, ref, s, particle_tree, normals);
+  }
+
+  // Alive particles, listed in particle-grid cell order each iteration (neighbouring queries touch
+  // neighbouring memory); results go to per-particle slots, so the order never changes the bits.
+  std::vector<Index> alive_order;
+  alive_order.reserve(m);
+  Uniform_grid particle_grid;
+  std::vector<double> w(m, 1.0);
+
+  const Vec3_array& P = ref.points();
+  const Vec3_array& PN = ref.normals();
+  const std::vector<double>& inv_v = ref.inverse_density();
+  const bool use_v = !inv_v.empty();
+  const Uniform_grid& input_grid = ref.grid();
+
+  const double c_theta = cgal ? -4.0 / (R * R) : -16.0 / (h * h);   // theta(r) = exp(c r^2)
+  const double skip2 = cgal ? cgal_min_squared_distance
+                            : (wlop_coincident_ratio * h) * (wlop_coincident_ratio * h);
+  const double* g_data = Wlop_attraction_table::instance().data();  // R theta / max(r, 0.2 h)
+  const double* P_data = P.empty() ? nullptr : P[0].data();          // Vec3 arrays: 3 doubles each
+  const double* PN_data = PN.empty() ? nullptr : PN[0].data();
+  const double* inv_v_data = use_v ? inv_v.data() : nullptr;
+  const double inv_R2 = 1.0 / (R * R);
+  const double r_min_b = wlop_repulsion_min_distance_ratio * h;
+
+  for (unsigned it = 0; it < s.iterations; ++it) {
+    if (oa && it > 0 && it % s.normal_update_period == 0)
+      wlop_particle_normals<ConcurrencyTag>(cur, ref, s, particle_tree, normals);
+
+    particle_grid.build(cur.data(), m, ball);
+    alive_order.clear();
+    for (Index i : particle_grid.indices_in_cell_order())
+      if (!statics || !is_static[i]) alive_order.push_back(i);
+
+    // Particle densities w_q (all particles: statics weigh on the alive ones).
+    if (cgal) {
+      for_each_index<ConcurrencyTag>(m, [&](std::size_t q) {
+        double density = 1.0;   // CGAL: self included (d = 0 adds exp(0) = 1)
+        particle_grid.for_each_in_ball(cur[q], R, [&](Index, double d2) { density += std::exp(d2 * c_theta); });
+        w[q] = density;
+      });
+    } else {
+      for_each_index<ConcurrencyTag>(m, [&](std::size_t q) {
+        double density = 1.0;
+        particle_grid.for_each_in_ball_excluding(cur[q], Index(q), ball,
+                                                 [&](Index, double d2) { density += std::exp(d2 * c_theta); });
+        w[q] = density;
+      });
+    }
+
+    if (cgal) {
+      for_each_index<ConcurrencyTag>(alive_order.size(), [&](std::size_t k) {
+        const Index i = alive_order[k];
+        const Vec3 x = cur[i];
+        // Attraction: Gaussian mean of the input points in the ball of radius R. (Scalar
+        // accumulators and by-value captures keep the hot loop in registers.)
+        Accumulator acc;
+        std::size_t hits = 0;
+        const double* pts = P_data;
+        if (use_v) {
+          const double* iv = inv_v_data;
+          input_grid.for_each_in_ball(x, R, [&acc, &hits, pts, iv, c_theta, skip2](Index j, double d2) {
+            ++hits;
+            if (d2 < skip2) return;
+            const double weight = std::exp(d2 * c_theta) * iv[j];
+            acc.add(pts + 3 * std::size_t(j), weight);
+          });
+        } else {
+          input_grid.for_each_in_ball(x, R, [&acc, &hits, pts, c_theta, skip2](Index j, double d2) {
+            ++hits;
+            if (d2 < skip2) return;
+            acc.add(pts + 3 * std::size_t(j), std::exp(d2 * c_theta));
+          });
+        }
+        Vec3 average(acc.x, acc.y, acc.z);
+        const double weight_sum = acc.s;
+        if (hits == 0 || weight_sum < cgal_min_weight_sum) average = x;
+        else average = average / weight_sum;
+        // Repulsion: theta / r^2 times the sample density, self among the ball hits.
+        Vec3 repulsion = Vec3::Zero();
+        double repulsion_sum = 0.0;
+        std::size_t sample_hits = 0;
+        particle_grid.for_each_in_ball(x, R, [&](Index q, double d2) {
+          ++sample_hits;
+          if (d2 < skip2) return;
+          const double dist = std::sqrt(d2);
+          const double inv = 1.0 / dist;
+          const double weight = std::exp(d2 * c_theta) * (inv * inv) * w[q];
+          repulsion_sum += weight;
+          repulsion += (x - cur[q]) * weight;
+        });
+        if (sample_hits < cgal_min_repulsion_hits || repulsion_sum < cgal_min_weight_sum) repulsion.setZero();
+        else repulsion = repulsion / repulsion_sum;
+        next[i] = average + mu * repulsion;
+      }, 64);
+    } else {
+      for_each_index<ConcurrencyTag>(alive_order.size(), [&](std::size_t k) {
+        const Index i = alive_order[k];
+        const Vec3 x = cur[i];
+        // Attraction: L1 (Weiszfeld) step, theta_OA / (v_j r) (tabulated), sums of p_j - x
+        // (translation-exact). Scalar accumulators and by-value captures keep the loop in registers.
+        Accumulator acc;
+        const double* pts = P_data;
+        const double* iv = inv_v_data;   // null when the input density is off
+        const double* tab = g_data;
+        const double qx = x.x(), qy = x.y(), qz = x.z();
+        auto add = [&acc, pts, iv, tab, inv_R2, qx, qy, qz](Index j, double d2) {
+          double a = Wlop_attraction_table::evaluate(tab, d2 * inv_R2);
+          if (iv) a *= iv[j];
+          const double* p = pts + 3 * std::size_t(j);
+          acc.x += (p[0] - qx) * a;
+          acc.y += (p[1] - qy) * a;
+          acc.z += (p[2] - qz) * a;
+          acc.s += a;
+        };
+        if (oa) {
+          const double* nrm = PN_data;
+          const double nx0 = normals[i].x(), nx1 = normals[i].y(), nx2 = normals[i].z();
+          input_grid.for_each_in_ball(x, ball, [&add, nrm, nx0, nx1, nx2, skip2](Index j, double d2) {
+            const double* n = nrm + 3 * std::size_t(j);
+            if (d2 < skip2 || nx0 * n[0] + nx1 * n[1] + nx2 * n[2] <= 0.0) return;
+            add(j, d2);
+          });
+        } else {
+          input_grid.for_each_in_ball(x, ball, [&add, skip2](Index j, double d2) {
+            if (d2 < skip2) return;
+            add(j, d2);
+          });
+        }
+        const Vec3 attraction(acc.x, acc.y, acc.z);
+        const double a_sum = acc.s;
+        Vec3 target = x;
+        if (a_sum > 0.0) target += attraction / a_sum;
+        // Repulsion: w_q theta / r over the other particles (alive and static). Orientation-aware
+        // mode: a particle of the opposite sheet (n_i . n_q <= 0) repels only within the tangent
+        // plane of x_i, so that it spaces the sheets' particles without pushing x_i off its own
+        // sheet (extension of Eq. 3.4, measured in the manual).
+        Vec3 repulsion = Vec3::Zero();
+        double b_sum = 0.0;
+        if (oa) {
+          const Vec3 nx = normals[i];
+          particle_grid.for_each_in_ball_excluding(x, i, ball, [&](Index q, double d2) {
+            if (d2 < skip2) return;
+            const double b = w[q] * std::exp(d2 * c_theta) / std::max(std::sqrt(d2), r_min_b);
+            b_sum += b;
+            const Vec3 d = x - cur[q];
+            if (nx.dot(normals[q]) > 0.0) repulsion += d * b;
+            else repulsion += (d - nx * nx.dot(d)) * b;
+          });
+        } else {
+          particle_grid.for_each_in_ball_excluding(x, i, ball, [&](Index q, double d2) {
+            if (d2 < skip2) return;
+            const double b = w[q] * std::exp(d2 * c_theta) / std::max(std::sqrt(d2), r_min_b);
+            b_sum += b;
+            repulsion += (x - cur[q]) * b;
+          });
+        }
+        if (b_sum > 0.0) target += (mu / b_sum) * repulsion;
+        next[i] = target;
+      }, 64);
+    }
+    std::swap(cur, next);  // statics hold the same value in both buffers
+    if (!progress.report(double(it + 1) / double(s.iterations + (want_normals || oa ? 1 : 0))))
+      return false;
+  }
+
+  if (oa || (want_normals && ref.has_normals()))
+    wlop_particle_normals<ConcurrencyTag>(cur, ref, s, particle_tree, normals);
+  if (!progress.report(1.0)) return false;
+  particles.swap(cur);
+  if (oa || (want_normals && ref.has_normals())) particle_normals.swap(normals);
+  return true;
+}
+
+} // namespace internal
+} // namespace ICon
+
+#endif // ICON_INTERNAL_WLOP_ENGINE_H

@@ -1,0 +1,555 @@
+// Copyright (c) 2026 The Iterative Consolidation authors.
+// SPDX-License-Identifier: GPL-3.0-or-later
+//
+// Tests of ICon::wlop_simplify_and_regularize (WLOP / OAWLOP, issue 4): the CGAL oracle in the
+// cgal_compatible setting, quality against CGAL's WLOP in the default setting, thin features,
+// static particles, determinism, scale/offset invariance, bad input and cancel.
+#include <Iterative_consolidation/wlop_simplify_and_regularize.h>
+
+#include <support/metrics.h>
+#include <support/scanner.h>
+#include <support/shapes.h>
+
+#include <CGAL/IO/read_points.h>
+#include <CGAL/algorithm.h>
+#include <CGAL/compute_average_spacing.h>
+#include <CGAL/property_map.h>
+#include <CGAL/wlop_simplify_and_regularize_point_set.h>
+
+#include <tbb/global_control.h>
+
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace {
+
+using namespace ICon_test;
+using Pmap = CGAL::First_of_pair_property_map<Point_with_normal>;
+using Nmap = CGAL::Second_of_pair_property_map<Point_with_normal>;
+
+std::vector<Point_3> points_of(const Point_with_normal_vector& pwn)
+{
+  std::vector<Point_3> out;
+  out.reserve(pwn.size());
+  for(const auto& p : pwn)
+    out.push_back(p.first);
+  return out;
+}
+
+/// CGAL's initial particles: it shuffles its input with CGAL::cpp98::random_shuffle and copies the
+/// last floor(N * pct / 100) points. Reproduced on a copy.
+std::vector<Point_3> cgal_initial_particles(std::vector<Point_3> points, double percentage = 5.0)
+{
+  CGAL::cpp98::random_shuffle(points.begin(), points.end());
+  const std::size_t m = std::size_t(double(points.size()) * (percentage / 100.0));
+  return std::vector<Point_3>(points.end() - std::ptrdiff_t(m), points.end());
+}
+
+/// CGAL's WLOP on a copy (it reorders its input); radius <= 0: CGAL's default.
+std::vector<Point_3> run_cgal(std::vector<Point_3> points, double radius = -1.0, bool uniform = false)
+{
+  std::vector<Point_3> out;
+  if(radius > 0)
+    CGAL::wlop_simplify_and_regularize_point_set<CGAL::Parallel_tag>(
+        points, std::back_inserter(out),
+        CGAL::parameters::neighbor_radius(radius).require_uniform_sampling(uniform));
+  else
+    CGAL::wlop_simplify_and_regularize_point_set<CGAL::Parallel_tag>(points, std::back_inserter(out));
+  return out;
+}
+
+double max_distance(const std::vector<Point_3>& a, const std::vector<Point_3>& b)
+{
+  REQUIRE(a.size() == b.size());
+  double d = 0.0;
+  for(std::size_t i = 0; i < a.size(); ++i)
+    d = std::max(d, std::sqrt(CGAL::squared_distance(a[i], b[i])));
+  return d;
+}
+
+bool same_bits(const std::vector<Point_with_normal>& a, const std::vector<Point_with_normal>& b)
+{
+  if(a.size() != b.size())
+    return false;
+  for(std::size_t i = 0; i < a.size(); ++i)
+    for(int c = 0; c < 3; ++c)
+      if(std::memcmp(&a[i].first[c], &b[i].first[c], sizeof(double)) != 0 ||
+         std::memcmp(&a[i].second[c], &b[i].second[c], sizeof(double)) != 0)
+        return false;
+  return true;
+}
+
+bool same_bits(const std::vector<Point_3>& a, const std::vector<Point_3>& b)
+{
+  if(a.size() != b.size())
+    return false;
+  for(std::size_t i = 0; i < a.size(); ++i)
+    for(int c = 0; c < 3; ++c)
+      if(std::memcmp(&a[i][c], &b[i][c], sizeof(double)) != 0)
+        return false;
+  return true;
+}
+
+struct Quality
+{
+  double mean_distance = 0; // mean distance to the true surface / bbox diagonal
+  double cv = 0;            // coefficient of variation of the nearest-neighbour distances
+};
+
+template <class Reference>
+Quality quality(const Reference& ref, const std::vector<Point_3>& points)
+{
+  Quality q;
+  for(double d : distances_to(ref, points))
+    q.mean_distance += d;
+  q.mean_distance /= double(points.size()) * bbox_diagonal(ref);
+  q.cv = uniformity(points).cv;
+  return q;
+}
+
+std::vector<Point_3> run_wlop(const std::vector<Point_3>& points)
+{
+  std::vector<Point_3> out;
+  ICon::wlop_simplify_and_regularize(points, std::back_inserter(out));
+  return out;
+}
+
+std::vector<Point_with_normal> run_oawlop(const Point_with_normal_vector& pwn)
+{
+  std::vector<Point_with_normal> out;
+  ICon::wlop_simplify_and_regularize(pwn, std::back_inserter(out),
+                                     ICon::parameters::point_map(Pmap()).normal_map(Nmap()));
+  return out;
+}
+
+std::vector<Point_3> first_of(const std::vector<Point_with_normal>& v) { return points_of(v); }
+
+/// Oracle: cgal_compatible with CGAL's initial particles and radius equals CGAL after 35 iterations.
+void check_oracle(const std::vector<Point_3>& points, const char* what, bool uniform = false)
+{
+  const double diag = cloud_diagonal(points);
+  const double radius = 8.0 * CGAL::compute_average_spacing<CGAL::Sequential_tag>(points, 6);
+  const std::vector<Point_3> initial = cgal_initial_particles(points);
+  const std::vector<Point_3> expected = run_cgal(points, radius, uniform);
+  std::vector<Point_3> ours;
+  ICon::wlop_simplify_and_regularize(points, std::back_inserter(ours),
+                                     ICon::parameters::wlop_kernel(ICon::Wlop_kernel::cgal_compatible)
+                                         .neighbor_radius(radius)
+                                         .initial_particles(initial)
+                                         .require_uniform_sampling(uniform));
+  REQUIRE(ours.size() == expected.size());
+  REQUIRE(ours.size() == initial.size());
+  const double d = max_distance(ours, expected) / diag;
+  // The particles did move (the comparison is not between two copies of the initial set).
+  const double moved = max_distance(expected, initial) / diag;
+  INFO(what << ": N = " << points.size() << ", m = " << ours.size() << ", max |ours - CGAL| / diag = " << d
+            << ", max displacement / diag = " << moved);
+  WARN(what << ": oracle max |ours - CGAL| / diag = " << d << " (m = " << ours.size() << ")");
+  CHECK(moved > 1e-3);
+  CHECK(d <= 1e-9);
+}
+
+} // namespace
+
+TEST_CASE("wlop: oracle, cgal_compatible equals CGAL on sphere_20k.xyz", "[wlop]")
+{
+#ifdef ICON_DATA_DIR
+  const std::string path = std::string(ICON_DATA_DIR) + "/points_3/sphere_20k.xyz";
+  std::vector<Point_3> points;
+  if(!std::ifstream(path) || !CGAL::IO::read_points(path, std::back_inserter(points)) || points.empty()) {
+    WARN("skipped: " << path << " missing");
+    return;
+  }
+  check_oracle(points, "sphere_20k.xyz");
+#else
+  WARN("skipped: ICON_DATA_DIR not defined");
+#endif
+}
+
+TEST_CASE("wlop: oracle, cgal_compatible equals CGAL on noisy scans", "[wlop]")
+{
+  SECTION("analytic noisy torus with outliers, plain and with require_uniform_sampling")
+  {
+    Point_with_normal_vector pwn = sample_shape(Torus(Point_3(0.3, -0.2, 0.1), Vector_3(0, 0, 1), 1.0, 0.35), 12000, 21);
+    add_gaussian_noise_relative(pwn, 0.003, 22);
+    add_uniform_outliers(pwn, 60, 23);
+    const std::vector<Point_3> points = points_of(pwn);
+    check_oracle(points, "noisy torus");
+    check_oracle(points, "noisy torus, require_uniform_sampling", true);
+  }
+  SECTION("simulated scan of the cow mesh")
+  {
+    const auto mesh = load_development_mesh("cow");
+    if(!mesh) {
+      WARN("skipped: cow mesh not available");
+      return;
+    }
+    Scanner_options options;
+    options.grid_resolution = 110;
+    options.depth_noise = 0.001;
+    options.outlier_fraction = 0.005;
+    const Scan s = scan(*mesh, options);
+    check_oracle(s.points, "cow scan");
+  }
+}
+
+TEST_CASE("wlop: quality versus CGAL in the default setting", "[wlop]")
+{
+  auto compare = [](const auto& ref, const Point_with_normal_vector& pwn, const char* what) {
+    const std::vector<Point_3> points = points_of(pwn);
+    const std::vector<Point_3> cgal = run_cgal(points);
+    const std::vector<Point_3> wlop = run_wlop(points);
+    const std::vector<Point_3> oawlop = first_of(run_oawlop(pwn));
+    REQUIRE(wlop.size() == cgal.size());
+    REQUIRE(oawlop.size() == cgal.size());
+    const Quality qc = quality(ref, cgal), qw = quality(ref, wlop), qo = quality(ref, oawlop);
+    WARN(what << " (N = " << points.size() << ", m = " << cgal.size() << "): mean distance / diag: CGAL "
+              << qc.mean_distance << ", WLOP " << qw.mean_distance << ", OAWLOP " << qo.mean_distance
+              << "; CV of NN distances: CGAL " << qc.cv << ", WLOP " << qw.cv << ", OAWLOP " << qo.cv);
+    CHECK(qw.mean_distance <= qc.mean_distance);
+    CHECK(qw.cv <= qc.cv);
+    CHECK(qo.mean_distance <= qc.mean_distance);
+    CHECK(qo.cv <= qc.cv);
+  };
+  SECTION("noisy sphere")
+  {
+    const Sphere sphere;
+    Point_with_normal_vector pwn = sample_shape(sphere, 20000, 7);
+    add_gaussian_noise_relative(pwn, 0.002, 3);
+    compare(sphere, pwn, "noisy sphere");
+  }
+  SECTION("noisy torus")
+  {
+    const Torus torus(Point_3(0, 0, 0), Vector_3(0, 0, 1), 1.0, 0.35);
+    Point_with_normal_vector pwn = sample_shape(torus, 20000, 7);
+    add_gaussian_noise_relative(pwn, 0.002, 3);
+    compare(torus, pwn, "noisy torus");
+  }
+  SECTION("simulated scan of the cow mesh")
+  {
+    const auto mesh = load_development_mesh("cow");
+    if(!mesh) {
+      WARN("skipped: cow mesh not available");
+      return;
+    }
+    Scanner_options options;
+    options.grid_resolution = 160;
+    options.depth_noise = 0.001;
+    const Scan s = scan(*mesh, options);
+    const Mesh_reference ref(*mesh);
+    compare(ref, s.points_with_normals(), "cow scan");
+  }
+}
+
+TEST_CASE("wlop: thin features, OAWLOP keeps the sheets apart, WLOP and CGAL collapse them", "[wlop]")
+{
+  const double gap = 0.02;
+  auto run = [gap](const auto& shape, const char* what) {
+    Point_with_normal_vector pwn = sample_shape(shape, 20000, 11);
+    add_gaussian_noise_relative(pwn, 0.0005, 4);
+    const std::vector<Point_3> points = points_of(pwn);
+    // The gap is below the support h = 2 L_avg of the initial particles.
+    {
+      ICon::internal::Vec3_array x;
+      ICon::internal::Random rng(ICon::internal::default_random_seed);
+      for(std::size_t i : ICon::internal::random_subset(points.size(), points.size() / 20, rng))
+        x.emplace_back(points[i].x(), points[i].y(), points[i].z());
+      ICon::internal::Kd_tree tree(x.data(), x.size());
+      const double h = 2.0 * ICon::internal::mean_knn_spacing<CGAL::Sequential_tag>(x, tree, 20);
+      INFO("h = " << h << ", gap = " << gap);
+      REQUIRE(gap < h / 4);
+    }
+    auto on_a_sheet = [&](const std::vector<Point_3>& particles) {
+      std::size_t near = 0;
+      for(const Point_3& p : particles)
+        if(shape.distance(p) < gap / 4)
+          ++near;
+      return double(near) / double(particles.size());
+    };
+    const double f_cgal = on_a_sheet(run_cgal(points));
+    const double f_wlop = on_a_sheet(run_wlop(points));
+    const double f_oawlop = on_a_sheet(first_of(run_oawlop(pwn)));
+    WARN(what << " (gap " << gap << "): fraction of particles within gap/4 of a sheet: CGAL " << f_cgal
+              << ", WLOP " << f_wlop << ", OAWLOP " << f_oawlop);
+    CHECK(f_cgal < 0.5);
+    CHECK(f_wlop < 0.5);
+    CHECK(f_oawlop >= 0.95);
+  };
+  SECTION("two parallel sheets")
+  {
+    run(Parallel_sheets(Plane_patch(Point_3(0, 0, 0), Vector_3(1, 0, 0), Vector_3(0, 1, 0), 0.5, 0.5), gap),
+        "two sheets");
+  }
+  SECTION("thin closed plate")
+  {
+    run(thin_plate(Point_3(0, 0, 0), 1.0, 1.0, gap), "thin plate");
+  }
+}
+
+TEST_CASE("wlop: static particles stay fixed and weigh on the alive ones", "[wlop]")
+{
+  Point_with_normal_vector pwn = sample_shape(Sphere(), 6000, 5);
+  add_gaussian_noise_relative(pwn, 0.002, 6);
+  std::vector<Point_3> initial;
+  for(std::size_t i = 0; i < pwn.size(); i += 20)
+    initial.push_back(pwn[i].first);
+  std::vector<unsigned char> flags(initial.size(), 0);
+  for(std::size_t i = 0; i < flags.size(); i += 2)
+    flags[i] = 1;
+  const auto np = ICon::parameters::point_map(Pmap()).normal_map(Nmap()).initial_particles(initial);
+
+  std::vector<Point_with_normal> with_statics, all_alive, no_set;
+  ICon::wlop_simplify_and_regularize(pwn, std::back_inserter(with_statics),
+                                     np.particle_is_static_map(CGAL::make_property_map(flags)));
+  REQUIRE(with_statics.size() == initial.size());
+  std::size_t moved = 0;
+  for(std::size_t i = 0; i < initial.size(); ++i) {
+    if(flags[i])
+      CHECK(with_statics[i].first == initial[i]);  // bit-identical
+    else if(with_statics[i].first != initial[i])
+      ++moved;
+  }
+  CHECK(moved == initial.size() / 2);
+
+  const std::vector<unsigned char> none(initial.size(), 0);
+  ICon::wlop_simplify_and_regularize(pwn, std::back_inserter(all_alive),
+                                     np.particle_is_static_map(CGAL::make_property_map(none)));
+  ICon::wlop_simplify_and_regularize(pwn, std::back_inserter(no_set), np);
+  CHECK(same_bits(all_alive, no_set));
+  // Statics count in the sums: the alive particles end elsewhere than in the all-alive run.
+  double diff = 0;
+  for(std::size_t i = 1; i < initial.size(); i += 2)
+    diff = std::max(diff, std::sqrt(CGAL::squared_distance(with_statics[i].first, all_alive[i].first)));
+  CHECK(diff > 1e-6);
+}
+
+TEST_CASE("wlop: deterministic for any concurrency tag and thread count", "[wlop]")
+{
+  Point_with_normal_vector pwn = sample_shape(Torus(Point_3(0, 0, 0), Vector_3(0, 0, 1), 1.0, 0.35), 12000, 8);
+  add_gaussian_noise_relative(pwn, 0.002, 9);
+  const std::vector<Point_3> points = points_of(pwn);
+  const auto np = ICon::parameters::point_map(Pmap()).normal_map(Nmap()).normal_update_period(1);
+  const auto np_cgal = ICon::parameters::wlop_kernel(ICon::Wlop_kernel::cgal_compatible).require_uniform_sampling(true);
+
+  std::vector<Point_with_normal> ref_oa;
+  std::vector<Point_3> ref_cgal;
+  ICon::wlop_simplify_and_regularize<CGAL::Sequential_tag>(pwn, std::back_inserter(ref_oa), np);
+  ICon::wlop_simplify_and_regularize<CGAL::Sequential_tag>(points, std::back_inserter(ref_cgal), np_cgal);
+  REQUIRE(ref_oa.size() == 600);
+  for(int threads : {1, 2, 3, 4}) {
+    tbb::global_control gc(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
+    std::vector<Point_with_normal> oa;
+    std::vector<Point_3> cg;
+    ICon::wlop_simplify_and_regularize<CGAL::Parallel_tag>(pwn, std::back_inserter(oa), np);
+    ICon::wlop_simplify_and_regularize<CGAL::Parallel_tag>(points, std::back_inserter(cg), np_cgal);
+    INFO("threads = " << threads);
+    CHECK(same_bits(oa, ref_oa));
+    CHECK(same_bits(cg, ref_cgal));
+  }
+}
+
+TEST_CASE("wlop: invariant under scaling by 1000 and translation by 1e6", "[wlop]")
+{
+  Point_with_normal_vector pwn = sample_shape(Sphere(), 8000, 12);
+  add_gaussian_noise_relative(pwn, 0.002, 13);
+  const double diag = cloud_diagonal(points_of(pwn));
+  const std::vector<Point_with_normal> base = run_oawlop(pwn);
+  const std::vector<Point_3> base_plain = run_wlop(points_of(pwn));
+
+  auto transformed = [&](double scale, const Vector_3& offset) {
+    Point_with_normal_vector t = pwn;
+    for(auto& p : t)
+      p.first = Point_3(scale * p.first.x() + offset.x(), scale * p.first.y() + offset.y(),
+                        scale * p.first.z() + offset.z());
+    return t;
+  };
+  auto back = [](const std::vector<Point_3>& v, double scale, const Vector_3& offset) {
+    std::vector<Point_3> out;
+    for(const Point_3& p : v)
+      out.emplace_back((p.x() - offset.x()) / scale, (p.y() - offset.y()) / scale, (p.z() - offset.z()) / scale);
+    return out;
+  };
+  for(const auto& [scale, offset] : {std::pair<double, Vector_3>(1000.0, Vector_3(0, 0, 0)),
+                                     std::pair<double, Vector_3>(1.0, Vector_3(1e6, -1e6, 1e6))}) {
+    const Point_with_normal_vector t = transformed(scale, offset);
+    const std::vector<Point_with_normal> r = run_oawlop(t);
+    const double d_oa = max_distance(back(first_of(r), scale, offset), first_of(base)) / diag;
+    const double d_plain = max_distance(back(run_wlop(points_of(t)), scale, offset), base_plain) / diag;
+    double normal_dev = 0;
+    for(std::size_t i = 0; i < r.size(); ++i)
+      normal_dev = std::max(normal_dev, std::sqrt((r[i].second - base[i].second).squared_length()));
+    INFO("scale " << scale << ", offset " << offset << ": max deviation / diag OAWLOP " << d_oa << ", WLOP " << d_plain
+                  << ", normals " << normal_dev);
+    CHECK(d_oa <= 1e-7);
+    CHECK(d_plain <= 1e-7);
+    CHECK(normal_dev <= 1e-5);
+  }
+}
+
+TEST_CASE("wlop: bad input throws ICon::Invalid_input and changes nothing", "[wlop]")
+{
+  Point_with_normal_vector pwn = sample_shape(Sphere(), 1000, 14);
+  const Point_with_normal_vector copy = pwn;
+  std::vector<Point_3> points = points_of(pwn);
+  const std::vector<Point_3> points_copy = points;
+  std::vector<Point_3> out;
+  std::vector<Point_with_normal> out_n;
+  const auto pn = ICon::parameters::point_map(Pmap()).normal_map(Nmap());
+
+  CHECK_THROWS_AS(ICon::wlop_simplify_and_regularize(points, std::back_inserter(out), ICon::parameters::repulsion_weight(0.5)),
+                  ICon::Invalid_input);
+  CHECK_THROWS_AS(ICon::wlop_simplify_and_regularize(points, std::back_inserter(out), ICon::parameters::repulsion_weight(-0.01)),
+                  ICon::Invalid_input);
+  CHECK_THROWS_AS(ICon::wlop_simplify_and_regularize(pwn, std::back_inserter(out_n), pn.repulsion_weight(0.7)),
+                  ICon::Invalid_input);
+  // Zero particles.
+  CHECK_THROWS_AS(ICon::wlop_simplify_and_regularize(points, std::back_inserter(out), ICon::parameters::select_percentage(0.05)),
+                  ICon::Invalid_input);
+  CHECK_THROWS_AS(ICon::wlop_simplify_and_regularize(points, std::back_inserter(out), ICon::parameters::select_percentage(0.0)),
+                  ICon::Invalid_input);
+  CHECK_THROWS_AS(ICon::wlop_simplify_and_regularize(points, std::back_inserter(out), ICon::parameters::select_percentage(150.0)),
+                  ICon::Invalid_input);
+  CHECK_THROWS_AS(ICon::wlop_simplify_and_regularize(points, std::back_inserter(out),
+                                                     ICon::parameters::initial_particles(std::vector<Point_3>())),
+                  ICon::Invalid_input);
+  // One particle: no L_avg, so no default radius.
+  CHECK_THROWS_AS(ICon::wlop_simplify_and_regularize(points, std::back_inserter(out), ICon::parameters::select_percentage(0.1)),
+                  ICon::Invalid_input);
+  // Too few points, empty range, coincident points.
+  {
+    std::vector<Point_3> two(points.begin(), points.begin() + 2), none, same(10, Point_3(1, 2, 3));
+    CHECK_THROWS_AS(ICon::wlop_simplify_and_regularize(two, std::back_inserter(out)), ICon::Invalid_input);
+    CHECK_THROWS_AS(ICon::wlop_simplify_and_regularize(none, std::back_inserter(out)), ICon::Invalid_input);
+    CHECK_THROWS_AS(ICon::wlop_simplify_and_regularize(same, std::back_inserter(out), ICon::parameters::select_percentage(50)),
+                    ICon::Invalid_input);
+  }
+  // NaN in points, normals, initial particles.
+  {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    std::vector<Point_3> bad = points;
+    bad[17] = Point_3(nan, 0, 0);
+    const std::vector<Point_3> bad_copy = bad;
+    CHECK_THROWS_AS(ICon::wlop_simplify_and_regularize(bad, std::back_inserter(out)), ICon::Invalid_input);
+    CHECK(same_bits(bad, bad_copy));
+    Point_with_normal_vector bad_n = pwn;
+    bad_n[3].second = Vector_3(0, nan, 0);
+    CHECK_THROWS_AS(ICon::wlop_simplify_and_regularize(bad_n, std::back_inserter(out_n), pn), ICon::Invalid_input);
+    std::vector<Point_3> init(points.begin(), points.begin() + 50);
+    init[4] = Point_3(0, 0, std::numeric_limits<double>::infinity());
+    CHECK_THROWS_AS(ICon::wlop_simplify_and_regularize(points, std::back_inserter(out), ICon::parameters::initial_particles(init)),
+                    ICon::Invalid_input);
+  }
+  // Options out of range.
+  CHECK_THROWS_AS(ICon::wlop_simplify_and_regularize(points, std::back_inserter(out), ICon::parameters::neighbor_radius(-1.0)),
+                  ICon::Invalid_input);
+  CHECK_THROWS_AS(ICon::wlop_simplify_and_regularize(points, std::back_inserter(out), ICon::parameters::neighbor_radius(0.0)),
+                  ICon::Invalid_input);
+  CHECK_THROWS_AS(ICon::wlop_simplify_and_regularize(pwn, std::back_inserter(out_n), pn.normal_update_period(0)),
+                  ICon::Invalid_input);
+  CHECK_THROWS_AS(ICon::wlop_simplify_and_regularize(points, std::back_inserter(out), ICon::parameters::orientation_aware(true)),
+                  ICon::Invalid_input);
+
+  CHECK(out.empty());
+  CHECK(out_n.empty());
+  CHECK(same_bits(points, points_copy));
+  CHECK(pwn == copy);
+}
+
+TEST_CASE("wlop: cancel returns no particles and leaves the input as it was", "[wlop]")
+{
+  Point_with_normal_vector pwn = sample_shape(Sphere(), 4000, 15);
+  add_gaussian_noise_relative(pwn, 0.002, 16);
+  const Point_with_normal_vector copy = pwn;
+  for(const bool orientation_aware : {false, true}) {
+    std::vector<double> progress;
+    std::vector<Point_with_normal> out;
+    const std::function<bool(double)> cb = [&](double f) {
+      progress.push_back(f);
+      return progress.size() < 4;
+    };
+    ICon::wlop_simplify_and_regularize<CGAL::Parallel_tag>(
+        pwn, std::back_inserter(out),
+        ICon::parameters::point_map(Pmap()).normal_map(Nmap()).orientation_aware(orientation_aware).callback(cb));
+    CHECK(out.empty());
+    CHECK(progress.size() == 4);
+    CHECK(pwn == copy);
+    // Uncancelled: progress increases to 1 and particles come out, with oriented unit normals.
+    progress.clear();
+    const std::function<bool(double)> all = [&](double f) {
+      progress.push_back(f);
+      return true;
+    };
+    ICon::wlop_simplify_and_regularize(pwn, std::back_inserter(out),
+                                       ICon::parameters::point_map(Pmap()).normal_map(Nmap()).orientation_aware(orientation_aware).callback(all));
+    REQUIRE(out.size() == 200);
+    CHECK(progress.back() == 1.0);
+    CHECK(std::is_sorted(progress.begin(), progress.end()));
+    std::size_t outward = 0;
+    for(const auto& p : out) {
+      CHECK(std::abs(std::sqrt(p.second.squared_length()) - 1.0) < 1e-9);
+      if(p.second * (p.first - CGAL::ORIGIN) > 0)
+        ++outward;
+    }
+    CHECK(outward == out.size());
+  }
+}
+
+TEST_CASE("wlop: options are read (iterations, repulsion weight, percentage, radius)", "[wlop]")
+{
+  Point_with_normal_vector pwn = sample_shape(Sphere(), 5000, 17);
+  add_gaussian_noise_relative(pwn, 0.002, 18);
+  const std::vector<Point_3> points = points_of(pwn);
+  std::vector<Point_3> zero, ten, fewer;
+  // 0 iterations output the initial subset: points of the input, in increasing input order.
+  ICon::wlop_simplify_and_regularize(points, std::back_inserter(zero), ICon::parameters::number_of_iterations(0));
+  REQUIRE(zero.size() == 250);
+  std::size_t found = 0, last = 0;
+  bool increasing = true;
+  for(const Point_3& p : zero) {
+    const auto it = std::find(points.begin(), points.end(), p);
+    if(it != points.end()) {
+      ++found;
+      const std::size_t idx = std::size_t(it - points.begin());
+      if(found > 1 && idx <= last)
+        increasing = false;
+      last = idx;
+    }
+  }
+  CHECK(found == zero.size());
+  CHECK(increasing);
+  ICon::wlop_simplify_and_regularize(points, std::back_inserter(ten), ICon::parameters::select_percentage(10));
+  CHECK(ten.size() == 500);
+  // A different seed draws a different subset; mu = 0 gives a less uniform result.
+  std::vector<Point_3> seeded, no_repulsion, with_repulsion;
+  ICon::wlop_simplify_and_regularize(points, std::back_inserter(seeded), ICon::parameters::random_seed(99).number_of_iterations(0));
+  CHECK(!same_bits(seeded, zero));
+  ICon::wlop_simplify_and_regularize(points, std::back_inserter(no_repulsion), ICon::parameters::repulsion_weight(0.0));
+  ICon::wlop_simplify_and_regularize(points, std::back_inserter(with_repulsion));
+  CHECK(uniformity(with_repulsion).cv < 0.8 * uniformity(no_repulsion).cv);
+}
+
+TEST_CASE("wlop: the tabulated attraction weight matches theta / max(r, 0.2 h)", "[wlop]")
+{
+  using Table = ICon::internal::Wlop_attraction_table;
+  const Table& table = Table::instance();
+  double worst = 0.0;
+  for(int k = 0; k <= 200000; ++k) {
+    const double t = double(k) / 200000.0;  // r^2 / R^2 over the ball
+    const double exact = Table::exact(t);
+    worst = std::max(worst, std::abs(table(t) - exact) / exact);
+  }
+  INFO("max relative error " << worst);
+  CHECK(worst < 1e-7);
+  CHECK(table(1.0 + 1e-12) == table(1.0));  // rounding at the ball's boundary reads g(1)
+  CHECK(std::abs(table(1.0) - std::exp(-4.0)) <= 1e-15);
+  // Exactly the thesis' weight: R theta(r) / max(r, 0.2 h) with h = 2 R, theta = exp(-16 r^2 / h^2).
+  const double R = 0.37, r = 0.23, h = 2 * R;
+  const double thesis = R * std::exp(-16 * r * r / (h * h)) / std::max(r, 0.2 * h);
+  CHECK(std::abs(table(r * r / (R * R)) - thesis) <= 1e-7 * thesis);
+}
