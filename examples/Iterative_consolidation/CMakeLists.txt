@@ -1,5 +1,6 @@
 # Every example is a complete program used verbatim by the manual; each is built and, when the
-# tests are enabled, run by CTest with no argument (it then generates its own input).
+# tests are enabled, run by CTest with no argument (it then generates its input, or reads one of
+# the files of CGAL's data set).
 file(GLOB ICON_EXAMPLE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 foreach(source ${ICON_EXAMPLE_SOURCES})
   get_filename_component(name ${source} NAME_WE)
@@ -8,7 +9,8 @@ foreach(source ${ICON_EXAMPLE_SOURCES})
   # The demo measures its result against the mesh with the test suite's scanner and metrics.
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/test/Iterative_consolidation)
   target_compile_definitions(${name} PRIVATE ICON_DATA_DIR="${ICON_DATA_DIR}/data")
-  if(ICON_BUILD_TESTS)
+  # readme_example reads CGAL's kitten scan by default: run it only where the data set is.
+  if(ICON_BUILD_TESTS AND (NOT name STREQUAL "readme_example" OR EXISTS "${ICON_DATA_DIR}/data/points_3/kitten.xyz"))
     add_test(NAME example_${name} COMMAND ${name})
     set_tests_properties(example_${name} PROPERTIES TIMEOUT 600)
   endif()

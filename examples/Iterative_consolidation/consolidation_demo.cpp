@@ -69,6 +69,20 @@ Options parse(int argc, char** argv) {
   return o;
 }
 
+// Uniformity of the points within 1% of the diagonal from the mesh: a few far outliers would
+// otherwise dominate the coefficient of variation.
+template <typename Range>
+ICon_test::Uniformity inlier_uniformity(const Range& cloud, const ICon_test::Mesh_reference& reference) {
+  std::vector<Point_3> pts;
+  for (const auto& p : cloud) pts.push_back(p.first);
+  const std::vector<double> d = ICon_test::distances_to(reference, pts);
+  const double tau = 0.01 * ICon_test::bbox_diagonal(reference);
+  std::vector<Point_3> inliers;
+  for (std::size_t i = 0; i < pts.size(); ++i)
+    if (d[i] <= tau) inliers.push_back(pts[i]);
+  return ICon_test::uniformity(inliers);
+}
+
 void print_row(const char* name, double scan, double result, const char* fmt) {
   char a[32], b[32];
   std::snprintf(a, sizeof a, fmt, scan);
@@ -139,16 +153,22 @@ int main(int argc, char** argv) {
   print_row("outliers (> 1% of diagonal)", 100 * before.outlier_fraction, 100 * after.outlier_fraction, "%.2f %%");
   print_row("distance to mesh, mean (% diag)", 100 * before.accuracy.mean, 100 * after.accuracy.mean, "%.3f");
   print_row("distance to mesh, p95 (% diag)", 100 * before.accuracy.p95, 100 * after.accuracy.p95, "%.3f");
-  print_row("uniformity: CV of NN distance", before.uniformity.cv, after.uniformity.cv, "%.3f");
+  const ICon_test::Uniformity u_before = inlier_uniformity(points, reference);
+  const ICon_test::Uniformity u_after = inlier_uniformity(particles, reference);
+  print_row("uniformity: CV of NN distance (*)", u_before.cv, u_after.cv, "%.3f");
+  print_row("mean NN spacing (% diag) (*)", 100 * u_before.mean_spacing / before.diagonal,
+            100 * u_after.mean_spacing / after.diagonal, "%.3f");
   print_row("normal error, mean (degrees)", before.normals.mean_unoriented_degrees,
             after.normals.mean_unoriented_degrees, "%.2f");
   print_row("normals oriented outward", 100 * before.normals.orientation_consistency,
             100 * after.normals.orientation_consistency, "%.2f %%");
+  std::printf("  (*) on the points within 1%% of the diagonal from the mesh\n");
   std::printf("\n  time: normals %.2f s, orientation-aware WLOP %.2f s (%u threads max)\n", t_normals, t_wlop,
               std::thread::hardware_concurrency());
   std::printf("  wrote %s\n", out.c_str());
   std::printf("\n  Pipeline stages run: PCA normals, MST orientation, orientation-aware WLOP.\n"
-              "  Not yet implemented (open issues): mean-shift outlier removal, APSS repulsion,\n"
-              "  up-sampling (hole filling) and the iterative driver.\n");
+              "  Down-sampling to %.0f%% widens the gaps measured at 0.5%% of the diagonal; closing them is the\n"
+              "  job of the up-sampling stage, which with mean-shift outlier removal, APSS repulsion and the\n"
+              "  iterative driver is not implemented yet (open issues).\n", opt.particles);
   return 0;
 }

@@ -20,3 +20,9 @@ add_test(NAME consumer_project_against_installed_prefix
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_check
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/check_installed_package.cmake)
 set_tests_properties(consumer_project_against_installed_prefix PROPERTIES TIMEOUT 900)
+
+# The README's example is the file that the suite builds and runs.
+add_test(NAME readme_example_in_sync
+  COMMAND ${CMAKE_COMMAND} -DREADME=${PROJECT_SOURCE_DIR}/README.md
+    -DEXAMPLE=${PROJECT_SOURCE_DIR}/examples/Iterative_consolidation/readme_example.cpp
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/check_readme_example.cmake)
