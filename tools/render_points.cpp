@@ -3,7 +3,7 @@
 // are culled, except with --show-back, which draws them red (orientation errors then show).
 // Several inputs are drawn side by side, each in its own panel, at one common scale.
 //
-// Usage: render_points OUT.png [--view x y z] [--up x y z] [--size W] [--splat R] [--show-back] IN1.ply [IN2.ply ...]
+// Usage: render_points OUT.png [--view x y z] [--up x y z] [--clip x0 x1 y0 y1 z0 z1] [--stretch F] [--dots] [--size W] [--splat R] [--show-back] IN1.ply [IN2.ply ...]
 #include <Iterative_consolidation/IO/read_points.h>
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
@@ -71,15 +71,20 @@ bool write_png(const std::string& path, int w, int h, const std::vector<std::uin
 
 int main(int argc, char** argv) {
   if (argc < 3) {
-    std::cerr << "usage: render_points OUT.png [--view x y z] [--up x y z] [--size W] [--splat R] [--show-back] IN.ply...\n";
+    std::cerr << "usage: render_points OUT.png [--view x y z] [--up x y z] [--clip x0 x1 y0 y1 z0 z1] [--stretch F] [--dots] [--size W] [--splat R] [--show-back] IN.ply...\n";
     return 2;
   }
   const std::string out = argv[1];
   Eigen::Vector3d view(1, 0.4, 0.6);
   Eigen::Vector3d world_up = Eigen::Vector3d::UnitZ();
+  // Only points inside this box are drawn (a slab of a large set, for close-ups).
+  Eigen::Vector3d clip_lo = Eigen::Vector3d::Constant(-std::numeric_limits<double>::infinity());
+  Eigen::Vector3d clip_hi = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
   int size = 480;
   double splat = 1.2;  // minimum splat radius in pixels
   bool show_back = false;
+  double stretch = 1.0;  // vertical exaggeration of the image (thin features seen edge-on)
+  bool dots = false;     // scatter-plot mode: fixed splat radius, flat colour, nothing culled
   std::vector<std::vector<Pwn>> sets;
   std::vector<bool> has_normals;
   try {
@@ -87,9 +92,18 @@ int main(int argc, char** argv) {
       const std::string a = argv[i];
       if (a == "--view" && i + 3 < argc) { view = {std::stod(argv[i + 1]), std::stod(argv[i + 2]), std::stod(argv[i + 3])}; i += 3; }
       else if (a == "--up" && i + 3 < argc) { world_up = {std::stod(argv[i + 1]), std::stod(argv[i + 2]), std::stod(argv[i + 3])}; i += 3; }
+      else if (a == "--clip" && i + 6 < argc) {
+        for (int c = 0; c < 3; ++c) {
+          clip_lo[c] = std::stod(argv[i + 1 + 2 * c]);
+          clip_hi[c] = std::stod(argv[i + 2 + 2 * c]);
+        }
+        i += 6;
+      }
       else if (a == "--size" && i + 1 < argc) size = std::stoi(argv[++i]);
       else if (a == "--splat" && i + 1 < argc) splat = std::stod(argv[++i]);
       else if (a == "--show-back") show_back = true;
+      else if (a == "--stretch" && i + 1 < argc) stretch = std::stod(argv[++i]);
+      else if (a == "--dots") dots = true;
       else {
         sets.emplace_back();
         has_normals.push_back(ICon::IO::read_points(a, std::back_inserter(sets.back()),
@@ -101,6 +115,11 @@ int main(int argc, char** argv) {
     std::cerr << "render_points: " << e.what() << '\n';
     return 1;
   }
+  for (auto& s : sets)
+    s.erase(std::remove_if(s.begin(), s.end(), [&](const Pwn& p) {
+              const Eigen::Vector3d q(p.first.x(), p.first.y(), p.first.z());
+              return !((q.array() >= clip_lo.array()).all() && (q.array() <= clip_hi.array()).all());
+            }), s.end());
   // Camera frame: looking along -view, up is world_up projected on the image plane.
   const Eigen::Vector3d d = view.normalized();
   Eigen::Vector3d up = world_up - world_up.dot(d) * d;
@@ -114,11 +133,12 @@ int main(int argc, char** argv) {
     Eigen::Vector2d lo(1e300, 1e300), hi(-1e300, -1e300);
     for (const Pwn& p : s) {
       const Eigen::Vector3d q(p.first.x(), p.first.y(), p.first.z());
-      const Eigen::Vector2d uv(q.dot(right), q.dot(up));
+      const Eigen::Vector2d uv(q.dot(right), stretch * q.dot(up));
       lo = lo.cwiseMin(uv); hi = hi.cwiseMax(uv);
     }
     extent = std::max(extent, (hi - lo).maxCoeff());
-    centres.push_back(0.5 * (lo + hi));
+    // every panel is centred like the first, so that the sets are compared in place
+    centres.push_back(centres.empty() ? Eigen::Vector2d(0.5 * (lo + hi)) : centres.front());
   }
   const int w = size * int(sets.size()), h = size;
   std::vector<std::uint8_t> rgb(std::size_t(w) * h * 3, 255);
@@ -127,7 +147,7 @@ int main(int argc, char** argv) {
   const Eigen::Vector3d light = (d + 0.5 * up + 0.3 * right).normalized();
   for (std::size_t k = 0; k < sets.size(); ++k) {
     // Splats cover the gaps of the set's own sampling, so sparse sets render as surfaces too.
-    const double spacing = sets[k].size() > 7
+    const double spacing = !dots && sets[k].size() > 7
         ? CGAL::compute_average_spacing<CGAL::Sequential_tag>(
               sets[k], 6, CGAL::parameters::point_map(CGAL::First_of_pair_property_map<Pwn>()))
         : 0.0;
@@ -136,10 +156,10 @@ int main(int argc, char** argv) {
       const Eigen::Vector3d q(p.first.x(), p.first.y(), p.first.z());
       const Eigen::Vector3d n(p.second.x(), p.second.y(), p.second.z());
       const double px = size * (k + 0.5) + (q.dot(right) - centres[k].x()) * scale;
-      const double py = 0.5 * size - (q.dot(up) - centres[k].y()) * scale;
+      const double py = 0.5 * size - (stretch * q.dot(up) - centres[k].y()) * scale;
       const double z = q.dot(d);
       std::array<double, 3> colour = {0.55, 0.6, 0.7};
-      if (has_normals[k] && n.norm() > 0) {
+      if (has_normals[k] && n.norm() > 0 && !dots) {
         const Eigen::Vector3d nn = n.normalized();
         if (nn.dot(d) < 0 && !show_back) continue;
         const double shade = 0.25 + 0.75 * std::abs(nn.dot(light));
