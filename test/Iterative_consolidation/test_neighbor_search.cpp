@@ -510,3 +510,55 @@ TEST_CASE("neighbor_search: the parallel kd-tree build gives the sequential tree
     CHECK(as_pairs(b) == brute_knn(p, p[i], 12, Kd_tree::no_index));
   }
 }
+
+TEST_CASE("neighbor_search: gather_in_ball equals for_each_in_ball and brute force",
+          "[neighbor_search]")
+{
+  using ICon::internal::Ball_buffer;
+  for(const Named_set& s : all_sets()) {
+    const Vec3_array& p = s.points;
+    INFO("data set: " << s.name << " (" << p.size() << " points)");
+    const Vec3_array queries = make_queries(p, 40, 13);
+    Ball_buffer buf;
+    for(double r : test_radii(p)) {
+      for(const auto& cell_sub : {std::make_pair(r, 1u), std::make_pair(0.5 * r, 1u), std::make_pair(r, 4u)}) {
+        const double cell = cell_sub.first;
+        Uniform_grid g(p.data(), p.size(), cell, cell_sub.second);
+        INFO("radius " << r << ", cell size " << cell << ", x subdivision " << cell_sub.second
+                       << ", hashed " << g.is_hashed());
+        std::size_t mismatches = 0, nonempty = 0;
+        for(std::size_t qi = 0; qi < queries.size(); ++qi) {
+          const Index self = qi % 2 == 0 ? Uniform_grid::no_index : Index(qi % p.size());
+          const Vec3 q = self == Uniform_grid::no_index ? queries[qi] : p[self];
+          // A lower bound that drops part of the ball (and 0, which drops nothing).
+          for(double min_d2 : {0.0, 0.25 * r * r}) {
+            std::vector<std::pair<Index, double>> expected;
+            std::size_t expected_hits = 0;
+            g.for_each_in_ball(q, r, [&](Index i, double d2) {
+              if(i == self) return;
+              ++expected_hits;
+              if(d2 >= min_d2) expected.emplace_back(i, d2);
+            });
+            const std::size_t hits = g.gather_in_ball(q, r, self, min_d2, buf);
+            std::vector<std::pair<Index, double>> got;
+            for(std::size_t k = 0; k < buf.size(); ++k)
+              got.emplace_back(buf.indices()[k], buf.squared_distances()[k]);
+            if(got != expected || hits != expected_hits) ++mismatches;   // same order, same bits
+            const std::vector<Index> brute = brute_ball(p, q, r, self);
+            if(hits != brute.size()) ++mismatches;
+            std::vector<Index> got_ids;
+            for(const auto& e : got) got_ids.push_back(e.first);
+            std::sort(got_ids.begin(), got_ids.end());
+            std::vector<Index> brute_kept;
+            for(Index i : brute)
+              if(squared_distance(p[i], q) >= min_d2) brute_kept.push_back(i);
+            if(got_ids != brute_kept) ++mismatches;
+            nonempty += got.empty() ? 0 : 1;
+          }
+        }
+        CHECK(mismatches == 0);
+        if(r > 0.0) CHECK(nonempty > 0);
+      }
+    }
+  }
+}

@@ -553,3 +553,66 @@ TEST_CASE("wlop: the tabulated attraction weight matches theta / max(r, 0.2 h)",
   const double thesis = R * std::exp(-16 * r * r / (h * h)) / std::max(r, 0.2 * h);
   CHECK(std::abs(table(r * r / (R * R)) - thesis) <= 1e-7 * thesis);
 }
+
+TEST_CASE("wlop: fast_exp is within 1 ulp of std::exp, exact at 0, monotone, and vectorises alike",
+          "[wlop]")
+{
+  using ICon::internal::fast_exp;
+  CHECK(fast_exp(0.0) == 1.0);
+  CHECK(fast_exp(-0.0) == 1.0);
+  // Max error in ulps of std::exp's result over the WLOP range [-4, 0] (x = c r^2 on the ball),
+  // [-16, 0] and the whole domain [-708, 0]; 1e7 points each for the first, 1e6 for the others.
+  // Each range is also walked through scaled_exp_array, which must give the scalar bits.
+  const struct { double lo; std::size_t n; } ranges[] = {{-4.0, 10000000}, {-16.0, 1000000},
+                                                         {ICon::internal::fast_exp_min_argument, 1000000}};
+  for(const auto& range : ranges) {
+    const std::size_t block = 4096;
+    std::vector<double> x(block), y(block);
+    double worst_ulp = 0.0, worst_rel = 0.0, previous = 0.0;
+    bool monotone = true, same_as_scalar = true;
+    for(std::size_t start = 0; start < range.n; start += block) {
+      const std::size_t len = std::min(block, range.n - start);
+      // Increasing arguments from lo to 0 (0 included at the end).
+      for(std::size_t i = 0; i < len; ++i)
+        x[i] = range.lo * (1.0 - double(start + i) / double(range.n - 1));
+      ICon::internal::scaled_exp_array(x.data(), 1.0, y.data(), len);
+      for(std::size_t i = 0; i < len; ++i) {
+        const double ref = std::exp(x[i]);
+        const double ulp = std::nextafter(ref, std::numeric_limits<double>::infinity()) - ref;
+        worst_ulp = std::max(worst_ulp, std::abs(y[i] - ref) / ulp);
+        worst_rel = std::max(worst_rel, std::abs(y[i] - ref) / ref);
+        if(start + i > 0 && y[i] < previous) monotone = false;
+        previous = y[i];
+        if(fast_exp(x[i]) != y[i]) same_as_scalar = false;
+      }
+    }
+    INFO("range [" << range.lo << ", 0], " << range.n << " points: max error " << worst_ulp
+                   << " ulp, max relative error " << worst_rel);
+    WARN("fast_exp on [" << range.lo << ", 0]: max " << worst_ulp << " ulp of std::exp, relative " << worst_rel);
+    CHECK(worst_ulp <= ICon::internal::fast_exp_max_ulp);
+    CHECK(worst_rel < 4e-16);
+    CHECK(monotone);
+    CHECK(same_as_scalar);
+    CHECK(previous == 1.0);   // the walk ends at x = 0
+  }
+  // Monotone across the range-reduction boundaries x = (k - 1/2) ln2, where r jumps from -ln2/2 to
+  // +ln2/2 and a different 2^k is used: 400 consecutive doubles around each one in [-16, 0].
+  bool monotone_at_boundaries = true;
+  for(int k = -23; k <= 0; ++k) {
+    double x = (double(k) - 0.5) * 0.69314718055994530942;
+    for(int s = 0; s < 200; ++s) x = std::nextafter(x, -std::numeric_limits<double>::infinity());
+    double previous = fast_exp(x);
+    for(int s = 0; s < 400; ++s) {
+      x = std::nextafter(x, std::numeric_limits<double>::infinity());
+      const double y = fast_exp(x);
+      if(y < previous) monotone_at_boundaries = false;
+      previous = y;
+    }
+  }
+  CHECK(monotone_at_boundaries);
+  // Positive arguments (not used by WLOP, but in the domain).
+  for(double x : {1e-300, 0.5, 1.0, 10.0, 700.0}) {
+    const double ref = std::exp(x);
+    CHECK(std::abs(fast_exp(x) - ref) <= (std::nextafter(ref, std::numeric_limits<double>::infinity()) - ref));
+  }
+}

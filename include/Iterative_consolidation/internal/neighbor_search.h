@@ -54,6 +54,38 @@ inline double squared_distance(const Vec3& a, const Vec3& b)
 // Uniform grid
 // =====================================================================================================
 
+/// \brief Caller-owned, reusable result buffer of Uniform_grid::gather_in_ball() (one per thread).
+///
+/// Holds the reported points' indices and squared distances as two packed arrays, plus a scratch
+/// array of the same length for the caller's per-point values (kernel weights), so that a kernel
+/// can be evaluated over the whole ball in one vectorisable loop. Storage grows to the largest
+/// ball gathered and is then reused: no allocation per query after warm-up.
+class Ball_buffer
+{
+public:
+  std::size_t size() const { return n_; }
+  bool empty() const { return n_ == 0; }
+  const Index* indices() const { return ids_.data(); }
+  const double* squared_distances() const { return d2_.data(); }
+  /// Scratch: size() doubles the caller may overwrite (kept until the next gather).
+  double* values() { return values_.data(); }
+
+private:
+  friend class Uniform_grid;
+  // Makes room for `more` further entries (written before they are tested, see Uniform_grid).
+  void reserve_more(std::size_t more)
+  {
+    if(n_ + more <= ids_.size()) return;
+    const std::size_t cap = std::max(2 * ids_.size(), n_ + more);
+    ids_.resize(cap);
+    d2_.resize(cap);
+    values_.resize(cap);
+  }
+  std::vector<Index> ids_;
+  std::vector<double> d2_, values_;
+  std::size_t n_ = 0;
+};
+
 /// \brief CSR uniform grid for fixed-radius ball queries.
 ///
 /// Build: O(n) time (bounding box, cell of every point, stable counting sort by cell), memory
@@ -64,7 +96,8 @@ inline double squared_distance(const Vec3& a, const Vec3& b)
 /// `build()` reuses every buffer: rebuilding for particles that moved costs no allocation unless the
 /// point count or the grid grows.
 ///
-/// Query: visits the cells overlapping the cube [q - r, q + r]^3 and tests each of their points,
+/// Query: visits the cells overlapping the cube [q - r, q + r]^3 (dense index: the rows of cells along
+/// x, each clipped to the ball, see `visit_rows`) and tests each of their points,
 /// O(cells visited + points in them); when the cube covers more cells than are non-empty (huge
 /// radius) the non-empty cells are scanned instead, so a query never costs more than O(n + cells).
 /// No allocation.
@@ -85,14 +118,20 @@ public:
   static constexpr std::int64_t max_cells_per_axis = std::int64_t(1) << 21;
 
   Uniform_grid() = default;
-  Uniform_grid(const Vec3* points, std::size_t n, double cell_size) { build(points, n, cell_size); }
+  Uniform_grid(const Vec3* points, std::size_t n, double cell_size, unsigned x_subdivision = 1)
+  {
+    build(points, n, cell_size, x_subdivision);
+  }
 
-  /// Builds (or rebuilds, reusing buffers) the grid over `points[0..n)` with cubic cells of side
-  /// `cell_size`, normally the query radius. Queries of any radius are correct; radius == cell size
-  /// is the fast case (27 cells at most). Non-positive or too small sizes are enlarged (see
-  /// `max_cells_per_axis`); if all points coincide any positive size is used.
+  /// Builds (or rebuilds, reusing buffers) the grid over `points[0..n)` with cells of side
+  /// `cell_size` in y and z, normally the query radius, and `cell_size / x_subdivision` in x.
+  /// Queries of any radius are correct; radius == cell size is the fast case (9 rows of cells).
+  /// A row of cells along x is one contiguous run of points, clipped to the ball's chord, so
+  /// thinner x cells (x_subdivision 2-4) scan fewer points outside the ball for the same number of
+  /// rows, at the price of x_subdivision times more dense cells. Non-positive or too small sizes
+  /// are enlarged (see `max_cells_per_axis`); if all points coincide any positive size is used.
   /// O(n) time; the points are copied in cell order, `points` need not outlive the grid.
-  void build(const Vec3* points, std::size_t n, double cell_size)
+  void build(const Vec3* points, std::size_t n, double cell_size, unsigned x_subdivision = 1)
   {
     assert(n < std::size_t(std::numeric_limits<Index>::max()));
     n_ = n;
@@ -113,7 +152,11 @@ public:
     if(!(c >= min_c)) c = min_c;                  // also catches NaN
     if(!(c > 0.0) || !std::isfinite(1.0 / c)) c = (extent > 0.0 ? extent : 1.0);
     cell_size_ = c;
-    inv_cell_ = 1.0 / c;
+    double cx = c / double(std::max(x_subdivision, 1u));
+    if(!(cx >= min_c)) cx = min_c;
+    if(!(cx > 0.0) || !std::isfinite(1.0 / cx)) cx = c;
+    inv_cell_[0] = 1.0 / cx;
+    inv_cell_[1] = inv_cell_[2] = 1.0 / c;
 
     double total = 1.0;
     for(int d = 0; d < 3; ++d) {
@@ -157,11 +200,15 @@ public:
     for(std::size_t i = 0; i < n; ++i) ++offsets_[cell_of_[i]];
     for(std::size_t cidx = 1; cidx < cell_count_; ++cidx) offsets_[cidx] += offsets_[cidx - 1];
     offsets_[cell_count_] = Index(n);
-    sorted_points_.resize(n);
+    sorted_x_.resize(n);
+    sorted_y_.resize(n);
+    sorted_z_.resize(n);
     sorted_ids_.resize(n);
     for(std::size_t i = n; i-- > 0;) {
       const Index pos = --offsets_[cell_of_[i]];
-      sorted_points_[pos] = points[i];
+      sorted_x_[pos] = points[i].x();
+      sorted_y_[pos] = points[i].y();
+      sorted_z_[pos] = points[i].z();
       sorted_ids_[pos] = Index(i);
     }
   }
@@ -200,6 +247,71 @@ public:
     return count;
   }
 
+  /// Ball query into a buffer: replaces the content of `out` with the points i != `self` (pass
+  /// `no_index` to keep all) with `min_squared_distance <= squared_distance(points[i], q) <= radius^2`,
+  /// in the order of `for_each_in_ball()`; returns how many points i != self lie in the ball, those
+  /// closer than min_squared_distance included (CGAL's "ball hits"). Same exactness and
+  /// complexity as `for_each_in_ball()`; the dense path is branch-free per point (the in-ball test
+  /// of a surface sampling fails for about 2/3 of the visited points, unpredictably), which is why
+  /// it is faster than the callback form when the caller then evaluates a kernel over the buffer.
+  /// Thread-safe (const); no allocation once `out` has grown to the largest ball.
+  std::size_t gather_in_ball(const Vec3& q, double radius, Index self, double min_squared_distance,
+                             Ball_buffer& out) const
+  {
+    out.n_ = 0;
+    std::size_t hits = 0;
+    const double r2 = radius * radius, lo2 = min_squared_distance;
+    if(!hashed_) {
+      const double qx = q.x(), qy = q.y(), qz = q.z();
+      visit_rows(q, radius, [&, qx, qy, qz, r2, lo2, self](Index begin, Index end) {
+        // Two passes over the row, locals only (stores through the buffer could alias captured
+        // references): (1) the squared distances of the whole run into the free tail of the
+        // buffer, a loop that vectorises on the coordinate arrays; (2) in-place compaction of the
+        // entries that pass, written unconditionally and kept by advancing n, so there is no
+        // branch on the in-ball test. Pass 2 writes slot n <= the slot it reads: never ahead.
+        const std::size_t len = end - begin, n0 = out.n_;
+        out.reserve_more(len);
+        Index* ids = out.ids_.data();
+        double* d2s = out.d2_.data();
+        const double* xs = sorted_x_.data() + begin;
+        const double* ys = sorted_y_.data() + begin;
+        const double* zs = sorted_z_.data() + begin;
+        double* row_d2 = d2s + n0;
+        for(std::size_t k = 0; k < len; ++k) {
+          const double dx = xs[k] - qx, dy = ys[k] - qy, dz = zs[k] - qz;
+          row_d2[k] = dx * dx + dy * dy + dz * dz;   // == squared_distance(point, q)
+        }
+        const Index* sid = sorted_ids_.data() + begin;
+        std::size_t n = n0, row_hits = 0;
+        for(std::size_t k = 0; k < len; ++k) {
+          const double d2 = row_d2[k];
+          const Index id = sid[k];
+          ids[n] = id;
+          d2s[n] = d2;
+          const bool in = (d2 <= r2) & (id != self);
+          row_hits += in;
+          n += in & (d2 >= lo2);
+        }
+        out.n_ = n;
+        hits += row_hits;
+      });
+    } else {
+      visit_ball(q, radius, [&](Index i, double d2) {
+        if(i == self) return;
+        ++hits;
+        if(d2 < lo2) return;
+        out.reserve_more(1);
+        out.ids_[out.n_] = i;
+        out.d2_[out.n_] = d2;
+        ++out.n_;
+      });
+    }
+    return hits;
+  }
+
+  /// "No index excluded" for `gather_in_ball()`.
+  static constexpr Index no_index = std::numeric_limits<Index>::max();
+
   std::size_t size() const { return n_; }
   bool empty() const { return n_ == 0; }
   /// The cell size actually used (after the enlargements documented in `build()`).
@@ -215,7 +327,7 @@ public:
 private:
   static constexpr std::uint64_t empty_key = ~std::uint64_t(0);
 
-  double raw_coord(double x, int d) const { return std::floor((x - origin_[d]) * inv_cell_); }
+  double raw_coord(double x, int d) const { return std::floor((x - origin_[d]) * inv_cell_[d]); }
 
   // Same monotone formula for points and query bounds: if x <= y then coord(x) <= coord(y), which
   // is what makes the query cube enclose every reported point despite rounding.
@@ -291,8 +403,74 @@ private:
   void scan(Index begin, Index end, const Vec3& q, double r2, G& g) const
   {
     for(Index j = begin; j < end; ++j) {
-      const double d2 = squared_distance(sorted_points_[j], q);
+      const double dx = sorted_x_[j] - q.x(), dy = sorted_y_[j] - q.y(), dz = sorted_z_[j] - q.z();
+      const double d2 = dx * dx + dy * dy + dz * dz;   // == squared_distance(point j, q)
       if(d2 <= r2) g(sorted_ids_[j], d2);
+    }
+  }
+
+  // Cells overlapping the cube [q - r, q + r]^3, clamped to the grid: [lo, hi] per axis; false when
+  // the cube misses the bounding box.
+  bool cube_cells(const Vec3& q, double radius, std::int64_t lo[3], std::int64_t hi[3]) const
+  {
+    // A point whose rounded squared distance is <= r2 can lie a few ulps of r outside the exact
+    // ball; widening the cube by a relative 64 ulps keeps its cell inside the visited range.
+    const double re = radius * (1.0 + 64.0 * std::numeric_limits<double>::epsilon());
+    for(int d = 0; d < 3; ++d) {
+      const double a = raw_coord(q[d] - re, d);
+      const double b = raw_coord(q[d] + re, d);
+      if(b < 0.0 || a > double(dims_[d] - 1)) return false;   // cube misses the bounding box
+      lo[d] = a <= 0.0 ? 0 : std::int64_t(a);
+      hi[d] = b >= double(dims_[d] - 1) ? dims_[d] - 1 : std::int64_t(b);
+    }
+    return true;
+  }
+
+  // Dense grid only: calls row(begin, end) for the sorted-array runs that can hold points of the
+  // ball, in increasing (z, y, x) cell order. A row of cells along x is one contiguous run; within
+  // the cube, a row whose (y, z) slab lies farther than r from q is skipped, and the others are
+  // clipped to the cells meeting the chord [q.x - w, q.x + w], w = sqrt(r^2 - d_yz^2) (the ball's
+  // x-extent at that slab distance). For cubic cells of side r this scans ~0.76x the cube's 27
+  // cells (20.6 r^3 on average for uniform q; 14.5 r^3 with x_subdivision 4, against 4.19 r^3 for
+  // the ball). Computed in cell units u = (x - origin) * inv_cell (per axis);
+  // `slack` bounds the rounding of every u (a few ulps of the largest |u|), so no row or cell
+  // holding a point of the ball is ever dropped: the result equals the unclipped scan's.
+  template <class Row>
+  void visit_rows(const Vec3& q, double radius, Row&& row) const
+  {
+    if(n_ == 0 || !(radius >= 0.0)) return;
+    std::int64_t lo[3], hi[3];
+    if(!cube_cells(q, radius, lo, hi)) return;
+    double u[3], umax = 0.0;
+    for(int d = 0; d < 3; ++d) {
+      u[d] = (q[d] - origin_[d]) * inv_cell_[d];
+      umax = std::max(umax, std::max(std::abs(u[d]), double(dims_[d])));
+    }
+    const double slack = 16.0 * std::numeric_limits<double>::epsilon() * (umax + 1.0);
+    const double widen = 1.0 + 64.0 * std::numeric_limits<double>::epsilon();
+    const double ru = radius * inv_cell_[1] * widen + slack;   // y and z cells have the same size
+    const double ru2 = ru * ru;
+    const double x_per_yz = inv_cell_[0] / inv_cell_[1] * widen;   // chord: y/z units -> x units
+    // Distance (cell units) from u to the slab [c, c + 1).
+    auto gap = [](double uc, std::int64_t c) {
+      const double below = double(c) - uc, above = uc - double(c + 1);
+      return below > 0.0 ? below : (above > 0.0 ? above : 0.0);
+    };
+    for(std::int64_t z = lo[2]; z <= hi[2]; ++z) {
+      const double gz = gap(u[2], z);
+      for(std::int64_t y = lo[1]; y <= hi[1]; ++y) {
+        const double gy = gap(u[1], y);
+        const double rest = ru2 - gz * gz - gy * gy;
+        if(rest < 0.0) continue;
+        const double w = std::sqrt(rest) * x_per_yz + slack;
+        const double a = std::floor(u[0] - w), b = std::floor(u[0] + w);
+        const std::int64_t x0 = a <= double(lo[0]) ? lo[0] : std::int64_t(a);
+        const std::int64_t x1 = b >= double(hi[0]) ? hi[0] : std::int64_t(b);
+        if(x0 > x1) continue;
+        const std::int64_t r0 = dims_[0] * (y + dims_[1] * z);
+        const Index begin = offsets_[std::size_t(r0 + x0)], end = offsets_[std::size_t(r0 + x1 + 1)];
+        if(begin < end) row(begin, end);
+      }
     }
   }
 
@@ -301,27 +479,15 @@ private:
   {
     if(n_ == 0 || !(radius >= 0.0)) return;
     const double r2 = radius * radius;
-    // A point whose rounded squared distance is <= r2 can lie a few ulps of r outside the exact
-    // ball; widening the cube by a relative 64 ulps keeps its cell inside the visited range.
-    const double re = radius * (1.0 + 64.0 * std::numeric_limits<double>::epsilon());
-    std::int64_t lo[3], hi[3];
-    double range_cells = 1.0;
-    for(int d = 0; d < 3; ++d) {
-      const double a = raw_coord(q[d] - re, d);
-      const double b = raw_coord(q[d] + re, d);
-      if(b < 0.0 || a > double(dims_[d] - 1)) return;   // cube misses the bounding box
-      lo[d] = a <= 0.0 ? 0 : std::int64_t(a);
-      hi[d] = b >= double(dims_[d] - 1) ? dims_[d] - 1 : std::int64_t(b);
-      range_cells *= double(hi[d] - lo[d] + 1);
-    }
     if(!hashed_) {
-      // A row of cells along x is one contiguous run of the sorted arrays.
-      for(std::int64_t z = lo[2]; z <= hi[2]; ++z)
-        for(std::int64_t y = lo[1]; y <= hi[1]; ++y) {
-          const std::int64_t row = dims_[0] * (y + dims_[1] * z);
-          scan(offsets_[std::size_t(row + lo[0])], offsets_[std::size_t(row + hi[0] + 1)], q, r2, g);
-        }
-    } else if(range_cells > double(cell_count_)) {
+      visit_rows(q, radius, [&](Index begin, Index end) { scan(begin, end, q, r2, g); });
+      return;
+    }
+    std::int64_t lo[3], hi[3];
+    if(!cube_cells(q, radius, lo, hi)) return;
+    double range_cells = 1.0;
+    for(int d = 0; d < 3; ++d) range_cells *= double(hi[d] - lo[d] + 1);
+    if(range_cells > double(cell_count_)) {
       // Huge cube: cheaper to walk the non-empty cells than the cube.
       const std::uint64_t m21 = (std::uint64_t(1) << 21) - 1;
       for(std::size_t cidx = 0; cidx < cell_count_; ++cidx) {
@@ -344,13 +510,16 @@ private:
 
   std::size_t n_ = 0;
   Vec3 origin_ = Vec3::Zero();
-  double cell_size_ = 1.0, inv_cell_ = 1.0;
+  double cell_size_ = 1.0;             // y and z (x: cell_size_ / x_subdivision)
+  double inv_cell_[3] = {1.0, 1.0, 1.0};
   std::int64_t dims_[3] = {0, 0, 0};
   bool hashed_ = false;
   std::size_t cell_count_ = 0;
 
   std::vector<Index> offsets_;          // CSR: points of cell c are [offsets_[c], offsets_[c+1])
-  std::vector<Vec3> sorted_points_;     // points in cell order (contiguous scans)
+  // Points in cell order, one array per coordinate (contiguous scans; the distance pass of
+  // gather_in_ball() vectorises on them).
+  std::vector<double> sorted_x_, sorted_y_, sorted_z_;
   std::vector<Index> sorted_ids_;       // original index of each sorted point
   std::vector<Index> cell_of_;          // build scratch, kept for cheap rebuilds
   std::vector<std::uint64_t> cell_keys_;          // hashed: packed (x, y, z) of each cell id

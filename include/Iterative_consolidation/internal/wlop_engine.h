@@ -32,14 +32,25 @@
 //
 // Every stage runs through for_each_index<ConcurrencyTag> writing per-particle slots; nothing is
 // reduced across particles, so the result is bit-identical for any tag and thread count.
+//
+// Evaluation of one sum: the ball is first gathered into a per-thread Ball_buffer (indices and
+// squared distances, branch-free: most of the visited points are outside the ball), the Gaussian
+// theta = exp(c r^2) is then evaluated over the whole buffer in one loop that GCC vectorises
+// (fast_exp.h: within 1 ulp of std::exp, which no compiler vectorises without -ffast-math), and
+// the weighted sums are accumulated last, in the buffer's order (the grid's, thread-independent).
 #ifndef ICON_INTERNAL_WLOP_ENGINE_H
 #define ICON_INTERNAL_WLOP_ENGINE_H
 
 #include <Iterative_consolidation/internal/callback.h>
+#include <Iterative_consolidation/internal/fast_exp.h>
 #include <Iterative_consolidation/internal/neighbor_search.h>
 #include <Iterative_consolidation/internal/normal_estimation.h>
 #include <Iterative_consolidation/internal/parallel.h>
 #include <Iterative_consolidation/internal/types.h>
+
+#ifdef CGAL_LINKED_WITH_TBB
+#include <tbb/enumerable_thread_specific.h>
+#endif
 
 #include <algorithm>
 #include <cmath>
@@ -87,6 +98,12 @@ constexpr double cgal_min_squared_distance = 1e-10;        // attraction and rep
 constexpr double cgal_density_min_squared_distance = 1e-8; // input density rho_j
 constexpr double cgal_min_weight_sum = 1e-10;              // both sums
 constexpr std::size_t cgal_min_repulsion_hits = 3;         // "fewer than 3 ball hits": no repulsion
+/// The grid of the attracting set P has cells of the ball radius in y and z and a quarter of it in
+/// x (Uniform_grid::build): the 9 rows of a ball query are clipped to the ball's chord in finer
+/// steps, so fewer points outside the ball are tested. Measured on a 200k-point noisy sphere
+/// (bench_wlop radius, 2 threads): relaxation 5% faster in cgal_compatible mode, 3% in OAWLOP,
+/// than cubic cells (2: about half of that).
+constexpr unsigned wlop_input_grid_x_subdivision = 4;
 /// Default number of WLOP iterations (CGAL's default; thesis E12).
 constexpr unsigned wlop_default_iterations = 35;
 /// Default repulsion weight mu (thesis, CGAL's hard-coded value).
@@ -154,6 +171,40 @@ struct Wlop_settings {
   double ball_radius() const { return kernel == Wlop_kernel::wlop ? wlop_support_cutoff * 2.0 * radius : radius; }
 };
 
+/// One gather buffer per thread for the duration of a relaxation (the loops below run on TBB
+/// workers). Each grows to the largest ball and is reused: no allocation per particle after
+/// warm-up, and the memory goes with the owner (a thread_local buffer would stay with the worker
+/// threads after the call, at the size of the largest ball ever gathered).
+class Wlop_thread_buffers {
+public:
+  Ball_buffer& local() {
+#ifdef CGAL_LINKED_WITH_TBB
+    return buffers_.local();
+#else
+    return buffer_;
+#endif
+  }
+
+private:
+#ifdef CGAL_LINKED_WITH_TBB
+  tbb::enumerable_thread_specific<Ball_buffer> buffers_;
+#else
+  Ball_buffer buffer_;
+#endif
+};
+
+/// theta = exp(c d2) of every gathered point, into buf.values(); returns init + their sum,
+/// accumulated in the buffer's order (the density sums 1 + sum theta). Every caller gathers a
+/// ball of radius R with c = -4 / R^2, so c d2 lies in [-4 (1 + 2^-50), 0]: fast_exp's domain.
+inline double gaussian_weights(Ball_buffer& buf, double c, double init) {
+  double* v = buf.values();
+  const std::size_t n = buf.size();
+  scaled_exp_array(buf.squared_distances(), c, v, n);
+  double sum = init;
+  for (std::size_t k = 0; k < n; ++k) sum += v[k];
+  return sum;
+}
+
 /// The attracting set P of a relaxation: points (and normals) stored in grid cell order (so that
 /// the ball sums read memory sequentially), its grid, the inverse input densities, and a kd-tree for
 /// the orientation of particle normals. Build once, relax any number of particle sets against it.
@@ -169,7 +220,7 @@ public:
     ball_ = s.ball_radius();
     // Grid once on the caller's order, then permute into cell order and rebuild: the stable
     // counting sort then keeps that order, so grid index == array index.
-    grid_.build(points.data(), points.size(), ball_);
+    grid_.build(points.data(), points.size(), ball_, wlop_input_grid_x_subdivision);
     const std::vector<Index>& order = grid_.indices_in_cell_order();
     points_.resize(points.size());
     for (std::size_t k = 0; k < order.size(); ++k) points_[k] = points[order[k]];
@@ -179,31 +230,28 @@ public:
     } else {
       normals_.clear();
     }
-    grid_.build(points_.data(), points_.size(), ball_);
+    grid_.build(points_.data(), points_.size(), ball_, wlop_input_grid_x_subdivision);
     tree_built_ = false;
 
     inverse_density_.clear();
     if (!s.input_density) return;
     inverse_density_.assign(points_.size(), 1.0);
     const double R = radius_;
+    Wlop_thread_buffers buffers;
     if (kernel_ == Wlop_kernel::cgal_compatible) {
       const double c = -4.0 / (R * R);
       for_each_index<ConcurrencyTag>(points_.size(), [&](std::size_t j) {
-        double density = 1.0;
-        grid_.for_each_in_ball(points_[j], R, [&](Index, double d2) {
-          if (d2 < cgal_density_min_squared_distance) return;
-          density += std::exp(d2 * c);
-        });
-        inverse_density_[j] = 1.0 / density;
+        Ball_buffer& buf = buffers.local();
+        grid_.gather_in_ball(points_[j], R, Uniform_grid::no_index, cgal_density_min_squared_distance, buf);
+        inverse_density_[j] = 1.0 / gaussian_weights(buf, c, 1.0);
       });
     } else {
       const double h = support_;
       const double c = -16.0 / (h * h);
       for_each_index<ConcurrencyTag>(points_.size(), [&](std::size_t j) {
-        double density = 1.0;
-        grid_.for_each_in_ball_excluding(points_[j], Index(j), ball_,
-                                         [&](Index, double d2) { density += std::exp(d2 * c); });
-        inverse_density_[j] = 1.0 / density;
+        Ball_buffer& buf = buffers.local();
+        grid_.gather_in_ball(points_[j], ball_, Index(j), 0.0, buf);
+        inverse_density_[j] = 1.0 / gaussian_weights(buf, c, 1.0);
       });
     }
   }
@@ -298,6 +346,7 @@ bool wlop_relax(Wlop_reference& ref, Vec3_array& particles, Vec3_array& particle
   alive_order.reserve(m);
   Uniform_grid particle_grid;
   std::vector<double> w(m, 1.0);
+  Wlop_thread_buffers buffers;
 
   const Vec3_array& P = ref.points();
   const Vec3_array& PN = ref.normals();
@@ -325,62 +374,49 @@ bool wlop_relax(Wlop_reference& ref, Vec3_array& particles, Vec3_array& particle
       if (!statics || !is_static[i]) alive_order.push_back(i);
 
     // Particle densities w_q (all particles: statics weigh on the alive ones).
-    if (cgal) {
-      for_each_index<ConcurrencyTag>(m, [&](std::size_t q) {
-        double density = 1.0;   // CGAL: self included (d = 0 adds exp(0) = 1)
-        particle_grid.for_each_in_ball(cur[q], R, [&](Index, double d2) { density += std::exp(d2 * c_theta); });
-        w[q] = density;
-      });
-    } else {
-      for_each_index<ConcurrencyTag>(m, [&](std::size_t q) {
-        double density = 1.0;
-        particle_grid.for_each_in_ball_excluding(cur[q], Index(q), ball,
-                                                 [&](Index, double d2) { density += std::exp(d2 * c_theta); });
-        w[q] = density;
-      });
-    }
+    // CGAL: self included (d = 0 adds exp(0) = 1); WLOP: self excluded.
+    for_each_index<ConcurrencyTag>(m, [&](std::size_t q) {
+      Ball_buffer& buf = buffers.local();
+      particle_grid.gather_in_ball(cur[q], ball, cgal ? Uniform_grid::no_index : Index(q), 0.0, buf);
+      w[q] = gaussian_weights(buf, c_theta, 1.0);
+    });
 
     if (cgal) {
       for_each_index<ConcurrencyTag>(alive_order.size(), [&](std::size_t k) {
         const Index i = alive_order[k];
         const Vec3 x = cur[i];
-        // Attraction: Gaussian mean of the input points in the ball of radius R. (Scalar
-        // accumulators and by-value captures keep the hot loop in registers.)
+        // Attraction: Gaussian mean of the input points in the ball of radius R, terms closer
+        // than CGAL's epsilon dropped (no hit left: weight_sum = 0, average = x). Scalar
+        // accumulators keep the loop in registers.
+        Ball_buffer& buf = buffers.local();
+        input_grid.gather_in_ball(x, R, Uniform_grid::no_index, skip2, buf);
+        gaussian_weights(buf, c_theta, 0.0);
+        const Index* ids = buf.indices();
+        const double* theta = buf.values();
+        const std::size_t n = buf.size();
         Accumulator acc;
-        std::size_t hits = 0;
-        const double* pts = P_data;
         if (use_v) {
-          const double* iv = inv_v_data;
-          input_grid.for_each_in_ball(x, R, [&acc, &hits, pts, iv, c_theta, skip2](Index j, double d2) {
-            ++hits;
-            if (d2 < skip2) return;
-            const double weight = std::exp(d2 * c_theta) * iv[j];
-            acc.add(pts + 3 * std::size_t(j), weight);
-          });
+          for (std::size_t e = 0; e < n; ++e)
+            acc.add(P_data + 3 * std::size_t(ids[e]), theta[e] * inv_v_data[ids[e]]);
         } else {
-          input_grid.for_each_in_ball(x, R, [&acc, &hits, pts, c_theta, skip2](Index j, double d2) {
-            ++hits;
-            if (d2 < skip2) return;
-            acc.add(pts + 3 * std::size_t(j), std::exp(d2 * c_theta));
-          });
+          for (std::size_t e = 0; e < n; ++e) acc.add(P_data + 3 * std::size_t(ids[e]), theta[e]);
         }
         Vec3 average(acc.x, acc.y, acc.z);
         const double weight_sum = acc.s;
-        if (hits == 0 || weight_sum < cgal_min_weight_sum) average = x;
+        if (weight_sum < cgal_min_weight_sum) average = x;
         else average = average / weight_sum;
         // Repulsion: theta / r^2 times the sample density, self among the ball hits.
+        const std::size_t sample_hits = particle_grid.gather_in_ball(x, R, Uniform_grid::no_index, skip2, buf);
+        gaussian_weights(buf, c_theta, 0.0);
         Vec3 repulsion = Vec3::Zero();
         double repulsion_sum = 0.0;
-        std::size_t sample_hits = 0;
-        particle_grid.for_each_in_ball(x, R, [&](Index q, double d2) {
-          ++sample_hits;
-          if (d2 < skip2) return;
-          const double dist = std::sqrt(d2);
-          const double inv = 1.0 / dist;
-          const double weight = std::exp(d2 * c_theta) * (inv * inv) * w[q];
+        for (std::size_t e = 0; e < buf.size(); ++e) {
+          const Index q = buf.indices()[e];
+          const double inv = 1.0 / std::sqrt(buf.squared_distances()[e]);
+          const double weight = buf.values()[e] * (inv * inv) * w[q];
           repulsion_sum += weight;
           repulsion += (x - cur[q]) * weight;
-        });
+        }
         if (sample_hits < cgal_min_repulsion_hits || repulsion_sum < cgal_min_weight_sum) repulsion.setZero();
         else repulsion = repulsion / repulsion_sum;
         next[i] = average + mu * repulsion;
@@ -390,34 +426,32 @@ bool wlop_relax(Wlop_reference& ref, Vec3_array& particles, Vec3_array& particle
         const Index i = alive_order[k];
         const Vec3 x = cur[i];
         // Attraction: L1 (Weiszfeld) step, theta_OA / (v_j r) (tabulated), sums of p_j - x
-        // (translation-exact). Scalar accumulators and by-value captures keep the loop in registers.
+        // (translation-exact), coincident terms dropped by the gather. Scalar accumulators and
+        // raw pointers keep the loop in registers.
+        Ball_buffer& buf = buffers.local();
+        input_grid.gather_in_ball(x, ball, Uniform_grid::no_index, skip2, buf);
+        const Index* ids = buf.indices();
+        const double* d2s = buf.squared_distances();
+        const std::size_t n = buf.size();
         Accumulator acc;
-        const double* pts = P_data;
-        const double* iv = inv_v_data;   // null when the input density is off
-        const double* tab = g_data;
         const double qx = x.x(), qy = x.y(), qz = x.z();
-        auto add = [&acc, pts, iv, tab, inv_R2, qx, qy, qz](Index j, double d2) {
-          double a = Wlop_attraction_table::evaluate(tab, d2 * inv_R2);
-          if (iv) a *= iv[j];
-          const double* p = pts + 3 * std::size_t(j);
+        auto add = [&acc, qx, qy, qz](const double* p, double a) {
           acc.x += (p[0] - qx) * a;
           acc.y += (p[1] - qy) * a;
           acc.z += (p[2] - qz) * a;
           acc.s += a;
         };
-        if (oa) {
-          const double* nrm = PN_data;
-          const double nx0 = normals[i].x(), nx1 = normals[i].y(), nx2 = normals[i].z();
-          input_grid.for_each_in_ball(x, ball, [&add, nrm, nx0, nx1, nx2, skip2](Index j, double d2) {
-            const double* n = nrm + 3 * std::size_t(j);
-            if (d2 < skip2 || nx0 * n[0] + nx1 * n[1] + nx2 * n[2] <= 0.0) return;
-            add(j, d2);
-          });
-        } else {
-          input_grid.for_each_in_ball(x, ball, [&add, skip2](Index j, double d2) {
-            if (d2 < skip2) return;
-            add(j, d2);
-          });
+        const double nx0 = oa ? normals[i].x() : 0.0, nx1 = oa ? normals[i].y() : 0.0,
+                     nx2 = oa ? normals[i].z() : 0.0;
+        for (std::size_t e = 0; e < n; ++e) {
+          const std::size_t j = ids[e];
+          if (oa) {
+            const double* nj = PN_data + 3 * j;
+            if (nx0 * nj[0] + nx1 * nj[1] + nx2 * nj[2] <= 0.0) continue;   // Eq. 3.4 gate
+          }
+          double a = Wlop_attraction_table::evaluate(g_data, d2s[e] * inv_R2);
+          if (use_v) a *= inv_v_data[j];
+          add(P_data + 3 * j, a);
         }
         const Vec3 attraction(acc.x, acc.y, acc.z);
         const double a_sum = acc.s;
@@ -427,25 +461,18 @@ bool wlop_relax(Wlop_reference& ref, Vec3_array& particles, Vec3_array& particle
         // mode: a particle of the opposite sheet (n_i . n_q <= 0) repels only within the tangent
         // plane of x_i, so that it spaces the sheets' particles without pushing x_i off its own
         // sheet (extension of Eq. 3.4, measured in the manual).
+        particle_grid.gather_in_ball(x, ball, i, skip2, buf);
+        gaussian_weights(buf, c_theta, 0.0);
         Vec3 repulsion = Vec3::Zero();
         double b_sum = 0.0;
-        if (oa) {
-          const Vec3 nx = normals[i];
-          particle_grid.for_each_in_ball_excluding(x, i, ball, [&](Index q, double d2) {
-            if (d2 < skip2) return;
-            const double b = w[q] * std::exp(d2 * c_theta) / std::max(std::sqrt(d2), r_min_b);
-            b_sum += b;
-            const Vec3 d = x - cur[q];
-            if (nx.dot(normals[q]) > 0.0) repulsion += d * b;
-            else repulsion += (d - nx * nx.dot(d)) * b;
-          });
-        } else {
-          particle_grid.for_each_in_ball_excluding(x, i, ball, [&](Index q, double d2) {
-            if (d2 < skip2) return;
-            const double b = w[q] * std::exp(d2 * c_theta) / std::max(std::sqrt(d2), r_min_b);
-            b_sum += b;
-            repulsion += (x - cur[q]) * b;
-          });
+        const Vec3 nx = oa ? normals[i] : Vec3::Zero();
+        for (std::size_t e = 0; e < buf.size(); ++e) {
+          const Index q = buf.indices()[e];
+          const double b = w[q] * buf.values()[e] / std::max(std::sqrt(buf.squared_distances()[e]), r_min_b);
+          b_sum += b;
+          const Vec3 d = x - cur[q];
+          if (!oa || nx.dot(normals[q]) > 0.0) repulsion += d * b;
+          else repulsion += (d - nx * nx.dot(d)) * b;
         }
         if (b_sum > 0.0) target += (mu / b_sum) * repulsion;
         next[i] = target;
