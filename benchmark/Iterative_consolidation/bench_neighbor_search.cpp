@@ -186,6 +186,7 @@ void bench(std::size_t n)
 
   // ------------------------------------------------------------------------------ ball queries
   std::vector<std::size_t> count_ours(nq), count_cgal(nq);
+  std::size_t ball_gather_diff = 0;
   for(int threads : {1, 2}) {
     const auto ours = [&] {
       run_range(nq, threads, [&](std::size_t b, std::size_t e) {
@@ -208,6 +209,20 @@ void bench(std::size_t n)
       });
     };
     row("ball r (grid)", n, threads, compare(cgal, ours));
+    // The buffered form the WLOP sums use: indices and squared distances of the ball into a
+    // caller-owned buffer (branch-free, vectorised distance pass).
+    std::vector<std::size_t> count_gather(nq);
+    const auto gather = [&] {
+      run_range(nq, threads, [&](std::size_t b, std::size_t e) {
+        ICon::internal::Ball_buffer buf;
+        for(std::size_t j = b; j < e; ++j) {
+          grid.gather_in_ball(pts[queries[j]], r, Uniform_grid::no_index, 0.0, buf);
+          count_gather[j] = buf.size();
+        }
+      });
+    };
+    row("ball r (gather_in_ball)", n, threads, compare(cgal, gather));
+    for(std::size_t j = 0; j < nq; ++j) ball_gather_diff += count_gather[j] != count_cgal[j];
   }
   std::size_t sum_ours = 0, ball_diff = 0;
   for(std::size_t j = 0; j < nq; ++j) {
@@ -283,8 +298,8 @@ void bench(std::size_t n)
   std::size_t knn_diff = 0;
   for(std::size_t j = 0; j < nq; ++j) knn_diff += d_ours[j] != d_cgal[j];
   std::printf("    n=%zu: %zu queries, %.1f neighbours per ball on average; ball counts differ from "
-              "CGAL on %zu queries, k-th distance on %zu; grid %s with %zu cells\n",
-              n, nq, double(sum_ours) / double(nq), ball_diff, knn_diff,
+              "CGAL on %zu queries (gather_in_ball: %zu), k-th distance on %zu; grid %s with %zu cells\n",
+              n, nq, double(sum_ours) / double(nq), ball_diff, ball_gather_diff, knn_diff,
               grid.is_hashed() ? "hashed" : "dense", grid.cell_count());
   std::fflush(stdout);
 }
