@@ -22,15 +22,5 @@ ICON_add_named_parameter(orientation_policy_t, orientation_policy, orientation_p
 ICON_add_named_parameter(orientation_neighbors_t, orientation_neighbors, orientation_neighbors)
 ICON_add_named_parameter(flip_orientation_t, flip_orientation, flip_orientation)
 
-// Mean-shift outlier removal (section 3)
-ICON_add_named_parameter(mean_shift_factor_t, mean_shift_factor, mean_shift_factor)
-ICON_add_named_parameter(mean_shift_iterations_t, mean_shift_iterations, mean_shift_iterations)
-
-// APSS (section 4)
-ICON_add_named_parameter(rotation_damping_t, rotation_damping, rotation_damping)
-ICON_add_named_parameter(repulsion_passes_t, repulsion_passes, repulsion_passes)
-ICON_add_named_parameter(spherical_parameter_t, spherical_parameter, spherical_parameter)
-
-// Up-sampling, selection and the driver (sections 5 and 6)
-ICON_add_named_parameter(selection_radius_t, selection_radius, selection_radius)
-ICON_add_named_parameter(stopping_ratio_t, stopping_ratio, stopping_ratio)
+// Options of the later stages (mean-shift, APSS, up-sampling, the driver) are added here with
+// the functions that read them, never ahead of them.
