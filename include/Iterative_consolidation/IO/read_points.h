@@ -18,6 +18,7 @@
 
 #include <Iterative_consolidation/config.h>
 #include <Iterative_consolidation/exceptions.h>
+#include <Iterative_consolidation/IO/internal/file_extension.h>
 
 #include <CGAL/IO/OFF.h>
 #include <CGAL/IO/read_ply_points.h>
@@ -57,13 +58,6 @@ struct Raw_points {
   std::vector<std::array<double, 3>> normals; ///< empty unless has_normals
   bool has_normals = false;
 };
-
-inline std::string lower_extension(const std::string& path) {
-  std::string ext = std::filesystem::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return ext;
-}
 
 [[noreturn]] inline void fail(const std::string& path, const std::string& problem) {
   throw Io_error("ICon::IO::read_points: '" + path + "': " + problem);

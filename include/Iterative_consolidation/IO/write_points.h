@@ -13,6 +13,7 @@
 
 #include <Iterative_consolidation/config.h>
 #include <Iterative_consolidation/exceptions.h>
+#include <Iterative_consolidation/IO/internal/file_extension.h>
 
 #include <CGAL/Named_function_parameters.h>
 #include <CGAL/Point_set_3.h>
@@ -45,13 +46,6 @@ namespace writer {
 
 [[noreturn]] inline void fail(const std::string& path, const std::string& problem) {
   throw Io_error("ICon::IO::write_points: '" + path + "': " + problem);
-}
-
-inline std::string lower_extension(const std::string& path) {
-  std::string ext = std::filesystem::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return ext;
 }
 
 /// A fresh name in `dir` for the temporary file: hidden, derived from the target's name, with a
