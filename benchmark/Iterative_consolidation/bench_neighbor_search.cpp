@@ -277,23 +277,30 @@ void bench(std::size_t n)
           sink_ours += c;
         }
       }));
-    double s_ours = 0.0, s_cgal = 0.0;
-    row("kNN k=20, queries sorted", n, 1, compare(
-      [&] {
-        for(Index i : sorted) {
-          Cgal_knn search(ctree, cgal_pts[i], unsigned(k_nn));
-          for(auto it = search.begin(); it != search.end(); ++it) s_cgal += it->second;
-        }
-      },
-      [&] {
-        Knn_buffer buf;
-        for(Index i : sorted) {
-          tree.knn(pts[i], k_nn, buf);
-          for(const auto& nb : buf) s_ours += nb.squared_distance;
-        }
-      }));
+    // kNN over the sorted queries: plain queries, then a Knn_chain (each query bounded by the last).
+    auto sorted_knn_row = [&](const char* what, auto&& ours_query) {
+      double s_ours = 0.0, s_cgal = 0.0;
+      row(what, n, 1, compare(
+        [&] {
+          for(Index i : sorted) {
+            Cgal_knn search(ctree, cgal_pts[i], unsigned(k_nn));
+            for(auto it = search.begin(); it != search.end(); ++it) s_cgal += it->second;
+          }
+        },
+        [&] {
+          Knn_buffer buf;
+          for(Index i : sorted) {
+            ours_query(pts[i], buf);
+            for(const auto& nb : buf) s_ours += nb.squared_distance;
+          }
+        }));
+      if(std::abs(s_ours - s_cgal) > 1e-9 * s_cgal) std::printf("    WARNING: %s: kNN sums differ\n", what);
+    };
+    sorted_knn_row("kNN k=20, queries sorted", [&](const Vec3& q, Knn_buffer& buf) { tree.knn(q, k_nn, buf); });
+    ICon::internal::Knn_chain chain;
+    sorted_knn_row("kNN k=20, sorted, Knn_chain",
+                   [&](const Vec3& q, Knn_buffer& buf) { chain.knn(tree, q, k_nn, buf); });
     if(sink_ours != sink_cgal) std::printf("    WARNING: sorted ball counts differ\n");
-    if(std::abs(s_ours - s_cgal) > 1e-9 * s_cgal) std::printf("    WARNING: sorted kNN sums differ\n");
   }
   std::size_t knn_diff = 0;
   for(std::size_t j = 0; j < nq; ++j) knn_diff += d_ours[j] != d_cgal[j];

@@ -32,7 +32,8 @@ namespace ICon {
 /// The orientation policies of `orient_normals()` (option `orientation_policy`).
 enum class Orientation_policy {
   /// Hoppe et al. 1992: minimum spanning tree of the symmetrised kNN graph with edge cost
-  /// 1 - |n_i . n_j|, signs propagated along the tree. The default.
+  /// 1 - |n_i . n_j| + s_ij (s_ij: steepness of the edge, see internal::edge_steepness), signs
+  /// propagated along the tree, then a sign post-pass (relaxation and subtree flips). The default.
   MINIMUM_SPANNING_TREE,
   /// In the spirit of [HLZ*09] (ALGORITHMS.md 7.2): priority-driven propagation in which fronts stop
   /// at thin features (regions on either side are then related by a vote over all their edges, with
@@ -71,6 +72,29 @@ constexpr double outward_confidence = 0.1;
 constexpr double thin_gap_factor = 4.0;
 constexpr double thin_min_gap = 0.05;
 constexpr std::size_t thin_min_points = 3;
+
+/// Steepness of the edge {a, b}: s_ab = min(|n_a . u|, |n_b . u|), u = (p_b - p_a) / |p_b - p_a|.
+/// Close to 1 when the edge runs along *both* normals, i.e. jumps between two facing sheets (a thin
+/// part); small along a surface, also under noise (the minimum: noise tilts one end more than the
+/// other). Used by the MST cost and by the sign relaxation (orient_normals.md, "Post-pass").
+inline double edge_steepness(const Vec3& pa, const Vec3& pb, const Vec3& na, const Vec3& nb)
+{
+  const Vec3 d = pb - pa;
+  const double len = d.norm();
+  if(!(len > 0.0)) return 0.0;
+  return std::min(std::abs(na.dot(d)), std::abs(nb.dot(d))) / len;
+}
+
+/// MST policy: edge cost 1 - |n_a . n_b| + sheet_penalty * s_ab (s_ab: edge_steepness), so that the
+/// tree goes around a thin part rather than across it. Measured (normals.md, "Post-pass"): with 1,
+/// no test shape is behind CGAL's mst_orient_normals; with 0.5 or 2 the cow is (by 5 / 2 points).
+constexpr double sheet_penalty = 1.0;
+
+/// Sign relaxation (post-pass): at most this many Jacobi rounds per call.
+constexpr std::size_t relaxation_rounds = 3;
+
+/// Subtree flips (MST post-pass): at most this many subtrees flipped, each of at least k points.
+constexpr std::size_t subtree_flip_passes = 4;
 
 /// Symmetrised k-nearest-neighbour graph: the undirected edge {i, j} exists when j is among the k
 /// nearest other points of i OR i among those of j (Hoppe's Riemannian graph without the EMST).
@@ -214,11 +238,12 @@ inline void spanning_forest(const Knn_graph& g, const std::vector<std::uint32_t>
   }
 }
 
-/// Propagates signs along the forest. `flip_rule(edge id, from, to)` returns true when, with
-/// normals[from] final, normals[to] must be negated. Roots: the component representatives.
-template <class FlipRule>
-void propagate_on_forest(const Knn_graph& g, const std::vector<Index>& tree_edges,
-                         const std::vector<Index>& component, Vec3_array& normals, FlipRule&& flip_rule)
+/// Depth-first walk of the spanning forest from the component representatives (in increasing
+/// order), tree edges in adjacency order: `enter(u)` when u is taken from the stack, `reach(edge id,
+/// u, v)` when v is first reached from u (then pushed). Deterministic.
+template <class Enter, class Reach>
+void walk_forest(const Knn_graph& g, const std::vector<Index>& tree_edges, const std::vector<Index>& component,
+                 Enter&& enter, Reach&& reach)
 {
   const std::size_t n = g.n;
   std::vector<Index> start(n + 1, 0), adj(2 * tree_edges.size());
@@ -241,16 +266,221 @@ void propagate_on_forest(const Knn_graph& g, const std::vector<Index>& tree_edge
     while(!stack.empty()) {
       const Index u = stack.back();
       stack.pop_back();
+      enter(u);
       for(Index t = start[u]; t < start[u + 1]; ++t) {
         const Index id = adj[t];
         const Index v = g.edge_a[id] == u ? g.edge_b[id] : g.edge_a[id];
         if(done[v]) continue;
-        if(flip_rule(id, u, v)) normals[v] = -normals[v];
+        reach(id, u, v);
         done[v] = 1;
         stack.push_back(v);
       }
     }
   }
+}
+
+/// Propagates signs along the forest. `flip_rule(edge id, from, to)` returns true when, with
+/// normals[from] final, normals[to] must be negated. Roots: the component representatives.
+template <class FlipRule>
+void propagate_on_forest(const Knn_graph& g, const std::vector<Index>& tree_edges,
+                         const std::vector<Index>& component, Vec3_array& normals, FlipRule&& flip_rule)
+{
+  walk_forest(g, tree_edges, component, [](Index) {}, [&](Index id, Index u, Index v) {
+    if(flip_rule(id, u, v)) normals[v] = -normals[v];
+  });
+}
+
+/// The neighbour graph with one signed coupling per edge, as adjacency lists, for the sign
+/// post-pass. c_ab > 0: the ends should keep their relative sign, c_ab < 0: they should not; |c_ab|
+/// is the confidence. For signs s (s_i = +-1, applied to the current normals) the energy is
+/// E(s) = - sum_edges c_ab s_a s_b. The neighbours of i are its k nearest (kNN slots, `knn`, with
+/// `slot_coupling`) followed by the extra list [start[i], start[i + 1]) (`neighbor`, `coupling`).
+struct Signed_graph {
+  std::size_t k = 0;
+  const Index* knn = nullptr;
+  std::vector<float> slot_coupling;
+  std::vector<Index> start, neighbor;
+  std::vector<float> coupling;
+  template <class F>
+  void for_each_neighbor(std::size_t i, F&& f) const
+  {
+    for(std::size_t r = 0; r < k; ++r) f(knn[i * k + r], slot_coupling[i * k + r]);
+    for(Index t = start[i]; t < start[i + 1]; ++t) f(neighbor[t], coupling[t]);
+  }
+};
+
+/// From the edge list: every edge in the extra lists of both ends (no kNN slots).
+inline void build_signed_graph(const Knn_graph& g, const std::vector<float>& edge_coupling, Signed_graph& sg)
+{
+  const std::size_t n = g.n, m = g.edge_a.size();
+  sg.k = 0;
+  sg.knn = nullptr;
+  sg.slot_coupling.clear();
+  sg.start.assign(n + 1, 0);
+  sg.neighbor.resize(2 * m);
+  sg.coupling.resize(2 * m);
+  for(std::size_t e = 0; e < m; ++e) {
+    ++sg.start[g.edge_a[e] + 1];
+    ++sg.start[g.edge_b[e] + 1];
+  }
+  for(std::size_t i = 0; i < n; ++i) sg.start[i + 1] += sg.start[i];
+  std::vector<Index> cursor(sg.start.begin(), sg.start.end() - 1);
+  for(std::size_t e = 0; e < m; ++e) {
+    const Index a = g.edge_a[e], b = g.edge_b[e];
+    sg.neighbor[cursor[a]] = b;
+    sg.coupling[cursor[a]++] = edge_coupling[e];
+    sg.neighbor[cursor[b]] = a;
+    sg.coupling[cursor[b]++] = edge_coupling[e];
+  }
+}
+
+/// From the kNN lists (faster: the slots are filled in parallel, in place): the k nearest of i, plus
+/// the reverse-only neighbours j (i among the k nearest of j, j not among those of i) in the extra
+/// list. `pair_coupling(a, b)` must be symmetric.
+template <class ConcurrencyTag, class PairCoupling>
+void build_signed_graph_from_knn(const Knn_graph& g, PairCoupling&& pair_coupling, Signed_graph& sg)
+{
+  const std::size_t n = g.n, k = g.k;
+  sg.k = k;
+  sg.knn = g.knn.data();
+  sg.slot_coupling.resize(n * k);
+  // Slot (i, r) holding j needs the reverse entry i in j's extra list when i is not among the k
+  // nearest of j (same exact test as build_knn_graph).
+  std::vector<unsigned char> reverse_only(n * k);
+  for_each_index<ConcurrencyTag>(n, [&](std::size_t i) {
+    for(std::size_t r = 0; r < k; ++r) {
+      const Index j = g.knn[i * k + r];
+      sg.slot_coupling[i * k + r] = pair_coupling(Index(i), j);
+      const Neighbor last{g.knn[j * k + k - 1], g.knn_d2[j * k + k - 1]};
+      reverse_only[i * k + r] = neighbor_less(last, Neighbor{Index(i), g.knn_d2[i * k + r]});
+    }
+  });
+  sg.start.assign(n + 1, 0);
+  for(std::size_t s = 0; s < n * k; ++s)
+    if(reverse_only[s]) ++sg.start[g.knn[s] + 1];
+  for(std::size_t i = 0; i < n; ++i) sg.start[i + 1] += sg.start[i];
+  sg.neighbor.resize(sg.start[n]);
+  sg.coupling.resize(sg.start[n]);
+  std::vector<Index> cursor(sg.start.begin(), sg.start.end() - 1);
+  for(std::size_t s = 0; s < n * k; ++s)
+    if(reverse_only[s]) {
+      const Index j = g.knn[s];
+      sg.neighbor[cursor[j]] = Index(s / k);
+      sg.coupling[cursor[j]++] = sg.slot_coupling[s];
+    }
+}
+
+/// Coupling of the post-pass: c_ab = (n_a . n_b) (1 - s_ab)^2 (s_ab: edge_steepness). Its sign is
+/// Hoppe's rule, its weight the agreement |n_a . n_b| (a neighbour whose normal is nearly
+/// perpendicular hardly votes), lowered on steep edges, which join facing sheets and vote wrong.
+inline float relaxation_coupling(const Vec3& pa, const Vec3& pb, const Vec3& na, const Vec3& nb)
+{
+  const double t = 1.0 - edge_steepness(pa, pb, na, nb);
+  return float(na.dot(nb) * t * t);
+}
+
+/// Sign relaxation: point i flips when its weighted vote disagrees,
+///   v_i = s_i sum_j c_ij s_j < 0,
+/// in Jacobi rounds (every vote reads the previous round's signs), until no point flips or after
+/// `max_rounds`. Each point sums its own list in a fixed order: bit-identical for any thread count.
+/// Returns the number of flips.
+template <class ConcurrencyTag>
+std::size_t relax_signs(const Signed_graph& sg, std::vector<signed char>& sign, std::size_t max_rounds)
+{
+  const std::size_t n = sign.size();
+  std::vector<signed char> next(n);
+  std::size_t flips = 0;
+  for(std::size_t round = 0; round < max_rounds; ++round) {
+    for_each_index<ConcurrencyTag>(n, [&](std::size_t i) {
+      double v = 0.0;
+      sg.for_each_neighbor(i, [&](Index j, float c) { v += double(c) * double(sign[j]); });
+      next[i] = double(sign[i]) * v < 0.0 ? static_cast<signed char>(-sign[i]) : sign[i];
+    });
+    std::size_t f = 0;
+    for(std::size_t i = 0; i < n; ++i) f += next[i] != sign[i];
+    sign.swap(next);
+    flips += f;
+    if(f == 0) break;
+  }
+  return flips;
+}
+
+/// Subtree flips (MST post-pass): a whole patch that the tree entered through a wrong edge (across a
+/// thin part) cannot be fixed point by point. For the tree edge above c, let S(c) be the subtree of
+/// c; the cut value V(c) = sum over graph edges {a, b} with exactly one end in S(c) of c_ab s_a s_b.
+/// Negating S(c) changes the energy by 2 V(c): when V(c) < 0 the graph as a whole disagrees with the
+/// tree's decision at that edge. Computed for every c at once: V(c) = sum_{v in S(c)} (x_v - 2 y_v),
+/// x_v = s_v sum_j c_vj s_j (all edges at v), y_v = sum of c_ab s_a s_b over the edges whose lowest
+/// common ancestor is v (Tarjan's offline LCA over a reverse preorder). Per pass, the subtree of at
+/// least `min_size` points with the most negative V is negated; at most `passes` passes. Sequential,
+/// fixed order: deterministic. Returns the number of subtrees flipped.
+inline std::size_t flip_subtrees(const Knn_graph& g, const Signed_graph& sg, const std::vector<Index>& tree_edges,
+                                 const std::vector<Index>& component, std::vector<signed char>& sign,
+                                 std::size_t passes, std::size_t min_size)
+{
+  const std::size_t n = g.n;
+  const Index none = std::numeric_limits<Index>::max();
+  // x_v = s_v sum_j c_vj s_j; no edge with c_ab s_a s_b < 0 means V >= 0 everywhere: nothing to do
+  // (the usual case on clean data: the tree is skipped).
+  std::vector<double> z(n);
+  auto sweep = [&]() {
+    bool any = false;
+    for(std::size_t i = 0; i < n; ++i) {
+      double x = 0.0;
+      sg.for_each_neighbor(i, [&](Index j, float c) {
+        const double q = double(c) * double(sign[j]);
+        x += q;
+        any = any || double(sign[i]) * q < 0.0;
+      });
+      z[i] = double(sign[i]) * x;
+    }
+    return any;
+  };
+  if(passes == 0 || !sweep()) return 0;
+  // Preorder from the component representatives: every subtree is a contiguous range of `pre`.
+  std::vector<Index> parent(n, none), pre, pos(n), size(n, 1);
+  pre.reserve(n);
+  walk_forest(g, tree_edges, component, [&](Index u) { pre.push_back(u); },
+              [&](Index, Index u, Index v) { parent[v] = u; });
+  for(std::size_t k = 0; k < n; ++k) pos[pre[k]] = Index(k);
+  for(std::size_t k = n; k-- > 0;)
+    if(parent[pre[k]] != none) size[parent[pre[k]]] += size[pre[k]];
+  std::vector<Index> ancestor(n);
+  std::vector<unsigned char> done(n);
+  std::size_t flipped = 0;
+  for(std::size_t pass = 0; pass < passes; ++pass) {
+    if(pass > 0 && !sweep()) break;
+    // Reverse preorder = a postorder: each edge is seen once, from the end processed second.
+    Disjoint_sets ds(n);
+    std::fill(done.begin(), done.end(), 0);
+    for(std::size_t k = n; k-- > 0;) {
+      const Index u = pre[k];
+      done[u] = 1;
+      ancestor[ds.find(u)] = u;
+      sg.for_each_neighbor(u, [&](Index w, float c) {
+        if(done[w] && w != u) z[ancestor[ds.find(w)]] -= 2.0 * double(c) * double(sign[u]) * double(sign[w]);
+      });
+      if(parent[u] != none) {
+        ds.unite(parent[u], u);
+        ancestor[ds.find(parent[u])] = parent[u];
+      }
+    }
+    double best = 0.0;
+    Index at = none;
+    for(std::size_t k = n; k-- > 0;) {  // subtree sums, children first
+      const Index u = pre[k];
+      if(parent[u] == none) continue;
+      if(z[u] < best && size[u] >= min_size) {
+        best = z[u];
+        at = u;
+      }
+      z[parent[u]] += z[u];
+    }
+    if(at == none) break;
+    for(Index k = pos[at]; k < pos[at] + size[at]; ++k) sign[pre[k]] = static_cast<signed char>(-sign[pre[k]]);
+    ++flipped;
+  }
+  return flipped;
 }
 
 /// Orients each component outward (see `outward_confidence`); returns the number of ambiguous ones.
@@ -319,6 +549,12 @@ inline std::size_t orient_components_outward(const Vec3_array& points, const Knn
 }
 
 /// Hoppe MST orientation on local arrays; `normals` are unit, any signs. Returns the report.
+///  1. minimum spanning forest under the cost 1 - |n_a . n_b| + sheet_penalty * s_ab (edge_steepness),
+///     signs propagated along it (child flipped when n_parent . n_child < 0);
+///  2. post-pass with the couplings c_ab = (n_a . n_b)(1 - s_ab)^2: sign relaxation (relax_signs,
+///     at most relaxation_rounds Jacobi rounds), subtree flips (flip_subtrees), and when a subtree
+///     flipped, relaxation again;
+///  3. each component turned outward.
 template <class ConcurrencyTag>
 Orientation_report orient_normals_mst(const Vec3_array& points, const Kd_tree& tree, std::size_t k,
                                       Vec3_array& normals, Knn_graph* graph_out = nullptr)
@@ -329,13 +565,27 @@ Orientation_report orient_normals_mst(const Vec3_array& points, const Kd_tree& t
   const std::size_t m = g.edge_a.size();
   std::vector<std::uint32_t> key(m);
   for_each_index<ConcurrencyTag>(m, [&](std::size_t e) {
-    key[e] = weight_key(1.0 - std::abs(normals[g.edge_a[e]].dot(normals[g.edge_b[e]])));
+    const Index a = g.edge_a[e], b = g.edge_b[e];
+    key[e] = weight_key(1.0 - std::abs(normals[a].dot(normals[b])) +
+                        sheet_penalty * edge_steepness(points[a], points[b], normals[a], normals[b]));
   });
   std::vector<Index> tree_edges, component;
   spanning_forest(g, key, tree_edges, component);
   propagate_on_forest(g, tree_edges, component, normals, [&](Index, Index u, Index v) {
     return normals[u].dot(normals[v]) < 0.0;
   });
+  // Post-pass: sign relaxation, subtree flips, relaxation again when a subtree flipped.
+  {
+    Signed_graph sg;
+    build_signed_graph_from_knn<ConcurrencyTag>(
+        g, [&](Index a, Index b) { return relaxation_coupling(points[a], points[b], normals[a], normals[b]); }, sg);
+    std::vector<signed char> sign(g.n, 1);
+    relax_signs<ConcurrencyTag>(sg, sign, relaxation_rounds);
+    if(flip_subtrees(g, sg, tree_edges, component, sign, subtree_flip_passes, std::max<std::size_t>(g.k, 1)) > 0)
+      relax_signs<ConcurrencyTag>(sg, sign, relaxation_rounds);
+    for(std::size_t i = 0; i < g.n; ++i)
+      if(sign[i] < 0) normals[i] = -normals[i];
+  }
   Orientation_report rep;
   rep.number_of_ambiguous_components = orient_components_outward(points, g, component, normals);
   for(std::size_t i = 0; i < g.n; ++i) rep.number_of_components += (component[i] == Index(i));
@@ -418,7 +668,9 @@ void detect_thin_features(const Vec3_array& points, const Knn_graph& g, const Ve
 ///     (thin edges vote "back to back": each normal points away from the other point; the other
 ///     edges vote Hoppe's n_i . n_j > 0), along the maximum spanning forest of the vote magnitudes:
 ///     one wrong edge cannot flip a sheet;
-///  4. each connected component is turned outward; one OAPCA pass re-estimates the normals.
+///  4. each connected component is turned outward; one OAPCA pass re-estimates the normals;
+///  5. sign relaxation (relax_signs) of the OAPCA normals over the edges that are not thin, with the
+///     MST policy's couplings, and each component outward again.
 template <class ConcurrencyTag>
 Orientation_report orient_normals_priority(const Vec3_array& points, const Kd_tree& tree, std::size_t k,
                                            std::size_t rounds, Vec3_array& normals,
@@ -529,6 +781,22 @@ Orientation_report orient_normals_priority(const Vec3_array& points, const Kd_tr
     }
     rep.number_of_ambiguous_components = orient_components_outward(points, g, component, normals);
     orientation_aware_pca_normals<ConcurrencyTag>(points, tree, g.k, normals);
+    // Post-pass on the OAPCA normals: sign relaxation over the edges that are not thin (a thin edge
+    // joins facing sheets, whose relative sign Hoppe's rule gets wrong), then outward again.
+    {
+      std::vector<float> coupling(m);
+      for_each_index<ConcurrencyTag>(m, [&](std::size_t e) {
+        const Index a = g.edge_a[e], b = g.edge_b[e];
+        coupling[e] = thin[e] ? 0.0f : relaxation_coupling(points[a], points[b], normals[a], normals[b]);
+      });
+      Signed_graph sg;
+      build_signed_graph(g, coupling, sg);
+      std::vector<signed char> sign(n, 1);
+      relax_signs<ConcurrencyTag>(sg, sign, relaxation_rounds);
+      for(std::size_t i = 0; i < n; ++i)
+        if(sign[i] < 0) normals[i] = -normals[i];
+      rep.number_of_ambiguous_components = orient_components_outward(points, g, component, normals);
+    }
     if(progress && !progress->report(double(round + 1) / double(rounds + 1))) {
       rep.completed = false;
       return rep;
@@ -558,7 +826,11 @@ Orientation_report orient_normals_priority(const Vec3_array& points, const Kd_tr
 ///
 /// Policies (option `orientation_policy`):
 /// - `Orientation_policy::MINIMUM_SPANNING_TREE` (default): minimum spanning forest (Kruskal) under
-///   the cost 1 - |n_i . n_j|; a child is flipped when n_parent . n_child < 0. Only signs change.
+///   the cost 1 - |n_i . n_j| + s_ij, s_ij = min(|n_i . u|, |n_j . u|) for the edge direction u (edges
+///   that jump between facing sheets cost more); a child is flipped when n_parent . n_child < 0. Then
+///   a sign post-pass: point i flips when sum_j c_ij s_i s_j < 0, c_ij = (n_i . n_j)(1 - s_ij)^2
+///   (Jacobi rounds), and a whole subtree of the spanning tree flips when the graph edges leaving it
+///   disagree with it (in sum). Only signs change.
 ///   Default because it is as reliable as the alternative on closed, noisy shapes, several times
 ///   faster, and does not change normal directions (doc/Iterative_consolidation/normals.md).
 /// - `Orientation_policy::PRIORITY_PROPAGATION`: priority-driven propagation in the spirit of
@@ -567,7 +839,8 @@ Orientation_report orient_normals_priority(const Vec3_array& points, const Kd_tr
 ///   1 - |n_i . n_j| + sigma_i + sigma_j, sigma the surface variation) inside regions and stop at thin
 ///   features; regions are then oriented relative to each other by a vote over all the edges between
 ///   them (across a thin feature: "normals point away from each other"); each round ends with one
-///   orientation-aware PCA pass, which changes normal directions too; `number_of_iterations` rounds.
+///   orientation-aware PCA pass, which changes normal directions too, and the same sign relaxation
+///   as the MST policy (over the edges that are not thin); `number_of_iterations` rounds.
 ///   Keeps the two sheets of a slab outward on both sides and orients thin parts (legs, antlers) that
 ///   defeat the MST; slower, and unreliable on a closed plate thinner than the sampling.
 ///

@@ -77,7 +77,7 @@ namespace ICon {
 ///    CGAL's default 8 * compute_average_spacing(points, 6)): the radius R of CGAL's option, h = 2R.
 ///  - `orientation_aware` (default: `true` when the points have a normal map, `false` otherwise):
 ///    the Eq. 3.4 gate; `true` without a normal map throws.
-///  - `normal_update_period` (default 5, chosen by measurement, see the manual): in
+///  - `normal_update_period` (default 10, chosen by measurement, see the manual): in
 ///    orientation-aware mode particle normals are re-estimated every this many iterations (>= 1).
 ///  - `wlop_kernel` (default `Wlop_kernel::wlop`): `Wlop_kernel::cgal_compatible` reproduces CGAL
 ///    5.5's formula (see `Wlop_kernel`).

@@ -314,6 +314,45 @@ TEST_CASE("neighbor_search: kNN equals brute force with (distance, index) ties",
   for(const Named_set& s : all_sets()) check_knn_against_brute_force(s.points, s.name);
 }
 
+TEST_CASE("neighbor_search: chained kNN (Knn_chain, Grid_knn_cursor) equals brute force", "[neighbor_search]")
+{
+  // The bounds and start radii come from the previous query of the chain: sequences of nearby
+  // queries (the points in their order and sorted along x), then the scattered queries of
+  // make_queries (far jumps, the far-away point), with k changing in between.
+  std::vector<Named_set> sets = all_sets();
+  sets.push_back({"coincident", Vec3_array(300, Vec3(1e6, 2.5, -3.0))});
+  for(const Named_set& s : sets) {
+    const Vec3_array& p = s.points;
+    INFO("data set: " << s.name << " (" << p.size() << " points)");
+    Vec3_array sorted = p;
+    std::sort(sorted.begin(), sorted.end(), [](const Vec3& a, const Vec3& b) { return a.x() < b.x(); });
+    Vec3_array queries(p.begin(), p.begin() + std::ptrdiff_t(std::min<std::size_t>(p.size(), 150)));
+    queries.insert(queries.end(), sorted.begin(), sorted.begin() + std::ptrdiff_t(std::min<std::size_t>(p.size(), 150)));
+    const Vec3_array scattered = make_queries(p, 40, 13);
+    queries.insert(queries.end(), scattered.begin(), scattered.end());
+    const Kd_tree tree(p.data(), p.size());
+    const double spacing = bbox_diagonal(p) / std::cbrt(double(p.size()));
+    for(double cell : {spacing, 4.0 * spacing}) {
+      const Uniform_grid grid(p.data(), p.size(), cell, 4);
+      for(std::size_t k : {std::size_t(1), std::size_t(19), std::size_t(21), p.size(), p.size() + 5}) {
+        INFO("k " << k << ", grid cell " << cell);
+        ICon::internal::Knn_chain chain;
+        ICon::internal::Grid_knn_cursor cursor(grid, 0.0);
+        Knn_buffer a, b;
+        std::size_t mismatches = 0;
+        for(std::size_t qi = 0; qi < queries.size(); ++qi) {
+          const std::size_t kq = (qi % 50 == 49) ? k + 1 : k;   // a k change resets the chain's bound
+          const auto expected = brute_knn(p, queries[qi], kq, Kd_tree::no_index);
+          chain.knn(tree, queries[qi], kq, a);
+          cursor.knn(queries[qi], kq, b);
+          mismatches += (as_pairs(a) != expected) + (as_pairs(b) != expected);
+        }
+        CHECK(mismatches == 0);
+      }
+    }
+  }
+}
+
 TEST_CASE("neighbor_search: degenerate point sets", "[neighbor_search]")
 {
   SECTION("all points coincident")

@@ -267,8 +267,8 @@ TEST_CASE("normals: orientation puts two sheets' normals opposite, outward on bo
     const double p0 = 100.0 * double(up0) / double(n - n / 2), p1 = 100.0 * double(down1) / double(n / 2);
     INFO("gap " << gap << " of the kNN radius: priority policy " << p0 << "% up on the upper sheet, " << p1
                 << "% down on the lower one; MST policy " << outward_percentage(mst, s.truth) << "% outward");
-    CHECK(p0 > 98.0);  // measured 99.8 / 98.5 (gap 1/3 / 1/2)
-    CHECK(p1 > 98.0);
+    CHECK(p0 > 98.0);  // measured 99.71 / 99.31 (gap 1/3 / 1/2); 99.79 / 98.53 before the sign post-pass
+    CHECK(p1 > 98.0);  // measured 99.94 / 99.48; before the post-pass 99.81 / 98.94
     // Hoppe's MST cannot tell the sheets apart (documented): it orients both the same way.
     CHECK(outward_percentage(mst, s.truth) < 60.0);
   }
@@ -295,7 +295,16 @@ TEST_CASE("normals: orientation is >= 99.5% outward on sphere and torus, never w
            << "%, CGAL mst_orient_normals " << o_cgal << "%");
       CHECK(rep.number_of_components == 1);
       CHECK(o_ours >= 99.5);
-      CHECK(o_ours >= o_cgal - 0.05);  // 0.05% = 10 points: the graphs differ (symmetrised vs CGAL's)
+      // Strictly no worse than CGAL (no tolerance) since the steepness-penalised MST cost and the
+      // sign post-pass (orient_normals.md, "Post-pass"). Measured, % outward, MST / priority / CGAL
+      // (before the post-pass: MST / priority):
+      //   sphere   0.1 %: 100    / 100    / 100     (100    / 99.905)
+      //   sphere   0.5 %: 99.975 / 99.98  / 99.94   (99.94  / 99.895)
+      //   torus    0.1 %: 100    / 100    / 100     (100    / 99.965)
+      //   torus    0.5 %: 99.98  / 99.97  / 99.895  (99.895 / 99.83)
+      //   cylinder 0.1 %: 100    / 100    / 100     (100    / 99.975)
+      //   cylinder 0.5 %: 99.825 / 99.80  / 99.81   (99.80  / 99.755; the MST lost by 2 points)
+      CHECK(o_ours >= o_cgal);
       CHECK(o_prio >= 99.5);
       // Only signs change under the MST policy.
       for(std::size_t i = 0; i < pca.size(); ++i) REQUIRE((ours[i].second == pca[i].second || ours[i].second == -pca[i].second));
@@ -305,7 +314,12 @@ TEST_CASE("normals: orientation is >= 99.5% outward on sphere and torus, never w
 TEST_CASE("normals: orientation of scanned CGAL meshes (bear, elk, cow) vs mst_orient_normals", "[normals]")
 {
   // bear: both policies >= 99.5%. elk (thin legs and antlers) and cow (horns, tail): the MST policy
-  // is no worse than CGAL's MST (both fail on a thin part of the elk), the priority policy >= 99.5%.
+  // is strictly no worse than CGAL's MST (no tolerance), the priority policy >= 99.5%. Measured, %
+  // outward, MST / priority / CGAL (before the post-pass and the steepness penalty: MST / priority):
+  //   bear: 100    / 100    / 100     (100    / 99.975)
+  //   elk:  99.977 / 99.977 / 81.437  (81.425 / 99.963; the MST lost by 7 points: both MSTs
+  //         crossed a thin part, ours now goes around it)
+  //   cow:  99.690 / 99.690 / 99.462  (99.465 / 99.675)
   for(const char* name : {"bear", "elk", "cow"}) {
     const auto mesh = ICon_test::load_development_mesh(name);
     if(!mesh) {
@@ -330,9 +344,9 @@ TEST_CASE("normals: orientation of scanned CGAL meshes (bear, elk, cow) vs mst_o
               << rep.number_of_components << " components), priority policy " << o_prio
               << "%, CGAL mst_orient_normals " << o_cgal << "%; PCA mean angle error "
               << mean_angle_error(pca, truth) << " deg, jet " << jet_error(pts, truth));
-    CHECK(o_ours >= o_cgal - 0.05);
+    CHECK(o_ours >= o_cgal);
     CHECK(o_prio >= 99.5);
-    if(std::string(name) == "bear") CHECK(o_ours >= 99.5);
+    if(std::string(name) != "cow") CHECK(o_ours >= 99.5);
   }
 }
 
@@ -470,7 +484,12 @@ TEST_CASE("normals: particles oriented from the input (Algorithm 2)", "[normals]
   }
   Kd_tree xt(xp.data(), xp.size()), rt(rp.data(), rp.size());
   Vec3_array xn;
-  estimate_particle_normals<CGAL::Parallel_tag>(xp, xt, 18, rp, rn, rt, 18, 0.0, xn);
+  estimate_particle_normals<CGAL::Parallel_tag>(xp, xt, 18, rn, rt, 18, 0.0, xn);
+  // OAWLOP finds the reference neighbours in its grid instead of a kd-tree: the same normals.
+  Vec3_array xn_grid;
+  const Uniform_grid rg(rp.data(), rp.size(), 0.05, 4);
+  estimate_particle_normals<CGAL::Parallel_tag>(xp, xt, 18, rn, rg, 18, 0.0, xn_grid);
+  CHECK(xn_grid == xn);
   std::size_t same_sign = 0;
   for(std::size_t i = 0; i < xn.size(); ++i)
     same_sign += xn[i].dot(Vec3(plain[i].second.x(), plain[i].second.y(), plain[i].second.z())) > 0.999;
@@ -564,6 +583,15 @@ TEST_CASE("normals: pair, tuple, user struct and CGAL::Point_set_3 ranges give t
   ICon::estimate_orientation_aware_normals(ps, 16, ps.parameters());
   std::size_t i = 0;
   for(auto it = ps.begin(); it != ps.end(); ++it, ++i) REQUIRE(ps.normal(*it) == ref[i].second);
+
+  // A CGAL::Point_set_3 as the (read-only) reference of orient_normals_from_reference.
+  PN_vector parts_vec, parts_ps;
+  for(std::size_t j = 0; j < ref.size(); j += 10) parts_vec.emplace_back(ref[j].first, Vector_3(1, 0, 0));
+  ICon::estimate_pca_normals(parts_vec, 16, pn_params());
+  parts_ps = parts_vec;
+  ICon::orient_normals_from_reference(parts_vec, ref, 16, pn_params(), pn_params());
+  ICon::orient_normals_from_reference(parts_ps, ps, 16, pn_params(), ps.parameters());
+  for(std::size_t j = 0; j < parts_vec.size(); ++j) REQUIRE(parts_ps[j].second == parts_vec[j].second);
 
   // A range of plain points has nowhere to put normals: the functions refuse it at compile time
   // (static_assert "needs a normal_map"), so std::vector<Point_3> is exercised only as a reference

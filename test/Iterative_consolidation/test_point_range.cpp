@@ -53,8 +53,8 @@ struct Scan_normal_map {
   }
 };
 
-const std::vector<Vec3> reference_points = {{1, 2, 3}, {-4, 0.5, 6}, {7, -8, 9.25}, {0, 0, 0}};
-const std::vector<Vec3> new_normals = {{0, 0, 1}, {1, 0, 0}, {0, -1, 0}, {0, 0, -1}};
+const Vec3_array reference_points = {{1, 2, 3}, {-4, 0.5, 6}, {7, -8, 9.25}, {0, 0, 0}};
+const Vec3_array new_normals = {{0, 0, 1}, {1, 0, 0}, {0, -1, 0}, {0, 0, -1}};
 
 // The round trip every operator does: read points, write normals, read them back.
 template <typename Range, typename NP>
@@ -126,6 +126,23 @@ TEST_CASE("point_range: CGAL::Point_set_3 with its own maps", "[point_range]") {
   check_round_trip(ps, ps.parameters());
   check_round_trip(ps, ICon::parameters::extend(ps.parameters()).repulsion_weight(0.3));
   CHECK(ps.normal(*(ps.begin() + 1)) == Vector(1, 0, 0));
+
+  // Read-only access to a const Point_set_3 (the reference range of WLOP and of
+  // orient_normals_from_reference): CGAL's helper is specialised for the non-const type only.
+  const CGAL::Point_set_3<Point>& cps = ps;
+  using A = Point_range_access<const CGAL::Point_set_3<Point>, ICon::parameters::Default_named_parameters>;
+  STATIC_REQUIRE(A::has_normal_map());
+  STATIC_REQUIRE(std::is_same<A::Point_3, Point>::value);
+  A access(cps, ICon::parameters::default_values());
+  Vec3_array pts, normals;
+  access.read_points(pts);
+  access.read_normals(normals);
+  REQUIRE(pts.size() == ps.size());
+  std::size_t i = 0;
+  for (auto it = ps.begin(); it != ps.end(); ++it, ++i) {
+    CHECK(pts[i] == Vec3(ps.point(*it).x(), ps.point(*it).y(), ps.point(*it).z()));
+    CHECK(normals[i] == Vec3(ps.normal(*it).x(), ps.normal(*it).y(), ps.normal(*it).z()));
+  }
 }
 
 TEST_CASE("point_range: a caller's geom_traits is the kernel used", "[point_range]") {

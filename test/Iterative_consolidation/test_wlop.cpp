@@ -11,6 +11,7 @@
 #include <support/shapes.h>
 
 #include <CGAL/IO/read_points.h>
+#include <CGAL/Point_set_3.h>
 #include <CGAL/algorithm.h>
 #include <CGAL/compute_average_spacing.h>
 #include <CGAL/property_map.h>
@@ -25,6 +26,7 @@
 #include <fstream>
 #include <limits>
 #include <string>
+#include <tuple>
 #include <vector>
 
 namespace {
@@ -532,6 +534,48 @@ TEST_CASE("wlop: options are read (iterations, repulsion weight, percentage, rad
   ICon::wlop_simplify_and_regularize(points, std::back_inserter(no_repulsion), ICon::parameters::repulsion_weight(0.0));
   ICon::wlop_simplify_and_regularize(points, std::back_inserter(with_repulsion));
   CHECK(uniformity(with_repulsion).cv < 0.8 * uniformity(no_repulsion).cv);
+}
+
+TEST_CASE("wlop: CGAL::Point_set_3 and tuple ranges give the vector's particles", "[wlop]")
+{
+  Point_with_normal_vector pwn = sample_shape(Sphere(), 4000, 23);
+  add_gaussian_noise_relative(pwn, 0.002, 24);
+  const auto pn = ICon::parameters::point_map(Pmap()).normal_map(Nmap());
+  std::vector<Point_with_normal> expected;
+  ICon::wlop_simplify_and_regularize(pwn, std::back_inserter(expected), pn);
+  REQUIRE(expected.size() == 200);
+
+  // Point_set_3 with a normal map: OAWLOP by default (the range carries its normals), pairs out.
+  CGAL::Point_set_3<Point_3, Vector_3> ps;
+  ps.add_normal_map();
+  for(const Point_with_normal& p : pwn) ps.insert(p.first, p.second);
+  std::vector<Point_with_normal> from_ps;
+  ICon::wlop_simplify_and_regularize(ps, std::back_inserter(from_ps));
+  CHECK(same_bits(from_ps, expected));
+  // ... and with its own parameters() pack extended by ours.
+  std::vector<Point_with_normal> from_ps_np;
+  ICon::wlop_simplify_and_regularize(ps, std::back_inserter(from_ps_np),
+                                     ICon::parameters::extend(ps.parameters()).normal_update_period(10));
+  CHECK(same_bits(from_ps_np, expected));
+  // orientation_aware(false) on the point set: plain WLOP, as from a vector of points (normals
+  // are still output, by Algorithm 2 at the end).
+  std::vector<Point_with_normal> from_ps_plain;
+  std::vector<Point_3> from_points;
+  ICon::wlop_simplify_and_regularize(ps, std::back_inserter(from_ps_plain),
+                                     ICon::parameters::extend(ps.parameters()).orientation_aware(false));
+  ICon::wlop_simplify_and_regularize(points_of(pwn), std::back_inserter(from_points));
+  CHECK(same_bits(first_of(from_ps_plain), from_points));
+
+  // Tuples with an extra field.
+  using T = std::tuple<Point_3, Vector_3, int>;
+  std::vector<T> tup;
+  for(const Point_with_normal& p : pwn) tup.emplace_back(p.first, p.second, 3);
+  std::vector<Point_with_normal> from_tuples;
+  ICon::wlop_simplify_and_regularize(tup, std::back_inserter(from_tuples),
+                                     ICon::parameters::point_map(CGAL::Nth_of_tuple_property_map<0, T>())
+                                         .normal_map(CGAL::Nth_of_tuple_property_map<1, T>()));
+  CHECK(same_bits(from_tuples, expected));
+  CHECK(std::get<2>(tup[7]) == 3);   // the input is untouched
 }
 
 TEST_CASE("wlop: the tabulated attraction weight matches theta / max(r, 0.2 h)", "[wlop]")

@@ -138,7 +138,7 @@ std::vector<Index> spatial_order(const Vec3_array& points)
   }
   const double extent = (hi - lo).maxCoeff();
   const double scale = extent > 0.0 ? double((1u << 21) - 1) / extent : 0.0;
-  std::vector<std::pair<std::uint64_t, Index>> code(n);
+  Array<std::pair<std::uint64_t, Index>> code(n);
   for_each_index<ConcurrencyTag>(n, [&](std::size_t i) {
     const Vec3 c = (points[i] - lo) * scale;
     auto q = [](double v) { return std::uint64_t(std::clamp(v, 0.0, double((1u << 21) - 1))); };
@@ -171,17 +171,17 @@ struct Spatial_permutation {
   {
     for(std::size_t j = 0; j < identity.size(); ++j) identity[j] = Index(j);
   }
-  template <class T>
-  std::vector<T> gather(const std::vector<T>& in) const
+  template <class Vector>
+  Vector gather(const Vector& in) const
   {
-    std::vector<T> out(order.size());
+    Vector out(order.size());
     for(std::size_t j = 0; j < order.size(); ++j) out[j] = in[order[j]];
     return out;
   }
-  template <class T>
-  std::vector<T> scatter(const std::vector<T>& in) const
+  template <class Vector>
+  Vector scatter(const Vector& in) const
   {
-    std::vector<T> out(order.size());
+    Vector out(order.size());
     for(std::size_t j = 0; j < order.size(); ++j) out[order[j]] = in[j];
     return out;
   }
@@ -251,23 +251,40 @@ Plane_normal pca_plane(const Vec3_array& points, const Vec3& origin, std::size_t
   return normal_of_covariance(cov);
 }
 
+/// The kNN neighbourhoods of a pass over points that do not move before the next pass (Algorithm 2:
+/// its OAPCA pass reuses the neighbourhoods of its PCA pass, one kNN query per particle saved).
+/// Row i holds the `stride` nearest points of point i (itself included), sorted as Kd_tree::knn().
+struct Neighbor_lists
+{
+  std::size_t stride = 0;
+  std::vector<Index> index;
+  const Index* row(std::size_t i) const { return index.data() + i * stride; }
+};
+
 /// pca_normals() on the points order[first..last) only (order: e.g. spatial_order(points)).
+/// `lists` (optional): receives the neighbourhoods used, for orientation_aware_pca_normals_on_lists()
+/// (resized by the caller to stride min(k + 1, n) over all points).
 template <class ConcurrencyTag>
 void pca_normals_in_range(const Vec3_array& points, const Kd_tree& tree, std::size_t k, Vec3_array& normals,
                           const std::vector<Index>& order, std::size_t first, std::size_t last,
-                          std::vector<double>* surface_variation = nullptr)
+                          std::vector<double>* surface_variation = nullptr, Neighbor_lists* lists = nullptr)
 {
   for_each_block<ConcurrencyTag>(last - first, normal_block_size, [&](std::size_t b, std::size_t e) {
     Knn_buffer buf;
     buf.reserve(k + 1);
+    Knn_chain chain;
     for(std::size_t j = first + b; j < first + e; ++j) {
       const std::size_t i = order[j];
-      tree.knn(points[i], k + 1, buf);
+      chain.knn(tree, points[i], k + 1, buf);
       const Plane_normal pn = pca_plane(
           points, points[i], buf.size(), [&](std::size_t q) { return buf[q].index; },
           [](std::size_t) { return true; });
       normals[i] = pn.normal;
       if(surface_variation) (*surface_variation)[i] = pn.surface_variation;
+      if(lists) {
+        Index* row = lists->index.data() + i * lists->stride;
+        for(std::size_t q = 0; q < lists->stride; ++q) row[q] = buf[q].index;
+      }
     }
   });
 }
@@ -329,31 +346,51 @@ void pca_normals_in_ball(const Vec3_array& points, const Uniform_grid& grid, con
   });
 }
 
+/// OAPCA normal of point i from its neighbourhood (`count` points, `index_of(q)`, i among them):
+/// see orientation_aware_pca_normals().
+template <class IndexOf>
+Vec3 orientation_aware_normal(const Vec3_array& points, const Vec3_array& old, std::size_t i, std::size_t count,
+                              IndexOf&& index_of)
+{
+  constexpr std::size_t min_plane_points = 3;
+  const Vec3& ni = old[i];
+  std::size_t used = 0;
+  const Plane_normal pn = pca_plane(
+      points, points[i], count, index_of,
+      [&](std::size_t q) { return index_of(q) == i || ni.dot(old[index_of(q)]) >= 0.0; }, &used);
+  if(used < min_plane_points) return ni;
+  return ni.dot(pn.normal) < 0.0 ? Vec3(-pn.normal) : pn.normal;
+}
+
 /// The OAPCA pass on the points order[first..last) only: reads `old`, writes `normals` (may not alias).
 template <class ConcurrencyTag>
 void orientation_aware_pca_normals_in_range(const Vec3_array& points, const Kd_tree& tree, std::size_t k,
                                             const Vec3_array& old, Vec3_array& normals,
                                             const std::vector<Index>& order, std::size_t first, std::size_t last)
 {
-  constexpr std::size_t min_plane_points = 3;
   for_each_block<ConcurrencyTag>(last - first, normal_block_size, [&](std::size_t b, std::size_t e) {
     Knn_buffer buf;
     buf.reserve(k + 1);
+    Knn_chain chain;
     for(std::size_t j = first + b; j < first + e; ++j) {
       const std::size_t i = order[j];
-      tree.knn(points[i], k + 1, buf);
-      const Vec3& ni = old[i];
-      std::size_t used = 0;
-      const Plane_normal pn = pca_plane(
-          points, points[i], buf.size(), [&](std::size_t q) { return buf[q].index; },
-          [&](std::size_t q) { return buf[q].index == i || ni.dot(old[buf[q].index]) >= 0.0; }, &used);
-      if(used < min_plane_points) {
-        normals[i] = ni;
-        continue;
-      }
-      normals[i] = ni.dot(pn.normal) < 0.0 ? Vec3(-pn.normal) : pn.normal;
+      chain.knn(tree, points[i], k + 1, buf);
+      normals[i] = orientation_aware_normal(points, old, i, buf.size(), [&](std::size_t q) { return buf[q].index; });
     }
   });
+}
+
+/// The OAPCA pass over all points on the neighbourhoods of a previous pass (`lists`, same points).
+template <class ConcurrencyTag>
+void orientation_aware_pca_normals_on_lists(const Vec3_array& points, const Neighbor_lists& lists,
+                                            const Vec3_array& old, Vec3_array& normals,
+                                            const std::vector<Index>& order)
+{
+  for_each_index<ConcurrencyTag>(order.size(), [&](std::size_t j) {
+    const std::size_t i = order[j];
+    const Index* row = lists.row(i);
+    normals[i] = orientation_aware_normal(points, old, i, lists.stride, [row](std::size_t q) { return row[q]; });
+  }, normal_block_size);
 }
 
 /// \brief One orientation-aware PCA pass (thesis Appendix B, ALGORITHMS.md section 2.2).
@@ -380,21 +417,38 @@ inline double theta_weight(double squared_distance, double h)
   return h > 0.0 ? std::exp(-16.0 * squared_distance / (h * h)) : 1.0;
 }
 
-/// orient_from_reference() visiting the particles in `order` (a permutation of their indices).
-template <class ConcurrencyTag>
-void orient_from_reference_in_order(const Vec3_array& particles, Vec3_array& particle_normals,
-                                    const Vec3_array& reference_points, const Vec3_array& reference_normals,
-                                    const Kd_tree& reference_tree, std::size_t k_ref, double h,
-                                    const std::vector<Index>& order)
+/// kNN cursor over a Kd_tree (Knn_chain bounds), the interface of Grid_knn_cursor.
+class Kd_tree_cursor
 {
-  (void)reference_points;
+public:
+  explicit Kd_tree_cursor(const Kd_tree& tree) : tree_(&tree) {}
+  void knn(const Vec3& q, std::size_t k, Knn_buffer& out) { chain_.knn(*tree_, q, k, out); }
+
+private:
+  const Kd_tree* tree_;
+  Knn_chain chain_;
+};
+
+/// A kNN cursor over a reference index: a Kd_tree, or the Uniform_grid of the reference points.
+inline Kd_tree_cursor make_knn_cursor(const Kd_tree& tree) { return Kd_tree_cursor(tree); }
+inline Grid_knn_cursor make_knn_cursor(const Uniform_grid& grid) { return Grid_knn_cursor(grid, 0.0); }
+
+/// orient_from_reference() visiting the particles in `order` (a permutation of their indices), the
+/// k_ref nearest reference points found in `reference_index` (a Kd_tree or a Uniform_grid built on
+/// the reference points: the same neighbours, the same result).
+template <class ConcurrencyTag, class ReferenceIndex>
+void orient_from_reference_in_order(const Vec3_array& particles, Vec3_array& particle_normals,
+                                    const Vec3_array& reference_normals, const ReferenceIndex& reference_index,
+                                    std::size_t k_ref, double h, const std::vector<Index>& order)
+{
   const std::size_t n = particles.size();
   for_each_block<ConcurrencyTag>(n, normal_block_size, [&](std::size_t b, std::size_t e) {
     Knn_buffer buf;
     buf.reserve(k_ref);
+    auto cursor = make_knn_cursor(reference_index);
     for(std::size_t j = b; j < e; ++j) {
       const std::size_t i = order[j];
-      reference_tree.knn(particles[i], k_ref, buf);
+      cursor.knn(particles[i], k_ref, buf);
       if(buf.empty()) continue;
       Vec3& ni = particle_normals[i];
       Vec3 a = Vec3::Zero();
@@ -425,30 +479,34 @@ void orient_from_reference(const Vec3_array& particles, Vec3_array& particle_nor
                            const Vec3_array& reference_points, const Vec3_array& reference_normals,
                            const Kd_tree& reference_tree, std::size_t k_ref, double h)
 {
-  orient_from_reference_in_order<ConcurrencyTag>(particles, particle_normals, reference_points, reference_normals,
-                                                 reference_tree, k_ref, h, spatial_order<ConcurrencyTag>(particles));
+  (void)reference_points;
+  orient_from_reference_in_order<ConcurrencyTag>(particles, particle_normals, reference_normals, reference_tree, k_ref,
+                                                 h, spatial_order<ConcurrencyTag>(particles));
 }
 
 /// \brief Algorithm 2 in full (ALGORITHMS.md section 2.3): PCA normals of the particles from their
 /// k nearest particles (`particle_tree` built on `particles`), signs from the reference normals
-/// (orient_from_reference with k_ref and h), then one OAPCA pass among the particles.
-/// `particle_normals` is resized to particles.size().
-template <class ConcurrencyTag>
+/// (orient_from_reference with k_ref and h; `reference_index`: a Kd_tree or a Uniform_grid built on
+/// the reference points, same result), then one OAPCA pass among the particles on the same
+/// neighbourhoods (the particles have not moved). `particle_normals` is resized to particles.size().
+template <class ConcurrencyTag, class ReferenceIndex>
 void estimate_particle_normals(const Vec3_array& particles, const Kd_tree& particle_tree, std::size_t k,
-                               const Vec3_array& reference_points, const Vec3_array& reference_normals,
-                               const Kd_tree& reference_tree, std::size_t k_ref, double h,
-                               Vec3_array& particle_normals)
+                               const Vec3_array& reference_normals, const ReferenceIndex& reference_index,
+                               std::size_t k_ref, double h, Vec3_array& particle_normals)
 {
-  // One spatial order for the three passes (they are called every OAWLOP iteration).
+  // One spatial order and one set of neighbourhoods for the three passes (called every few OAWLOP
+  // iterations).
   const std::size_t n = particles.size();
   const std::vector<Index> order = spatial_order<ConcurrencyTag>(particles);
   particle_normals.resize(n);
-  pca_normals_in_range<ConcurrencyTag>(particles, particle_tree, k, particle_normals, order, 0, n);
-  orient_from_reference_in_order<ConcurrencyTag>(particles, particle_normals, reference_points, reference_normals,
-                                                 reference_tree, k_ref, h, order);
+  Neighbor_lists lists;
+  lists.stride = std::min(k + 1, n);
+  lists.index.resize(n * lists.stride);
+  pca_normals_in_range<ConcurrencyTag>(particles, particle_tree, k, particle_normals, order, 0, n, nullptr, &lists);
+  orient_from_reference_in_order<ConcurrencyTag>(particles, particle_normals, reference_normals, reference_index, k_ref,
+                                                 h, order);
   const Vec3_array old = particle_normals;
-  orientation_aware_pca_normals_in_range<ConcurrencyTag>(particles, particle_tree, k, old, particle_normals, order, 0,
-                                                         n);
+  orientation_aware_pca_normals_on_lists<ConcurrencyTag>(particles, lists, old, particle_normals, order);
 }
 
 } // namespace internal

@@ -38,8 +38,11 @@ struct Local_frame {
 /// Resolves the property maps and kernel of `(PointRange, NamedParameters)` once for an operator.
 template <typename PointRange, typename NamedParameters>
 struct Point_range_access {
-  using Helper = CGAL::Point_set_processing_3_np_helper<PointRange, NamedParameters>;
-  using Point_map = typename Helper::Point_map;
+  // CGAL specialises the helper for Point_set_3 but not for `const Point_set_3`: resolve on the
+  // non-const type, and read a const range through the helper's Const_point_map.
+  using Helper = CGAL::Point_set_processing_3_np_helper<std::remove_const_t<PointRange>, NamedParameters>;
+  static constexpr bool read_only = std::is_const_v<PointRange>;
+  using Point_map = std::conditional_t<read_only, typename Helper::Const_point_map, typename Helper::Point_map>;
   using Normal_map = typename Helper::Normal_map;
   using Geom_traits = typename Helper::Geom_traits;
   using FT = typename Geom_traits::FT;
@@ -54,7 +57,12 @@ struct Point_range_access {
   Normal_map normal_map;
 
   Point_range_access(PointRange& r, const NamedParameters& np)
-      : range(r), point_map(Helper::get_point_map(r, np)), normal_map(Helper::get_normal_map(r, np)) {}
+      : range(r), point_map(get_point_map(r, np)), normal_map(Helper::get_normal_map(r, np)) {}
+
+  static Point_map get_point_map(PointRange& r, const NamedParameters& np) {
+    if constexpr (read_only) return Helper::get_const_point_map(r, np);
+    else return Helper::get_point_map(r, np);
+  }
 
   std::size_t size() const {
     return static_cast<std::size_t>(std::distance(std::begin(range), std::end(range)));
@@ -84,6 +92,7 @@ struct Point_range_access {
   /// Writes `normals` (one per element, range order) through the normal map.
   void write_normals(const Vec3_array& normals) const {
     static_assert(has_normal_map(), "this operation needs a normal_map");
+    static_assert(!read_only, "the range is read only");
     std::size_t i = 0;
     for (auto it = std::begin(range); it != std::end(range); ++it, ++i)
       put(normal_map, *it, Vector_3(FT(normals[i].x()), FT(normals[i].y()), FT(normals[i].z())));
@@ -91,6 +100,7 @@ struct Point_range_access {
 
   /// Writes `points` (world coordinates, range order) through the point map.
   void write_points(const Vec3_array& points) const {
+    static_assert(!read_only, "the range is read only");
     std::size_t i = 0;
     for (auto it = std::begin(range); it != std::end(range); ++it, ++i)
       put(point_map, *it, Point_3(FT(points[i].x()), FT(points[i].y()), FT(points[i].z())));

@@ -7,6 +7,8 @@
 #ifndef ICON_INTERNAL_TYPES_H
 #define ICON_INTERNAL_TYPES_H
 
+#include <Iterative_consolidation/internal/memory.h>
+
 #include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
@@ -17,7 +19,7 @@ namespace internal {
 
 using Vec3 = Eigen::Vector3d;
 using Index = std::uint32_t;          ///< point index in the internal arrays (< 4e9 points)
-using Vec3_array = std::vector<Vec3>;
+using Vec3_array = Array<Vec3>;      ///< large arrays: huge-page backed (memory.h)
 
 } // namespace internal
 } // namespace ICon

@@ -109,8 +109,9 @@ constexpr unsigned wlop_default_iterations = 35;
 /// Default repulsion weight mu (thesis, CGAL's hard-coded value).
 constexpr double wlop_default_repulsion_weight = 0.45;
 /// Default period (in iterations) of the particle normal re-estimation in orientation-aware mode,
-/// chosen by measurement (doc/Iterative_consolidation/wlop.md).
-constexpr unsigned wlop_default_normal_update_period = 5;
+/// chosen by measurement (doc/Iterative_consolidation/wlop.md): 10 gives the quality of periods 1
+/// and 5 on every test shape (within 0.4%) with 4 Algorithm 2 passes per 35 iterations instead of 7.
+constexpr unsigned wlop_default_normal_update_period = 10;
 /// k of the particle PCA / OAPCA (ALGORITHMS.md 2.2: 16-20) and of the reference orientation
 /// (Algorithm 2: 18 nearest input points).
 constexpr std::size_t wlop_normal_neighbors = 20;
@@ -206,8 +207,9 @@ inline double gaussian_weights(Ball_buffer& buf, double c, double init) {
 }
 
 /// The attracting set P of a relaxation: points (and normals) stored in grid cell order (so that
-/// the ball sums read memory sequentially), its grid, the inverse input densities, and a kd-tree for
-/// the orientation of particle normals. Build once, relax any number of particle sets against it.
+/// the ball sums read memory sequentially), its grid (also the kNN index of the particle normal
+/// orientation: Grid_knn_cursor) and the inverse input densities. Build once, relax any number of
+/// particle sets against it.
 class Wlop_reference {
 public:
   /// Copies `points` (and `normals`, may be null) and prepares the sums of `s` (kernel, radius,
@@ -221,7 +223,7 @@ public:
     // Grid once on the caller's order, then permute into cell order and rebuild: the stable
     // counting sort then keeps that order, so grid index == array index.
     grid_.build(points.data(), points.size(), ball_, wlop_input_grid_x_subdivision);
-    const std::vector<Index>& order = grid_.indices_in_cell_order();
+    const auto& order = grid_.indices_in_cell_order();
     points_.resize(points.size());
     for (std::size_t k = 0; k < order.size(); ++k) points_[k] = points[order[k]];
     if (normals) {
@@ -231,7 +233,6 @@ public:
       normals_.clear();
     }
     grid_.build(points_.data(), points_.size(), ball_, wlop_input_grid_x_subdivision);
-    tree_built_ = false;
 
     inverse_density_.clear();
     if (!s.input_density) return;
@@ -264,35 +265,24 @@ public:
   Wlop_kernel kernel() const { return kernel_; }
   double radius() const { return radius_; }
 
-  /// kd-tree over points() (for particle normal orientation), built on first use.
-  template <typename ConcurrencyTag>
-  const Kd_tree& tree() {
-    if (!tree_built_) {
-      tree_.build<ConcurrencyTag>(points_.data(), points_.size());
-      tree_built_ = true;
-    }
-    return tree_;
-  }
-
 private:
   Wlop_kernel kernel_ = Wlop_kernel::wlop;
   double radius_ = 0.0, support_ = 0.0, ball_ = 0.0;
   Vec3_array points_, normals_;
   Uniform_grid grid_;
   std::vector<double> inverse_density_;
-  Kd_tree tree_;
-  bool tree_built_ = false;
 };
 
 /// Normals of `particles` by Algorithm 2 (PCA among particles, sign from the reference normals,
-/// one OAPCA pass), h = support.
+/// one OAPCA pass), h = support. The 18 nearest reference points come from the reference grid
+/// (the same neighbours as a kd-tree's; measured as fast, and no kd-tree over P to build: 27 ms and
+/// 32 bytes per input point saved on the 200k benchmark).
 template <typename ConcurrencyTag>
 void wlop_particle_normals(const Vec3_array& particles, Wlop_reference& ref, const Wlop_settings& s,
                            Kd_tree& particle_tree, Vec3_array& normals) {
   particle_tree.build<ConcurrencyTag>(particles.data(), particles.size());
-  estimate_particle_normals<ConcurrencyTag>(particles, particle_tree, s.normal_neighbors, ref.points(),
-                                            ref.normals(), ref.template tree<ConcurrencyTag>(), s.reference_neighbors,
-                                            2.0 * s.radius, normals);
+  estimate_particle_normals<ConcurrencyTag>(particles, particle_tree, s.normal_neighbors, ref.normals(), ref.grid(),
+                                            s.reference_neighbors, 2.0 * s.radius, normals);
 }
 
 static_assert(sizeof(Vec3) == 3 * sizeof(double), "the hot loops read Vec3 arrays as packed doubles");
