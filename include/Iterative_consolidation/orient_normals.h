@@ -64,6 +64,10 @@ namespace internal {
 /// for any c (a_i the area of sample i, estimated by its squared k-th neighbour distance). The sign
 /// is trusted when the sum is at least `outward_confidence` times the sum of the absolute terms.
 constexpr double outward_confidence = 0.1;
+/// The area proxy of a sample in the outward test is clamped at this many times the median of its
+/// component (a surface sample's squared k-th neighbour distance varies by a few times with the
+/// sampling density; an isolated outlier's by orders of magnitude).
+constexpr double outward_area_clamp = 4.0;
 
 /// Thin-feature detection (PRIORITY_PROPAGATION): the signed heights n_i . (p_j - p_i) of i's
 /// neighbours are split at their largest gap; when that gap exceeds `thin_gap_factor` times the RMS
@@ -488,8 +492,6 @@ inline std::size_t orient_components_outward(const Vec3_array& points, const Knn
                                              const std::vector<Index>& component, Vec3_array& normals)
 {
   const std::size_t n = points.size();
-  // Area proxy of each sample: squared distance to its k-th neighbour (k >= 1).
-  auto area = [&](std::size_t i) { return g.k > 0 ? g.knn_d2[i * g.k + g.k - 1] : 1.0; };
   std::vector<Index> comp_id(n);
   std::vector<Index> reps;
   {
@@ -504,6 +506,24 @@ inline std::size_t orient_components_outward(const Vec3_array& points, const Knn
     }
   }
   const std::size_t c = reps.size();
+  // Area proxy of each sample: squared distance to its k-th neighbour (k >= 1), clamped at
+  // outward_area_clamp times its component's median: isolated outliers have huge kNN distances
+  // and random normals, and unclamped they decide the sign of the whole sum (a cow scan with 2%
+  // outliers came out 99% inward).
+  std::vector<double> area_of(n, 1.0);
+  if(g.k > 0) {
+    for(std::size_t i = 0; i < n; ++i) area_of[i] = g.knn_d2[i * g.k + g.k - 1];
+    std::vector<std::vector<double>> per(c);
+    for(std::size_t i = 0; i < n; ++i) per[comp_id[i]].push_back(area_of[i]);
+    std::vector<double> cap(c);
+    for(std::size_t j = 0; j < c; ++j) {
+      std::vector<double>& v = per[j];
+      std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(v.size() / 2), v.end());
+      cap[j] = outward_area_clamp * v[v.size() / 2];
+    }
+    for(std::size_t i = 0; i < n; ++i) area_of[i] = std::min(area_of[i], cap[comp_id[i]]);
+  }
+  auto area = [&](std::size_t i) { return area_of[i]; };
   std::vector<Vec3> centroid(c, Vec3::Zero());
   std::vector<double> weight(c, 0.0), flux(c, 0.0), abs_flux(c, 0.0), gflux(c, 0.0), gabs(c, 0.0);
   std::vector<Index> top(c, std::numeric_limits<Index>::max());

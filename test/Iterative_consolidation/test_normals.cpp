@@ -350,6 +350,48 @@ TEST_CASE("normals: orientation of scanned CGAL meshes (bear, elk, cow) vs mst_o
   }
 }
 
+TEST_CASE("normals: orientation of scans with outliers stays outward", "[normals]")
+{
+  // The demo's scan (4 views, depth noise 0.25% of the diagonal, 2% uniform outliers, 3 clusters
+  // of 30): the outliers join the surface's component through the kNN graph; with unclamped areas
+  // their large kNN distances and random normals decided the outward test (cow: 99% inward).
+  for(const char* name : {"bear", "elk", "cow"}) {
+    const auto mesh = ICon_test::load_development_mesh(name);
+    if(!mesh) {
+      WARN("CGAL data set not found (ICON_DATA_DIR/meshes/" << name << ".off): skipped");
+      continue;
+    }
+    for(double outliers : {0.02, 0.05}) {
+      ICon_test::Scanner_options opt;
+      opt.n_viewpoints = 4;
+      opt.grid_resolution = 200;
+      opt.depth_noise = 0.0025;
+      opt.outlier_fraction = outliers;
+      opt.n_clusters = 3;
+      opt.cluster_size = 30;
+      opt.seed = 1;
+      const ICon_test::Scan scan = ICon_test::scan(*mesh, opt);
+      PN_vector pca;
+      for(const Point_3& p : scan.points) pca.emplace_back(p, Vector_3(0, 0, 0));
+      ICon::estimate_pca_normals(pca, 18, pn_params());
+      PN_vector ours = pca;
+      ICon::orient_normals(ours, 18, pn_params());
+      std::size_t good = 0;
+      for(std::size_t i = 0; i < scan.n_inliers; ++i) good += ours[i].second * scan.normals[i] > 0.0;
+      const double inliers_outward = 100.0 * double(good) / double(scan.n_inliers);
+      // Over all points (outliers have no true normal and count as wrong for both).
+      std::vector<Vector_3> truth(scan.points.size(), Vector_3(0, 0, 0));
+      for(std::size_t i = 0; i < scan.n_inliers; ++i) truth[i] = scan.normals[i];
+      const double o_ours = outward_percentage(ours, truth), o_cgal = cgal_mst_outward(pca, truth, 18);
+      INFO(name << ", " << 100 * outliers << "% outliers, " << scan.points.size() << " points: inliers "
+                << inliers_outward << "% outward; all points: MST policy " << o_ours << "%, CGAL " << o_cgal
+                << "%");
+      CHECK(inliers_outward >= 98.5);
+      CHECK(o_ours >= o_cgal);
+    }
+  }
+}
+
 TEST_CASE("normals: orientation does not depend on the order of the points", "[normals]")
 {
   Sample s = make_sample(test_torus(), 15000, 0.003, 41);
