@@ -13,5 +13,11 @@ foreach(source ${ICON_EXAMPLE_SOURCES})
   if(ICON_BUILD_TESTS AND (NOT name STREQUAL "readme_example" OR EXISTS "${ICON_DATA_DIR}/data/points_3/kitten.xyz"))
     add_test(NAME example_${name} COMMAND ${name})
     set_tests_properties(example_${name} PROPERTIES TIMEOUT 600)
+    # The demo's table must show a sane result, not only run: normals outward (>= 95%) before and
+    # after the consolidation.
+    if(name STREQUAL "consolidation_demo")
+      set_tests_properties(example_${name} PROPERTIES PASS_REGULAR_EXPRESSION
+        "normals oriented outward +(9[5-9]|100)\\.[0-9]+ % +(9[5-9]|100)\\.[0-9]+ %")
+    endif()
   endif()
 endforeach()

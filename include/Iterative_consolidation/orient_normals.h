@@ -623,6 +623,10 @@ constexpr double thin_bimodality = 0.12;
 struct Thin_cut {
   bool slab = false;
   bool self_above = false;  // is p_i in the upper cluster
+  // Does p_i lie on its sheet: is it closer to the mean height of its own cluster than to the cut?
+  // False for a point *between* the sheets (the rim of a closed plate), whose cluster is a coin
+  // toss: chains of such points would otherwise join the two sheets by safe edges.
+  bool on_sheet = false;
   double cut = 0.0;         // heights > cut are in the upper cluster
   // Is a neighbour at height t (along n_i) on the other sheet?
   bool other(double t) const { return slab && ((t > cut) != self_above); }
@@ -669,6 +673,7 @@ void detect_thin_features(const Vec3_array& points, const Knn_graph& g, const Ve
         cuts[i].slab = true;
         cuts[i].cut = 0.5 * (h[at - 1] + h[at]);
         cuts[i].self_above = 0.0 > cuts[i].cut;
+        cuts[i].on_sheet = std::abs(cuts[i].self_above ? hi_mean : lo_mean) < std::abs(cuts[i].cut);
       }
     }
   });
@@ -678,9 +683,10 @@ void detect_thin_features(const Vec3_array& points, const Knn_graph& g, const Ve
 /// return they are re-estimated by OAPCA and oriented. Per round:
 ///  1. thin features are detected (detect_thin_features); an edge is *thin* when one end lies on
 ///     the other sheet of the other end's slab, *safe* when it is not thin and either no slab is
-///     near (neither end nor any of their neighbours is a slab) or both ends are slabs that see each
-///     other on their own sheet (one end's word is not enough: a tilted normal misplaces a few
-///     points of the other sheet);
+///     near (neither end nor any of their neighbours is a slab) or both ends are slabs that lie on
+///     their sheet (Thin_cut::on_sheet: not between the sheets, as the rim of a closed plate is) and
+///     see each other on their own sheet (one end's word is not enough: a tilted normal misplaces a
+///     few points of the other sheet);
 ///  2. regions: the spanning forest of the safe edges under the priority cost
 ///     1 - |n_i . n_j| + sigma_i + sigma_j (sigma: surface variation; confident, flat, agreeing
 ///     neighbours first), signs propagated inside each region (fronts stop at thin features);
@@ -722,7 +728,7 @@ Orientation_report orient_normals_priority(const Vec3_array& points, const Kd_tr
       const Vec3 d = points[b] - points[a];
       const bool other_ab = cuts[a].other(normals[a].dot(d)), other_ba = cuts[b].other(-normals[b].dot(d));
       thin[e] = other_ab || other_ba;
-      safe[e] = !thin[e] && ((!near[a] && !near[b]) || (cuts[a].slab && cuts[b].slab));
+      safe[e] = !thin[e] && ((!near[a] && !near[b]) || (cuts[a].slab && cuts[b].slab && cuts[a].on_sheet && cuts[b].on_sheet));
       const double cost = (1.0 - std::abs(normals[a].dot(normals[b]))) + variation[a] + variation[b];
       key[e] = safe[e] ? weight_key(cost) : std::numeric_limits<std::uint32_t>::max();
     });
@@ -862,7 +868,8 @@ Orientation_report orient_normals_priority(const Vec3_array& points, const Kd_tr
 ///   orientation-aware PCA pass, which changes normal directions too, and the same sign relaxation
 ///   as the MST policy (over the edges that are not thin); `number_of_iterations` rounds.
 ///   Keeps the two sheets of a slab outward on both sides and orients thin parts (legs, antlers) that
-///   defeat the MST; slower, and unreliable on a closed plate thinner than the sampling.
+///   defeat the MST, and a closed plate up to about half the neighbourhood radius thick; slower, and
+///   unreliable on a closed plate 0.75-1 radius thick (normals.md, "Which policy is the default").
 ///
 /// \tparam ConcurrencyTag `CGAL::Sequential_tag`, `CGAL::Parallel_tag` or
 ///   `CGAL::Parallel_if_available_tag`; the result is bit-identical for all of them.
