@@ -30,6 +30,7 @@
 #include <functional>
 #include <limits>
 #include <numeric>
+#include <optional>
 #include <random>
 #include <string>
 #include <tuple>
@@ -103,6 +104,14 @@ double cgal_mst_outward(const PN_vector& unoriented, const std::vector<Vector_3>
   std::size_t good = 0;
   for(const T& t : v) good += (std::get<1>(t) * std::get<2>(t) > 0.0);
   return 100.0 * double(good) / double(v.size());
+}
+
+// A mesh of CGAL's data set (libcgal-demo), or a warning and nothing when the data set is absent.
+std::optional<ICon_test::Surface_mesh> development_mesh(const char* name)
+{
+  auto mesh = ICon_test::load_development_mesh(name);
+  if(!mesh) WARN("CGAL data set not found (ICON_DATA_DIR/meshes/" << name << ".off): skipped");
+  return mesh;
 }
 
 double jet_error(const PN_vector& pts, const std::vector<Vector_3>& truth, unsigned int k = 18)
@@ -328,19 +337,16 @@ TEST_CASE("normals: orientation is >= 99.5% outward on sphere and torus, never w
 
 TEST_CASE("normals: orientation of scanned CGAL meshes (bear, elk, cow) vs mst_orient_normals", "[normals]")
 {
-  // bear: both policies >= 99.5%. elk (thin legs and antlers) and cow (horns, tail): the MST policy
-  // is strictly no worse than CGAL's MST (no tolerance), the priority policy >= 99.5%. Measured, %
+  // bear, elk (thin legs and antlers) and cow (horns, tail): both policies >= 99.5%, the MST policy
+  // strictly no worse than CGAL's MST (no tolerance). Measured, %
   // outward, MST / priority / CGAL (before the post-pass and the steepness penalty: MST / priority):
   //   bear: 100    / 100    / 100     (100    / 99.975)
   //   elk:  99.977 / 99.977 / 81.437  (81.425 / 99.963; the MST lost by 7 points: both MSTs
   //         crossed a thin part, ours now goes around it)
   //   cow:  99.690 / 99.690 / 99.462  (99.465 / 99.675)
   for(const char* name : {"bear", "elk", "cow"}) {
-    const auto mesh = ICon_test::load_development_mesh(name);
-    if(!mesh) {
-      WARN("CGAL data set not found (ICON_DATA_DIR/meshes/" << name << ".off): skipped");
-      continue;
-    }
+    const auto mesh = development_mesh(name);
+    if(!mesh) continue;
     ICon_test::Scanner_options opt;
     opt.n_viewpoints = 8;
     opt.grid_resolution = 160;
@@ -361,7 +367,7 @@ TEST_CASE("normals: orientation of scanned CGAL meshes (bear, elk, cow) vs mst_o
               << mean_angle_error(pca, truth) << " deg, jet " << jet_error(pts, truth));
     CHECK(o_ours >= o_cgal);
     CHECK(o_prio >= 99.5);
-    if(std::string(name) != "cow") CHECK(o_ours >= 99.5);
+    CHECK(o_ours >= 99.5);
   }
 }
 
@@ -371,11 +377,8 @@ TEST_CASE("normals: orientation of scans with outliers stays outward", "[normals
   // of 30): the outliers join the surface's component through the kNN graph; with unclamped areas
   // their large kNN distances and random normals decided the outward test (cow: 99% inward).
   for(const char* name : {"bear", "elk", "cow"}) {
-    const auto mesh = ICon_test::load_development_mesh(name);
-    if(!mesh) {
-      WARN("CGAL data set not found (ICON_DATA_DIR/meshes/" << name << ".off): skipped");
-      continue;
-    }
+    const auto mesh = development_mesh(name);
+    if(!mesh) continue;
     for(double outliers : {0.02, 0.05}) {
       ICon_test::Scanner_options opt;
       opt.n_viewpoints = 4;

@@ -261,13 +261,12 @@ struct Neighbor_lists
   const Index* row(std::size_t i) const { return index.data() + i * stride; }
 };
 
-/// pca_normals() on the points order[first..last) only (order: e.g. spatial_order(points)).
-/// `lists` (optional): receives the neighbourhoods used, for orientation_aware_pca_normals_on_lists()
-/// (resized by the caller to stride min(k + 1, n) over all points).
-template <class ConcurrencyTag>
-void pca_normals_in_range(const Vec3_array& points, const Kd_tree& tree, std::size_t k, Vec3_array& normals,
-                          const std::vector<Index>& order, std::size_t first, std::size_t last,
-                          std::vector<double>* surface_variation = nullptr, Neighbor_lists* lists = nullptr)
+/// Calls `f(i, buf)` for each point i = order[j], j in [first, last), with `buf` holding the k + 1
+/// nearest points of points[i] (itself included), sorted; one Knn_chain and buffer per block of the
+/// parallel loop (the chain bounds each query by the previous one: exact, and faster in Z-order).
+template <class ConcurrencyTag, class F>
+void for_each_knn_in_range(const Vec3_array& points, const Kd_tree& tree, std::size_t k,
+                           const std::vector<Index>& order, std::size_t first, std::size_t last, F&& f)
 {
   for_each_block<ConcurrencyTag>(last - first, normal_block_size, [&](std::size_t b, std::size_t e) {
     Knn_buffer buf;
@@ -276,15 +275,27 @@ void pca_normals_in_range(const Vec3_array& points, const Kd_tree& tree, std::si
     for(std::size_t j = first + b; j < first + e; ++j) {
       const std::size_t i = order[j];
       chain.knn(tree, points[i], k + 1, buf);
-      const Plane_normal pn = pca_plane(
-          points, points[i], buf.size(), [&](std::size_t q) { return buf[q].index; },
-          [](std::size_t) { return true; });
-      normals[i] = pn.normal;
-      if(surface_variation) (*surface_variation)[i] = pn.surface_variation;
-      if(lists) {
-        Index* row = lists->index.data() + i * lists->stride;
-        for(std::size_t q = 0; q < lists->stride; ++q) row[q] = buf[q].index;
-      }
+      f(i, static_cast<const Knn_buffer&>(buf));
+    }
+  });
+}
+
+/// pca_normals() on the points order[first..last) only (order: e.g. spatial_order(points)).
+/// `lists` (optional): receives the neighbourhoods used, for orientation_aware_pca_normals_on_lists()
+/// (resized by the caller to stride min(k + 1, n) over all points).
+template <class ConcurrencyTag>
+void pca_normals_in_range(const Vec3_array& points, const Kd_tree& tree, std::size_t k, Vec3_array& normals,
+                          const std::vector<Index>& order, std::size_t first, std::size_t last,
+                          std::vector<double>* surface_variation = nullptr, Neighbor_lists* lists = nullptr)
+{
+  for_each_knn_in_range<ConcurrencyTag>(points, tree, k, order, first, last, [&](std::size_t i, const Knn_buffer& buf) {
+    const Plane_normal pn = pca_plane(
+        points, points[i], buf.size(), [&](std::size_t q) { return buf[q].index; }, [](std::size_t) { return true; });
+    normals[i] = pn.normal;
+    if(surface_variation) (*surface_variation)[i] = pn.surface_variation;
+    if(lists) {
+      Index* row = lists->index.data() + i * lists->stride;
+      for(std::size_t q = 0; q < lists->stride; ++q) row[q] = buf[q].index;
     }
   });
 }
@@ -368,15 +379,8 @@ void orientation_aware_pca_normals_in_range(const Vec3_array& points, const Kd_t
                                             const Vec3_array& old, Vec3_array& normals,
                                             const std::vector<Index>& order, std::size_t first, std::size_t last)
 {
-  for_each_block<ConcurrencyTag>(last - first, normal_block_size, [&](std::size_t b, std::size_t e) {
-    Knn_buffer buf;
-    buf.reserve(k + 1);
-    Knn_chain chain;
-    for(std::size_t j = first + b; j < first + e; ++j) {
-      const std::size_t i = order[j];
-      chain.knn(tree, points[i], k + 1, buf);
-      normals[i] = orientation_aware_normal(points, old, i, buf.size(), [&](std::size_t q) { return buf[q].index; });
-    }
+  for_each_knn_in_range<ConcurrencyTag>(points, tree, k, order, first, last, [&](std::size_t i, const Knn_buffer& buf) {
+    normals[i] = orientation_aware_normal(points, old, i, buf.size(), [&](std::size_t q) { return buf[q].index; });
   });
 }
 
