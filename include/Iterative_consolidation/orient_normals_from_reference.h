@@ -116,7 +116,7 @@ void orient_normals_from_reference(ParticleRange& particles, const ReferenceRang
   internal::Vec3_array normals;
   internal::pca_normals<ConcurrencyTag>(pts, tree, k, normals);
   if(!progress.report(0.4)) return;
-  internal::orient_from_reference<ConcurrencyTag>(pts, normals, ref_pts, ref_normals, ref_tree,
+  internal::orient_from_reference<ConcurrencyTag>(pts, normals, ref_normals, ref_tree,
                                                   std::size_t(k_ref), h);
   if(!progress.report(0.6)) return;
   internal::orientation_aware_pca_normals<ConcurrencyTag>(pts, tree, k, normals);

@@ -337,7 +337,7 @@ TEST_CASE("neighbor_search: chained kNN (Knn_chain, Grid_knn_cursor) equals brut
       for(std::size_t k : {std::size_t(1), std::size_t(19), std::size_t(21), p.size(), p.size() + 5}) {
         INFO("k " << k << ", grid cell " << cell);
         ICon::internal::Knn_chain chain;
-        ICon::internal::Grid_knn_cursor cursor(grid, 0.0);
+        ICon::internal::Grid_knn_cursor cursor(grid);
         Knn_buffer a, b;
         std::size_t mismatches = 0;
         for(std::size_t qi = 0; qi < queries.size(); ++qi) {

@@ -572,7 +572,7 @@ TEST_CASE("normals: Algorithm 2 fallback for a particle between two sheets", "[n
   Kd_tree rt(rp.data(), rp.size());
   Vec3_array particles = {Vec3(0.15, 0.15, 0.04), Vec3(0.155, 0.155, -0.04)};
   Vec3_array normals = {Vec3(0, 0, -1), Vec3(0, 0, 1)};
-  orient_from_reference<CGAL::Sequential_tag>(particles, normals, rp, rn, rt, 18, 0.0);
+  orient_from_reference<CGAL::Sequential_tag>(particles, normals, rn, rt, 18, 0.0);
   CHECK(normals[0].z() == 1.0);   // nearest reference on the upper sheet
   CHECK(normals[1].z() == -1.0);  // nearest reference on the lower sheet
 }

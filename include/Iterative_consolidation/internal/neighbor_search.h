@@ -928,8 +928,8 @@ private:
 /// keeps its k nearest by (squared distance, index). When the ball holds at least k points they are
 /// the k nearest of the whole set (the k-th nearest distance is then <= r), so the result equals
 /// Kd_tree::knn()'s bit for bit; otherwise r doubles and the query is repeated. r starts at
-/// next_radius_growth times the k-th distance of the previous query of this cursor, or at
-/// `first_radius` (else the cell size) for the first one. One cursor per thread or block.
+/// next_radius_growth times the k-th distance of the previous query of this cursor, or at the
+/// grid's cell size for the first one. One cursor per thread or block.
 /// Measured (noisy sphere, queries in Z-order, 1 thread): about as fast as the kd-tree (18-NN of
 /// 10k particles into 200k points 12.0 vs 11.5 ms; k = 21 among 10k points 12.1 vs 10.5 ms), so it
 /// pays where a grid exists anyway and a kd-tree would be built only for these queries (OAWLOP's
@@ -942,7 +942,7 @@ public:
   /// slower); 1.1 repeats too many queries; 1.25 and 1.4 measured equal.
   static constexpr double next_radius_growth = 1.25;
 
-  Grid_knn_cursor(const Uniform_grid& grid, double first_radius) : grid_(&grid), first_radius_(first_radius) {}
+  explicit Grid_knn_cursor(const Uniform_grid& grid) : grid_(&grid) {}
 
   void knn(const Vec3& q, std::size_t k, Knn_buffer& out)
   {
@@ -950,7 +950,7 @@ public:
     best.clear();
     k = std::min(k, grid_->size());
     if(k == 0) return;
-    double r = first_radius_ > 0.0 ? first_radius_ : grid_->cell_size();
+    double r = grid_->cell_size();
     if(valid_ && k == k_) r = next_radius_growth * std::sqrt(previous_d2_);
     for(;;) {
       if(grid_->gather_in_ball(q, r, Uniform_grid::no_index, 0.0, ball_) >= k) break;
@@ -973,7 +973,6 @@ public:
 
 private:
   const Uniform_grid* grid_;
-  double first_radius_;
   Ball_buffer ball_;
   bool valid_ = false;
   std::size_t k_ = 0;

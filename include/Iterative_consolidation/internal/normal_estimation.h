@@ -435,7 +435,7 @@ private:
 
 /// A kNN cursor over a reference index: a Kd_tree, or the Uniform_grid of the reference points.
 inline Kd_tree_cursor make_knn_cursor(const Kd_tree& tree) { return Kd_tree_cursor(tree); }
-inline Grid_knn_cursor make_knn_cursor(const Uniform_grid& grid) { return Grid_knn_cursor(grid, 0.0); }
+inline Grid_knn_cursor make_knn_cursor(const Uniform_grid& grid) { return Grid_knn_cursor(grid); }
 
 /// orient_from_reference() visiting the particles in `order` (a permutation of their indices), the
 /// k_ref nearest reference points found in `reference_index` (a Kd_tree or a Uniform_grid built on
@@ -473,17 +473,16 @@ void orient_from_reference_in_order(const Vec3_array& particles, Vec3_array& par
 /// \brief Signs `particle_normals` from the reference normals (Algorithm 2, ALGORITHMS.md 2.3).
 ///
 /// For particle i: a = sum_j w_j n_j over the k_ref nearest reference points (from
-/// `reference_tree`, built on `reference_points`), w_j = theta_weight(r_j^2, h); particle_normals[i]
+/// `reference_tree`, built on the reference points), w_j = theta_weight(r_j^2, h); particle_normals[i]
 /// is negated when particle_normals[i] . a < 0. When the average vanishes,
 /// |n_i . a| <= vanishing_average_ratio * sum w_j (opposite sheets cancel, or all weights underflow),
 /// the sign of n_i . n_nearest is used instead (nearest reference point). A zero dot leaves the
 /// normal as it is. Only signs change. Deterministic for any thread count.
 template <class ConcurrencyTag>
 void orient_from_reference(const Vec3_array& particles, Vec3_array& particle_normals,
-                           const Vec3_array& reference_points, const Vec3_array& reference_normals,
-                           const Kd_tree& reference_tree, std::size_t k_ref, double h)
+                           const Vec3_array& reference_normals, const Kd_tree& reference_tree, std::size_t k_ref,
+                           double h)
 {
-  (void)reference_points;
   orient_from_reference_in_order<ConcurrencyTag>(particles, particle_normals, reference_normals, reference_tree, k_ref,
                                                  h, spatial_order<ConcurrencyTag>(particles));
 }
