@@ -23,6 +23,8 @@
 
 #include <CGAL/Named_function_parameters.h>
 
+#include <functional>
+
 namespace ICon {
 
 /// Tags of the package's own options (the analogue of CGAL::internal_np).
@@ -46,13 +48,34 @@ struct Named_function_parameters : CGAL::Named_function_parameters<T, Tag, Base>
   /// Wraps a CGAL pack so that the package's options can be chained onto it.
   explicit Named_function_parameters(const Cgal_pack& pack) : Cgal_pack(pack) {}
 
+  // CGAL's options. CGAL 6.0 lists some with four more macros (Mesh_3 options kept compatible
+  // with their Boost.Parameter names); each gets the member function CGAL gives it.
 #define CGAL_add_named_parameter(X, Y, Z)                                            \
   template <typename K>                                                              \
   Named_function_parameters<K, CGAL::internal_np::X, self> Z(const K& k) const {     \
     return Named_function_parameters<K, CGAL::internal_np::X, self>(k, *this);       \
   }
+#define CGAL_add_named_parameter_with_compatibility(X, Y, Z) CGAL_add_named_parameter(X, Y, Z)
+#define CGAL_add_extra_named_parameter_with_compatibility(X, Y, Z) CGAL_add_named_parameter(X, Y, Z)
+#define CGAL_add_named_parameter_with_compatibility_cref_only(X, Y, Z)                       \
+  template <typename K>                                                                      \
+  Named_function_parameters<std::reference_wrapper<const K>, CGAL::internal_np::X, self> Z(  \
+      const K& k) const {                                                                    \
+    return Named_function_parameters<std::reference_wrapper<const K>, CGAL::internal_np::X,  \
+                                     self>(std::cref(k), *this);                             \
+  }
+#define CGAL_add_named_parameter_with_compatibility_ref_only(X, Y, Z)                             \
+  template <typename K>                                                                           \
+  Named_function_parameters<std::reference_wrapper<K>, CGAL::internal_np::X, self> Z(K& k) const { \
+    return Named_function_parameters<std::reference_wrapper<K>, CGAL::internal_np::X, self>(        \
+        std::ref(k), *this);                                                                      \
+  }
 #include <CGAL/STL_Extension/internal/parameters_interface.h>
 #undef CGAL_add_named_parameter
+#undef CGAL_add_named_parameter_with_compatibility
+#undef CGAL_add_extra_named_parameter_with_compatibility
+#undef CGAL_add_named_parameter_with_compatibility_cref_only
+#undef CGAL_add_named_parameter_with_compatibility_ref_only
 
 #define ICON_add_named_parameter(X, Y, Z)                                            \
   template <typename K>                                                              \
@@ -85,8 +108,27 @@ extend(const CGAL::Named_function_parameters<T, Tag, Base>& pack) {
   ICon::Named_function_parameters<K, CGAL::internal_np::X> Z(const K& k) {           \
     return ICon::Named_function_parameters<K, CGAL::internal_np::X>(k);              \
   }
+#define CGAL_add_named_parameter_with_compatibility(X, Y, Z) CGAL_add_named_parameter(X, Y, Z)
+#define CGAL_add_extra_named_parameter_with_compatibility(X, Y, Z) CGAL_add_named_parameter(X, Y, Z)
+#define CGAL_add_named_parameter_with_compatibility_cref_only(X, Y, Z)                         \
+  template <typename K>                                                                        \
+  ICon::Named_function_parameters<std::reference_wrapper<const K>, CGAL::internal_np::X> Z(    \
+      const K& k) {                                                                            \
+    return ICon::Named_function_parameters<std::reference_wrapper<const K>, CGAL::internal_np::X>( \
+        std::cref(k));                                                                         \
+  }
+#define CGAL_add_named_parameter_with_compatibility_ref_only(X, Y, Z)                          \
+  template <typename K>                                                                        \
+  ICon::Named_function_parameters<std::reference_wrapper<K>, CGAL::internal_np::X> Z(K& k) {   \
+    return ICon::Named_function_parameters<std::reference_wrapper<K>, CGAL::internal_np::X>(     \
+        std::ref(k));                                                                          \
+  }
 #include <CGAL/STL_Extension/internal/parameters_interface.h>
 #undef CGAL_add_named_parameter
+#undef CGAL_add_named_parameter_with_compatibility
+#undef CGAL_add_extra_named_parameter_with_compatibility
+#undef CGAL_add_named_parameter_with_compatibility_cref_only
+#undef CGAL_add_named_parameter_with_compatibility_ref_only
 
 #define ICON_add_named_parameter(X, Y, Z)                                            \
   template <typename K>                                                              \
