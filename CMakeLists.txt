@@ -13,6 +13,13 @@ option(ICON_BUILD_TESTS "Build the Catch2 test suite" ${ICON_IS_TOP_LEVEL})
 option(ICON_BUILD_EXAMPLES "Build the examples and the consolidate tool" ${ICON_IS_TOP_LEVEL})
 option(ICON_BUILD_BENCHMARKS "Build the side-by-side benchmarks against CGAL" ${ICON_IS_TOP_LEVEL})
 
+# Contributors' memory and undefined-behaviour check of the whole suite (scripts/test-sanitizers.sh).
+option(ICON_SANITIZE "Build tests and examples with AddressSanitizer + UBSan (-O1 -g)" OFF)
+if(ICON_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g -O1)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 if(ICON_IS_TOP_LEVEL AND NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()

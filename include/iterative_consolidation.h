@@ -1,23 +1,17 @@
 // Copyright (c) 2026 The Iterative Consolidation authors.
 // SPDX-License-Identifier: GPL-3.0-or-later
 //
-// The umbrella header: `#include <iterative_consolidation.h>` gives the whole package.
+// The umbrella header: `#include <iterative_consolidation.h>` gives the whole package: every public
+// header, and no internal one (internal/ is reached only through the public headers that use it).
 #ifndef ICON_ITERATIVE_CONSOLIDATION_H
 #define ICON_ITERATIVE_CONSOLIDATION_H
 
 #include <Iterative_consolidation/config.h>
 #include <Iterative_consolidation/exceptions.h>
+#include <Iterative_consolidation/huge_page_arrays.h>
 #include <Iterative_consolidation/named_parameters.h>
-
-// Internal machinery, included so that code built on the package (and its tests) can reach it
-// through the umbrella; users do not call it.
-#include <Iterative_consolidation/internal/callback.h>
-#include <Iterative_consolidation/internal/neighbor_search.h>
-#include <Iterative_consolidation/internal/parallel.h>
-#include <Iterative_consolidation/internal/point_range.h>
-#include <Iterative_consolidation/internal/random.h>
-#include <Iterative_consolidation/internal/spacing.h>
-#include <Iterative_consolidation/internal/validation.h>
+#include <Iterative_consolidation/Orientation_policy.h>
+#include <Iterative_consolidation/Wlop_kernel.h>
 
 // Normals (doc/Iterative_consolidation/normals.md)
 #include <Iterative_consolidation/estimate_pca_normals.h>

@@ -10,6 +10,7 @@
 // tbb::parallel_for in a 2-thread arena for both sides. Each figure is the median of 5 runs, CGAL and
 // ours alternated run by run (the machine may be shared). Also timed: both sides with the queries
 // in a spatial order (our grid's cell order). Usage: bench_neighbor_search [n ...]
+#include <Iterative_consolidation/huge_page_arrays.h>
 #include <Iterative_consolidation/internal/neighbor_search.h>
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
@@ -315,6 +316,7 @@ void bench(std::size_t n)
 
 int main(int argc, char** argv)
 {
+  ICon::set_huge_page_arrays(true);  // opt-in (index.md, "Memory"): the figures were measured with it
   std::vector<std::size_t> sizes;
   for(int a = 1; a < argc; ++a) sizes.push_back(std::size_t(std::atoll(argv[a])));
   if(sizes.empty()) sizes = {50000, 200000, 1000000};

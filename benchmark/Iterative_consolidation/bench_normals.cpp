@@ -6,6 +6,7 @@
 // noisy sphere (noise 0.05% of the diagonal), k = 18, 200k and 1M points, 2 threads.
 // Median of 5 runs (3 at 1M); input copies are made outside the timed region.
 // Usage: bench_normals [max_points (default 1000000)] [threads (default 2)]
+#include <Iterative_consolidation/huge_page_arrays.h>
 #include <Iterative_consolidation/estimate_orientation_aware_normals.h>
 #include <Iterative_consolidation/estimate_pca_normals.h>
 #include <Iterative_consolidation/orient_normals.h>
@@ -94,6 +95,7 @@ double outward_pct(const std::vector<PN>& p, const std::vector<Vector>& truth)
 
 int main(int argc, char** argv)
 {
+  ICon::set_huge_page_arrays(true);  // opt-in (index.md, "Memory"): the figures were measured with it
   const std::size_t max_points = argc > 1 ? std::size_t(std::atoll(argv[1])) : 1000000;
   const int threads = argc > 2 ? std::atoi(argv[2]) : 2;
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(threads));

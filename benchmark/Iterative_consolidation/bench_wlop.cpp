@@ -10,6 +10,7 @@
 //
 //   bench_wlop [runs_200k=5] [runs_1M=5] [threads=2]
 //   bench_wlop --memory <operator 0..3> <n> <threads>     (internal: one memory measurement)
+#include <Iterative_consolidation/huge_page_arrays.h>
 #include <Iterative_consolidation/wlop_simplify_and_regularize.h>
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
@@ -71,7 +72,7 @@ static std::size_t run_operator(int op, const std::vector<Pwn>& pwn, const std::
       std::vector<Point_3> out;
       ICon::wlop_simplify_and_regularize<CGAL::Parallel_tag>(
           points, std::back_inserter(out),
-          ICon::parameters::neighbor_radius(radius).wlop_kernel(ICon::Wlop_kernel::cgal_compatible));
+          ICon::parameters::neighbor_radius(radius).wlop_kernel(ICon::Wlop_kernel::CGAL_COMPATIBLE));
       return out.size();
     }
     case 2: {
@@ -109,6 +110,7 @@ static double seconds_since(std::chrono::steady_clock::time_point t0) {
 }
 
 int main(int argc, char** argv) {
+  ICon::set_huge_page_arrays(true);  // opt-in (index.md, "Memory"): the figures were measured with it
   if (argc >= 5 && std::strcmp(argv[1], "--memory") == 0) {
     const int op = std::atoi(argv[2]);
     const std::size_t n = std::size_t(std::atol(argv[3]));

@@ -9,9 +9,14 @@ foreach(source ${ICON_EXAMPLE_SOURCES})
   # The demo measures its result against the mesh with the test suite's scanner and metrics.
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/test/Iterative_consolidation)
   target_compile_definitions(${name} PRIVATE ICON_DATA_DIR="${ICON_DATA_DIR}/data")
-  # readme_example reads CGAL's kitten scan by default: run it only where the data set is.
-  if(ICON_BUILD_TESTS AND (NOT name STREQUAL "readme_example" OR EXISTS "${ICON_DATA_DIR}/data/points_3/kitten.xyz"))
-    add_test(NAME example_${name} COMMAND ${name})
+  # readme_example takes the scan as its argument (the README's code must compile in a user's
+  # project, where ICON_DATA_DIR does not exist): the suite gives it CGAL's kitten scan.
+  if(ICON_BUILD_TESTS)
+    if(name STREQUAL "readme_example")
+      add_test(NAME example_${name} COMMAND ${name} "${ICON_DATA_DIR}/data/points_3/kitten.xyz")
+    else()
+      add_test(NAME example_${name} COMMAND ${name})
+    endif()
     set_tests_properties(example_${name} PROPERTIES TIMEOUT 600)
     # The demo's table must show a sane result, not only run: normals outward (>= 95%) before and
     # after the consolidation.

@@ -93,6 +93,7 @@ void print_row(const char* name, double scan, double result, const char* fmt) {
 } // namespace
 
 int main(int argc, char** argv) {
+  ICon::set_huge_page_arrays(true);  // opt-in (index.md, "Memory"): this program owns its process
   const Options opt = parse(argc, argv);
 
   // ---- ground truth and scan

@@ -11,8 +11,10 @@
 #define ICON_VERSION_MINOR 1
 #define ICON_VERSION_PATCH 0
 
-// The named-parameter extension (internal/named_parameters_impl.h) re-expands CGAL's list of named
-// parameters; it is written against the layout of CGAL 5.5 and later 5.x releases.
+// Supported and tested (CI): CGAL 5.5.1 and 6.0.1. Older releases lack pieces the package uses
+// (the named-parameter helpers of 5.5). This check protects only against those: named_parameters.h
+// re-expands CGAL's internal list of options and defines every macro that list uses in 5.5 and 6.0,
+// so a newer CGAL that adds another fails to compile there, not silently.
 #if CGAL_VERSION_NR < 1050500000
 #error "Iterative_consolidation requires CGAL 5.5 or later"
 #endif

@@ -9,6 +9,8 @@
 #include <Iterative_consolidation/internal/callback.h>
 #include <Iterative_consolidation/internal/neighbor_search.h>
 #include <Iterative_consolidation/internal/normal_estimation.h>
+#include <Iterative_consolidation/internal/operator_input.h>
+#include <Iterative_consolidation/internal/options.h>
 #include <Iterative_consolidation/internal/point_range.h>
 #include <Iterative_consolidation/internal/types.h>
 #include <Iterative_consolidation/internal/validation.h>
@@ -20,6 +22,10 @@
 #include <string>
 
 namespace ICon {
+namespace internal {
+/// Default number of OAPCA passes (thesis Appendix B: one pass).
+constexpr std::size_t oapca_default_passes = 1;
+} // namespace internal
 
 /// \ingroup PkgIconNormals
 /// \brief Re-estimates oriented normals by orientation-aware PCA (OAPCA, thesis Appendix B).
@@ -40,56 +46,47 @@ namespace ICon {
 ///   - `point_map`: point of an element; default `CGAL::Identity_property_map`.
 ///   - `normal_map`: the oriented normals; required (except for ranges that carry one).
 ///   - `geom_traits`: kernel; default: deduced from the point type.
-///   - `number_of_iterations`: number of OAPCA passes; default 1 (the thesis' single pass).
-///   - `callback`: `std::function<bool(double)>`, progress in [0, 1], false cancels; on cancel the
-///     normals are left unchanged. Default: none.
+///   - `number_of_iterations`: number of OAPCA passes, in [1, 1e6]; default 1 (the thesis' single pass).
+///   - `callback`: `std::function<bool(double)>`, progress in [0, 1]; returning false cancels.
+///     Default: none.
 /// \throws ICon::Invalid_input before anything is modified when the range is empty or has fewer
-///   than k + 1 points, k < 2, a point or normal is not finite, a normal is zero, fewer than 3
-///   distinct points, the points are collinear, or number_of_iterations < 1.
+///   than k + 1 points, k < 2, a point or normal is not finite, a normal is zero (or the range, a
+///   `CGAL::Point_set_3`, has no normal map), all points coincide, the points are collinear, the
+///   extent is outside [1e-140, 1e150], or number_of_iterations is not an integer in [1, 1e6].
+/// \throws ICon::Operation_cancelled when the callback cancels; the normals are then unchanged.
 template <typename ConcurrencyTag = CGAL::Parallel_if_available_tag, typename PointRange,
           typename NamedParameters = parameters::Default_named_parameters>
 void estimate_orientation_aware_normals(PointRange& points, unsigned int k,
                                         const NamedParameters& np = parameters::default_values())
 {
-  using parameters::choose_parameter;
-  using parameters::get_parameter;
+  using namespace internal;
   constexpr const char* fn = "estimate_orientation_aware_normals";
-  using Access = internal::Point_range_access<PointRange, NamedParameters>;
-  static_assert(Access::has_normal_map(), "estimate_orientation_aware_normals needs a normal_map");
+  using Access = Point_range_access<PointRange, NamedParameters>;
+  static_assert(Access::may_have_normals(), "estimate_orientation_aware_normals needs a normal_map");
   Access access(points, np);
-  const long passes = long(choose_parameter(get_parameter(np, CGAL::internal_np::number_of_iterations), 1));
-  internal::Progress progress(np);
+  const std::size_t passes = count_option(fn, "number_of_iterations", np, CGAL::internal_np::number_of_iterations,
+                                          oapca_default_passes, 1, max_iterations);
+  Progress progress(np);
 
-  internal::require(k >= 2, fn, "k must be at least 2");
-  internal::require(passes >= 1, fn, "number_of_iterations must be at least 1");
-  internal::Vec3_array pts, normals;
-  access.read_points(pts);
-  access.read_normals(normals);
-  internal::check_points(fn, pts, internal::Input_requirements{std::size_t(k) + 1, 1, true, true});
-  internal::check_finite(fn, normals, "normal");
-  for(std::size_t i = 0; i < normals.size(); ++i)
-    internal::require(normals[i].squaredNorm() > 0.0, fn, "normal " + std::to_string(i) + " is zero");
-  internal::to_local(internal::make_local_frame(pts), pts);
-  if(!progress.report(0.0)) return;
+  require(k >= 2, fn, "k must be at least 2, got " + std::to_string(k));
+  const Operator_input in =
+      read_operator_input(fn, access, Input_requirements{std::size_t(k) + 1, 1, true, true}, Normal_use::REQUIRED);
+  report_or_throw(progress, 0.0, fn);
 
-  const internal::Spatial_permutation perm(pts, ConcurrencyTag());
-  const internal::Vec3_array sorted = perm.gather(pts);
-  internal::Vec3_array sorted_normals = perm.gather(normals), old;
-  internal::Kd_tree tree;
-  tree.build<ConcurrencyTag>(sorted.data(), sorted.size());
-  for(long pass = 0; pass < passes; ++pass) {
-    old = sorted_normals;
-    internal::Progress sub(progress, double(pass) / double(passes), double(pass + 1) / double(passes));
-    const bool done = internal::for_each_chunk(
-        sorted.size(), [&](double f) { return sub.report(f); },
+  Sorted_input sorted(in, ConcurrencyTag());
+  Vec3_array old;
+  for(std::size_t pass = 0; pass < passes; ++pass) {
+    old = sorted.normals;
+    Progress sub(progress, double(pass) / double(passes), double(pass + 1) / double(passes));
+    const bool done = for_each_chunk(
+        sorted.points.size(), [&](double f) { return sub.report(f); },
         [&](std::size_t first, std::size_t last) {
-          internal::orientation_aware_pca_normals_in_range<ConcurrencyTag>(sorted, tree, k, old, sorted_normals,
-                                                                           perm.identity, first, last);
+          orientation_aware_pca_normals_in_range<ConcurrencyTag>(sorted.points, sorted.tree, k, old, sorted.normals,
+                                                                 sorted.permutation.identity, first, last);
         });
-    if(!done) return;
+    if(!done) throw_cancelled(fn);
   }
-  normals = perm.scatter(sorted_normals);
-  access.write_normals(normals);
+  access.write_normals(sorted.permutation.scatter(sorted.normals));
 }
 
 } // namespace ICon

@@ -9,6 +9,8 @@
 #include <Iterative_consolidation/internal/callback.h>
 #include <Iterative_consolidation/internal/neighbor_search.h>
 #include <Iterative_consolidation/internal/normal_estimation.h>
+#include <Iterative_consolidation/internal/operator_input.h>
+#include <Iterative_consolidation/internal/options.h>
 #include <Iterative_consolidation/internal/point_range.h>
 #include <Iterative_consolidation/internal/types.h>
 #include <Iterative_consolidation/internal/validation.h>
@@ -44,55 +46,52 @@ namespace ICon {
 ///   - `normal_map`: where the normals are written; required (except for ranges that carry one,
 ///     such as `CGAL::Point_set_3`).
 ///   - `geom_traits`: kernel; default: deduced from the point type.
-///   - `neighbor_radius`: radius of a ball neighbourhood; default: none (k nearest neighbours).
-///   - `callback`: `std::function<bool(double)>`, progress in [0, 1], false cancels; on cancel the
-///     normals are left unchanged. Default: none.
+///   - `neighbor_radius`: radius of a ball neighbourhood, positive; default: not given (the k nearest
+///     neighbours).
+///   - `callback`: `std::function<bool(double)>`, progress in [0, 1]; returning false cancels.
+///     Default: none.
 /// \throws ICon::Invalid_input before anything is modified when the range is empty, has fewer than
-///   k + 1 points (3 with a radius), k < 2 without a radius, a coordinate is not finite, fewer than
-///   3 distinct points, the points are collinear, or `neighbor_radius` is negative or not finite.
+///   k + 1 points (3 with a radius), k < 2 without a radius, a coordinate is not finite, all points
+///   coincide, the points are collinear, the extent is outside [1e-140, 1e150], `neighbor_radius` is
+///   not positive and finite, or the range (a `CGAL::Point_set_3`) has no normal map.
+/// \throws ICon::Operation_cancelled when the callback cancels; the normals are then unchanged.
 template <typename ConcurrencyTag = CGAL::Parallel_if_available_tag, typename PointRange,
           typename NamedParameters = parameters::Default_named_parameters>
 void estimate_pca_normals(PointRange& points, unsigned int k,
                           const NamedParameters& np = parameters::default_values())
 {
-  using parameters::choose_parameter;
-  using parameters::get_parameter;
+  using namespace internal;
   constexpr const char* fn = "estimate_pca_normals";
-  using Access = internal::Point_range_access<PointRange, NamedParameters>;
-  static_assert(Access::has_normal_map(), "estimate_pca_normals needs a normal_map");
+  using Access = Point_range_access<PointRange, NamedParameters>;
+  static_assert(Access::may_have_normals(), "estimate_pca_normals needs a normal_map");
   Access access(points, np);
-  const double radius = double(choose_parameter(get_parameter(np, CGAL::internal_np::neighbor_radius), 0.0));
-  internal::Progress progress(np);
+  constexpr bool use_radius = is_given<NamedParameters, CGAL::internal_np::neighbor_radius_t>();
+  const double radius = real_option(fn, "neighbor_radius", np, CGAL::internal_np::neighbor_radius, 0.0,
+                                    positive_reals());
+  Progress progress(np);
 
-  internal::require(std::isfinite(radius) && radius >= 0.0, fn, "neighbor_radius must be finite and >= 0");
-  const bool use_radius = radius > 0.0;
-  internal::require(use_radius || k >= 2, fn, "k must be at least 2");
-  internal::Vec3_array pts;
-  access.read_points(pts);
-  internal::check_points(
-      fn, pts, internal::Input_requirements{use_radius ? std::size_t(3) : std::size_t(k) + 1, 1, true, true});
-  internal::to_local(internal::make_local_frame(pts), pts);
-  if(!progress.report(0.0)) return;
+  require(use_radius || k >= 2, fn, "k must be at least 2, got " + std::to_string(k));
+  const Operator_input in = read_operator_input(
+      fn, access, Input_requirements{use_radius ? std::size_t(3) : std::size_t(k) + 1, 1, true, true}, Normal_use::NONE);
+  if(!access.has_normals()) throw_invalid(fn, "the point set has no normal map to write the normals to");
+  report_or_throw(progress, 0.0, fn);
 
-  const internal::Spatial_permutation perm(pts, ConcurrencyTag());
-  const internal::Vec3_array sorted = perm.gather(pts);
-  internal::Kd_tree tree;
-  tree.build<ConcurrencyTag>(sorted.data(), sorted.size());
-  internal::Vec3_array normals(sorted.size());
+  const Sorted_input sorted(in, ConcurrencyTag());
+  Vec3_array normals(sorted.points.size());
   if(use_radius) {
-    internal::Uniform_grid grid(sorted.data(), sorted.size(), radius);
-    internal::pca_normals_in_ball<ConcurrencyTag>(sorted, grid, tree, radius, k, normals);
-    if(!progress.report(1.0)) return;
+    Uniform_grid grid(sorted.points.data(), sorted.points.size(), radius);
+    pca_normals_in_ball<ConcurrencyTag>(sorted.points, grid, sorted.tree, radius, k, normals);
+    report_or_throw(progress, 1.0, fn);
   } else {
-    const bool done = internal::for_each_chunk(
-        sorted.size(), [&](double f) { return progress.report(f); },
+    const bool done = for_each_chunk(
+        sorted.points.size(), [&](double f) { return progress.report(f); },
         [&](std::size_t first, std::size_t last) {
-          internal::pca_normals_in_range<ConcurrencyTag>(sorted, tree, k, normals, perm.identity, first, last);
+          pca_normals_in_range<ConcurrencyTag>(sorted.points, sorted.tree, k, normals,
+                                               sorted.permutation.identity, first, last);
         });
-    if(!done) return;
+    if(!done) throw_cancelled(fn);
   }
-  normals = perm.scatter(normals);
-  access.write_normals(normals);
+  access.write_normals(sorted.permutation.scatter(normals));
 }
 
 } // namespace ICon

@@ -28,6 +28,16 @@ public:
   explicit Io_error(const std::string& message) : std::runtime_error(message) {}
 };
 
+/// \ingroup PkgIconRef
+/// Thrown by a long operator when its `callback` returned `false` (a cancel). Every operator that
+/// takes a `callback` throws it the same way, and only after restoring what it had started to
+/// change: the caller's data is left exactly as it was before the call. `what()` names the function,
+/// e.g. `"ICon::orient_normals: cancelled by the callback"`.
+class Operation_cancelled : public std::runtime_error {
+public:
+  explicit Operation_cancelled(const std::string& message) : std::runtime_error(message) {}
+};
+
 } // namespace ICon
 
 #endif // ICON_EXCEPTIONS_H

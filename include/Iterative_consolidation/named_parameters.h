@@ -14,8 +14,10 @@
 //  - CGAL's get_parameter()/choose_parameter() read our packs, and every CGAL function accepts
 //    them (template deduction binds a derived class to its CGAL base);
 //  - a CGAL pack, e.g. `point_set.parameters()`, is extended with ICon::parameters::extend(np).
-// The price is the dependency on the shape of CGAL's internal parameter list, stable through the
-// CGAL 5 series; config.h pins CGAL >= 5.5 and the test suite exercises the mechanism.
+// The price is the dependency on the shape of CGAL's internal parameter list: CGAL 6.0 added four
+// macros to it (options kept compatible with their Boost.Parameter names), defined here for both
+// versions. Supported and tested by CI: CGAL 5.5.1 and 6.0.1 (scripts/test-cgal6.sh); a CGAL that
+// adds another macro fails to compile here until it is added.
 #ifndef ICON_NAMED_PARAMETERS_H
 #define ICON_NAMED_PARAMETERS_H
 

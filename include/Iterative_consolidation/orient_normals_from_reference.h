@@ -9,6 +9,8 @@
 #include <Iterative_consolidation/internal/callback.h>
 #include <Iterative_consolidation/internal/neighbor_search.h>
 #include <Iterative_consolidation/internal/normal_estimation.h>
+#include <Iterative_consolidation/internal/operator_input.h>
+#include <Iterative_consolidation/internal/options.h>
 #include <Iterative_consolidation/internal/parallel.h>
 #include <Iterative_consolidation/internal/point_range.h>
 #include <Iterative_consolidation/internal/spacing.h>
@@ -20,16 +22,18 @@
 
 #include <cmath>
 #include <cstddef>
+#include <limits>
 #include <string>
 
 namespace ICon {
 namespace internal {
 
-/// h = 2 L_avg of `points` (tree built on them): the WLOP support of the thesis (section 6.2).
+/// L_avg of `points` (tree built on them): mean distance to the 20 nearest (thesis section 6.2;
+/// the WLOP support is h = 2 L_avg).
 template <class ConcurrencyTag>
-double derived_support_size(const Vec3_array& points, const Kd_tree& tree)
+double derived_l_avg(const Vec3_array& points, const Kd_tree& tree)
 {
-  return support_over_l_avg * mean_knn_spacing<ConcurrencyTag>(points, tree, l_avg_neighbors);
+  return mean_knn_spacing<ConcurrencyTag>(points, tree, l_avg_neighbors);
 }
 
 } // namespace internal
@@ -56,71 +60,69 @@ double derived_support_size(const Vec3_array& points, const Kd_tree& tree)
 /// \param k neighbours of the particles' PCA and OAPCA (>= 2).
 /// \param np named parameters of `particles`:
 ///   - `point_map`, `normal_map` (required, written), `geom_traits`: as `estimate_pca_normals()`.
-///   - `orientation_neighbors`: number of reference points averaged; default 18 (Algorithm 2).
-///   - `neighbor_radius`: the support h of theta; default 2 L_avg of the particles (L_avg: mean
-///     distance from a particle to its 20 nearest particles, as WLOP's h); 0 gives the plain
-///     average of Algorithm 2 (all weights 1).
-///   - `callback`: progress in [0, 1], false cancels and leaves the normals unchanged; default none.
+///   - `orientation_neighbors`: in [1, 2^32 - 1]; default 18 (Algorithm 2).
+///   - `neighbor_radius`: R > 0, the theta of step 2 has support h = 2 R (the convention of the WLOP
+///     family, doc/Iterative_consolidation/index.md); default L_avg of the particles (mean distance
+///     from a particle to its 20 nearest particles), so h = 2 L_avg as WLOP's. A radius much larger
+///     than the neighbourhood gives the plain average of Algorithm 2 (all weights 1).
+///   - `callback`: progress in [0, 1], returning false cancels; default none.
 /// \param reference_np named parameters of `reference`: `point_map`, `normal_map` (required),
 ///   `geom_traits`.
 /// \throws ICon::Invalid_input before anything is modified when: particles are fewer than k + 1,
-///   k < 2, orientation_neighbors < 1, a coordinate or reference normal is not finite, a reference
-///   normal is zero, the particles have fewer than 3 distinct points or are collinear, the reference
-///   is empty, or neighbor_radius is negative or not finite.
+///   k < 2, an option is out of its range, a coordinate or reference normal is not finite, a
+///   reference normal is zero, the particles coincide, are collinear or have an extent outside
+///   [1e-140, 1e150], the reference is empty, or a range (a `CGAL::Point_set_3`) lacks its normals.
+/// \throws ICon::Operation_cancelled when the callback cancels; the normals are then unchanged.
 template <typename ConcurrencyTag = CGAL::Parallel_if_available_tag, typename ParticleRange,
           typename ReferenceRange, typename NamedParameters = parameters::Default_named_parameters,
           typename ReferenceNamedParameters = parameters::Default_named_parameters>
-void orient_normals_from_reference(ParticleRange& particles, const ReferenceRange& reference, unsigned int k,
+void orient_normals_from_reference(ParticleRange& particles, ReferenceRange& reference, unsigned int k,
                                    const NamedParameters& np = parameters::default_values(),
                                    const ReferenceNamedParameters& reference_np = parameters::default_values())
 {
-  using parameters::choose_parameter;
-  using parameters::get_parameter;
+  using namespace internal;
   constexpr const char* fn = "orient_normals_from_reference";
-  using Access = internal::Point_range_access<ParticleRange, NamedParameters>;
-  using Ref_access = internal::Point_range_access<const ReferenceRange, ReferenceNamedParameters>;
-  static_assert(Access::has_normal_map(), "orient_normals_from_reference needs a normal_map for the particles");
-  static_assert(Ref_access::has_normal_map(), "orient_normals_from_reference needs a normal_map for the reference");
+  using Access = Point_range_access<ParticleRange, NamedParameters>;
+  using Ref_access = Point_range_access<ReferenceRange, ReferenceNamedParameters>;
+  static_assert(Access::may_have_normals(), "orient_normals_from_reference needs a normal_map for the particles");
+  static_assert(Ref_access::may_have_normals(), "orient_normals_from_reference needs a normal_map for the reference");
   Access access(particles, np);
   Ref_access ref_access(reference, reference_np);
-  const long k_ref = long(choose_parameter(get_parameter(np, internal_np::orientation_neighbors), 18));
-  const double h_given = double(choose_parameter(get_parameter(np, CGAL::internal_np::neighbor_radius), -1.0));
-  const bool h_is_default = parameters::is_default_parameter<NamedParameters, CGAL::internal_np::neighbor_radius_t>::value;
-  internal::Progress progress(np);
+  const std::size_t k_ref = count_option(fn, "orientation_neighbors", np, internal_np::orientation_neighbors,
+                                         reference_orientation_neighbors, 1, std::numeric_limits<Index>::max());
+  constexpr bool radius_given = is_given<NamedParameters, CGAL::internal_np::neighbor_radius_t>();
+  const double radius = real_option(fn, "neighbor_radius", np, CGAL::internal_np::neighbor_radius, 0.0,
+                                    positive_reals());
+  Progress progress(np);
 
-  internal::require(k >= 2, fn, "k must be at least 2");
-  internal::require(k_ref >= 1, fn, "orientation_neighbors must be at least 1");
-  internal::require(h_is_default || (std::isfinite(h_given) && h_given >= 0.0), fn,
-                    "neighbor_radius must be finite and >= 0");
-  internal::Vec3_array pts, ref_pts, ref_normals;
-  access.read_points(pts);
+  require(k >= 2, fn, "k must be at least 2, got " + std::to_string(k));
+  Operator_input in =
+      read_operator_input(fn, access, Input_requirements{std::size_t(k) + 1, 1, true, true}, Normal_use::NONE);
+  if(!access.has_normals()) throw_invalid(fn, "the particles have no normal map to write the normals to");
+  Vec3_array ref_pts, ref_normals;
   ref_access.read_points(ref_pts);
+  require(!ref_pts.empty(), fn, "the reference range is empty");
+  check_finite(fn, ref_pts, "reference point");
+  if(!ref_access.has_normals()) throw_invalid(fn, "the reference has no normal map");
   ref_access.read_normals(ref_normals);
-  internal::check_points(fn, pts, internal::Input_requirements{std::size_t(k) + 1, 1, true, true});
-  internal::require(!ref_pts.empty(), fn, "the reference range is empty");
-  internal::check_finite(fn, ref_pts, "reference point");
-  internal::check_finite(fn, ref_normals, "reference normal");
-  for(std::size_t i = 0; i < ref_normals.size(); ++i)
-    internal::require(ref_normals[i].squaredNorm() > 0.0, fn, "reference normal " + std::to_string(i) + " is zero");
+  validate_and_normalize_normals(fn, ref_normals, "reference normal");
   // One local frame for both sets (the particles'), so that distances between them are exact.
-  const internal::Local_frame frame = internal::make_local_frame(pts);
-  internal::to_local(frame, pts);
-  internal::to_local(frame, ref_pts);
-  if(!progress.report(0.0)) return;
+  to_local(in.frame, ref_pts);
+  report_or_throw(progress, 0.0, fn);
 
-  internal::Kd_tree tree;
-  tree.build<ConcurrencyTag>(pts.data(), pts.size());
-  internal::Kd_tree ref_tree;
+  Kd_tree tree;
+  tree.build<ConcurrencyTag>(in.points.data(), in.points.size());
+  Kd_tree ref_tree;
   ref_tree.build<ConcurrencyTag>(ref_pts.data(), ref_pts.size());
-  const double h = h_is_default ? internal::derived_support_size<ConcurrencyTag>(pts, tree) : h_given;
-  internal::Vec3_array normals;
-  internal::pca_normals<ConcurrencyTag>(pts, tree, k, normals);
-  if(!progress.report(0.4)) return;
-  internal::orient_from_reference<ConcurrencyTag>(pts, normals, ref_normals, ref_tree,
-                                                  std::size_t(k_ref), h);
-  if(!progress.report(0.6)) return;
-  internal::orientation_aware_pca_normals<ConcurrencyTag>(pts, tree, k, normals);
-  if(!progress.report(1.0)) return;
+  // h = 2 R (the WLOP family's convention for neighbor_radius); default R = L_avg, h = 2 L_avg.
+  const double h = support_over_l_avg * (radius_given ? radius : derived_l_avg<ConcurrencyTag>(in.points, tree));
+  Vec3_array normals;
+  pca_normals<ConcurrencyTag>(in.points, tree, k, normals);
+  report_or_throw(progress, 0.4, fn);
+  orient_from_reference<ConcurrencyTag>(in.points, normals, ref_normals, ref_tree, k_ref, h);
+  report_or_throw(progress, 0.6, fn);
+  orientation_aware_pca_normals<ConcurrencyTag>(in.points, tree, k, normals);
+  report_or_throw(progress, 1.0, fn);
   access.write_normals(normals);
 }
 

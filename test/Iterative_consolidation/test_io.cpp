@@ -287,7 +287,7 @@ TEST_CASE("io: CGAL data files", "[io]") {
 #endif
   const std::string p3 = data + "/points_3/";
   if (data.empty() || !fs::exists(p3 + "oni.pwn")) {
-    WARN("CGAL data directory not found ('" << p3 << "'): skipping the CGAL data-file checks");
+    FAIL("CGAL data directory not found ('" << p3 << "')" << " (CGAL's data set: libcgal-demo, installed by scripts/install-dependencies.sh)");
     return;
   }
   auto count_lines = [](const std::string& path) {
@@ -307,7 +307,7 @@ TEST_CASE("io: CGAL data files", "[io]") {
   for (const char* name : {"oni.pwn", "kitten.xyz", "sphere_20k_normal.xyz"}) {
     const std::string path = p3 + name;
     if (!fs::exists(path)) {
-      WARN("missing " << path);
+      FAIL("missing " << path << " (CGAL's data set: libcgal-demo, installed by scripts/install-dependencies.sh)");
       continue;
     }
     INFO(path);
@@ -338,7 +338,7 @@ TEST_CASE("io: CGAL data files", "[io]") {
       CHECK(ps.normal(*ps.begin())[k] == row[k + 3]);
     }
   } else {
-    WARN("missing " << hippo);
+    FAIL("missing " << hippo << " (CGAL's data set: libcgal-demo, installed by scripts/install-dependencies.sh)");
   }
   const std::string kitten_off = data + "/points_3/kitten.off";
   if (fs::exists(kitten_off)) {

@@ -110,7 +110,7 @@ double cgal_mst_outward(const PN_vector& unoriented, const std::vector<Vector_3>
 std::optional<ICon_test::Surface_mesh> development_mesh(const char* name)
 {
   auto mesh = ICon_test::load_development_mesh(name);
-  if(!mesh) WARN("CGAL data set not found (ICON_DATA_DIR/meshes/" << name << ".off): skipped");
+  if(!mesh) FAIL("CGAL data set not found (ICON_DATA_DIR/meshes/" << name << ".off)" << " (CGAL's data set: libcgal-demo, installed by scripts/install-dependencies.sh)");
   return mesh;
 }
 
@@ -159,14 +159,27 @@ ICon_test::Parallel_sheets test_sheets(std::size_t n, double gap_over_radius)
 
 TEST_CASE("normals: PCA and OAPCA on noisy sphere, cylinder, torus are no worse than CGAL jet (k = 18)", "[normals]")
 {
-  struct Case { const char* name; int shape; double noise; double bound_deg; };
-  // Absolute bounds: measured values (doc/Iterative_consolidation/normals.md) plus about 25%.
-  const Case cases[] = {{"sphere", 0, 0.001, 3.0}, {"cylinder", 1, 0.001, 4.5}, {"torus", 2, 0.001, 3.5},
-                        {"sphere", 0, 0.005, 16.0}, {"cylinder", 1, 0.005, 16.0}, {"torus", 2, 0.005, 19.0}};
+  struct Case { const char* name; int shape; double noise; };
+  const Case cases[] = {{"sphere", 0, 0.001}, {"cylinder", 1, 0.001}, {"torus", 2, 0.001},
+                        {"sphere", 0, 0.005}, {"cylinder", 1, 0.005}, {"torus", 2, 0.005}};
+  const std::size_t n = 20000, k = 18;
   for(const Case& c : cases) {
-    Sample s = c.shape == 0 ? make_sample(ICon_test::Sphere(), 20000, c.noise)
-             : c.shape == 1 ? make_sample(test_cylinder(), 20000, c.noise)
-                            : make_sample(test_torus(), 20000, c.noise);
+    Sample s = c.shape == 0 ? make_sample(ICon_test::Sphere(), n, c.noise)
+             : c.shape == 1 ? make_sample(test_cylinder(), n, c.noise)
+                            : make_sample(test_torus(), n, c.noise);
+    const double area = c.shape == 0 ? ICon_test::Sphere().area() : c.shape == 1 ? test_cylinder().area() : test_torus().area();
+    // Bounds derived from the sampling: the linearised error of the least-squares plane through
+    // k + 1 points spread uniformly over a disc of radius r (pi r^2 = (k + 1) / density) whose
+    // heights carry Gaussian noise sigma: each slope has variance sigma^2 / sum x_i^2 =
+    // 4 sigma^2 / ((k + 1) r^2), and the tilt is Rayleigh distributed, of mean
+    // sqrt(pi / 2) * 2 sigma / (r sqrt(k + 1)). The estimate must lie within [0.5, 2.5] times it:
+    // below, the normals were not estimated from the noisy points (a no-op keeps the exact ones);
+    // above, by more than the non-linear terms at this noise (up to 1.55x) and the sharp rims of the
+    // capped cylinder (2.2x at 0.1%: its normal jumps by 90 degrees there) explain.
+    const double sigma = c.noise * s.diagonal;
+    const double r = std::sqrt(double(k + 1) * area / (3.14159265358979323846 * double(n)));
+    const double predicted_deg = std::sqrt(3.14159265358979323846 / 2.0) * 2.0 * sigma / (r * std::sqrt(double(k + 1))) *
+                                 180.0 / 3.14159265358979323846;
     PN_vector pca = s.points;
     ICon::estimate_pca_normals(pca, 18, pn_params());
     PN_vector oapca = pca;
@@ -180,11 +193,14 @@ TEST_CASE("normals: PCA and OAPCA on noisy sphere, cylinder, torus are no worse 
     const double e_jet = jet_error(s.points, s.truth);
     const double e_cgal_pca = mean_angle_error(cgal_pca, s.truth);
     INFO(c.name << " noise " << c.noise << " of the diagonal: mean angle error PCA " << e_pca << " deg, OAPCA "
-                << e_oapca << ", CGAL jet " << e_jet << ", CGAL PCA " << e_cgal_pca);
+                << e_oapca << ", CGAL jet " << e_jet << ", CGAL PCA " << e_cgal_pca << "; linearised prediction "
+                << predicted_deg << " deg");
     CHECK(e_pca <= e_jet);
     CHECK(e_oapca <= e_jet);
-    CHECK(e_pca < c.bound_deg);
-    CHECK(e_oapca < c.bound_deg);
+    CHECK(e_pca > 0.5 * predicted_deg);
+    CHECK(e_pca < 2.5 * predicted_deg);
+    CHECK(e_oapca > 0.5 * predicted_deg);
+    CHECK(e_oapca < 2.5 * predicted_deg);
     // Same meaning as CGAL's PCA: same neighbourhoods, same plane, up to eigen-solver rounding.
     CHECK(std::abs(e_pca - e_cgal_pca) < 1e-3);
   }
@@ -475,7 +491,7 @@ TEST_CASE("normals: CGAL's sphere_20k_normal.xyz as real data", "[normals]")
   PN_vector pts;
   const std::string path = std::string(ICON_DATA_DIR) + "/points_3/sphere_20k_normal.xyz";
   if(!std::ifstream(path) || !CGAL::IO::read_XYZ(path, std::back_inserter(pts), cgal_pn_params()) || pts.empty()) {
-    WARN("sphere_20k_normal.xyz not found (" << path << "): test skipped");
+    FAIL("sphere_20k_normal.xyz not found (" << path << ")" << " (CGAL's data set: libcgal-demo, installed by scripts/install-dependencies.sh)");
     return;
   }
   // 21000 points on a unit sphere with strong radial noise; the file's normals are noisy too (about
@@ -526,7 +542,7 @@ TEST_CASE("normals: particles oriented from the input (Algorithm 2)", "[normals]
   }
   PN_vector weighted = particles, plain = particles;
   ICon::orient_normals_from_reference(weighted, input, 18, pn_params(), pn_params());
-  ICon::orient_normals_from_reference(plain, input, 18, pn_params().neighbor_radius(0.0).orientation_neighbors(18), pn_params());
+  ICon::orient_normals_from_reference(plain, input, 18, pn_params().neighbor_radius(1e6).orientation_neighbors(18), pn_params());
   INFO("particles: weighted " << outward_percentage(weighted, ptruth) << "% outward, mean error "
                               << mean_angle_error(weighted, ptruth) << " deg; plain average "
                               << outward_percentage(plain, ptruth) << "%");
@@ -710,9 +726,11 @@ TEST_CASE("normals: bad input raises ICon::Invalid_input and changes nothing", "
   expect_unchanged_throw(good, [&](PN_vector& p) { ICon::estimate_pca_normals(p, 18, pn_params().neighbor_radius(-1.0)); });
   // A cancel leaves the normals unchanged.
   PN_vector c = good;
-  ICon::estimate_pca_normals(c, 18, pn_params().callback([](double) { return false; }));
+  CHECK_THROWS_AS(ICon::estimate_pca_normals(c, 18, pn_params().callback([](double) { return false; })),
+                  ICon::Operation_cancelled);
   CHECK(c == good);
-  ICon::orient_normals(c, 18, pn_params().callback([](double f) { return f < 0.5; }));
+  CHECK_THROWS_AS(ICon::orient_normals(c, 18, pn_params().callback([](double f) { return f < 0.5; })),
+                  ICon::Operation_cancelled);
   CHECK(c == good);
 }
 
@@ -729,11 +747,11 @@ TEST_CASE("normals: callback progress is monotone and ends at 1; cancel reports 
   CHECK(seen.back() == 1.0);
   PN_vector before = pts;
   int calls = 0;
-  const auto rep = ICon::orient_normals(pts, 18,
+  CHECK_THROWS_AS(ICon::orient_normals(pts, 18,
                                         pn_params()
                                             .orientation_policy(ICon::Orientation_policy::PRIORITY_PROPAGATION)
-                                            .callback(std::function<bool(double)>([&calls](double) { return ++calls < 2; })));
-  CHECK_FALSE(rep.completed);
+                                            .callback(std::function<bool(double)>([&calls](double) { return ++calls < 2; }))),
+                  ICon::Operation_cancelled);
   CHECK(same_data(pts, before));
 }
 

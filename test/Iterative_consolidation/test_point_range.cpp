@@ -65,7 +65,8 @@ void check_round_trip(Range& range, const NP& np) {
   access.read_points(pts);
   REQUIRE(pts.size() == reference_points.size());
   for (std::size_t i = 0; i < pts.size(); ++i) CHECK(pts[i] == reference_points[i]);
-  if constexpr (Point_range_access<Range, NP>::has_normal_map()) {
+  if constexpr (Point_range_access<Range, NP>::may_have_normals()) {
+    REQUIRE(access.has_normals());
     access.write_normals(new_normals);
     Vec3_array ns;
     access.read_normals(ns);
@@ -131,7 +132,8 @@ TEST_CASE("point_range: CGAL::Point_set_3 with its own maps", "[point_range]") {
   // orient_normals_from_reference): CGAL's helper is specialised for the non-const type only.
   const CGAL::Point_set_3<Point>& cps = ps;
   using A = Point_range_access<const CGAL::Point_set_3<Point>, ICon::parameters::Default_named_parameters>;
-  STATIC_REQUIRE(A::has_normal_map());
+  STATIC_REQUIRE(A::may_have_normals());
+  CHECK(A(cps, ICon::parameters::default_values()).has_normals());
   STATIC_REQUIRE(std::is_same<A::Point_3, Point>::value);
   A access(cps, ICon::parameters::default_values());
   Vec3_array pts, normals;

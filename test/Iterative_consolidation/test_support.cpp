@@ -665,7 +665,7 @@ TEST_CASE("support: scanning CGAL's cow (development data)", "[support]")
 {
   const std::optional<Surface_mesh> cow = load_development_mesh("cow");
   if(!cow) {
-    WARN("cow.off not found under ICON_DATA_DIR: skipped");
+    FAIL("cow.off not found under ICON_DATA_DIR" << " (CGAL's data set: libcgal-demo, installed by scripts/install-dependencies.sh)");
     return;
   }
   CHECK(CGAL::Polygon_mesh_processing::is_outward_oriented(*cow));

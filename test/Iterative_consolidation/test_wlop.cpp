@@ -27,6 +27,7 @@
 #include <limits>
 #include <string>
 #include <tuple>
+#include <map>
 #include <vector>
 
 namespace {
@@ -141,7 +142,7 @@ void check_oracle(const std::vector<Point_3>& points, const char* what, bool uni
   const std::vector<Point_3> expected = run_cgal(points, radius, uniform);
   std::vector<Point_3> ours;
   ICon::wlop_simplify_and_regularize(points, std::back_inserter(ours),
-                                     ICon::parameters::wlop_kernel(ICon::Wlop_kernel::cgal_compatible)
+                                     ICon::parameters::wlop_kernel(ICon::Wlop_kernel::CGAL_COMPATIBLE)
                                          .neighbor_radius(radius)
                                          .initial_particles(initial)
                                          .require_uniform_sampling(uniform));
@@ -165,12 +166,12 @@ TEST_CASE("wlop: oracle, cgal_compatible equals CGAL on sphere_20k.xyz", "[wlop]
   const std::string path = std::string(ICON_DATA_DIR) + "/points_3/sphere_20k.xyz";
   std::vector<Point_3> points;
   if(!std::ifstream(path) || !CGAL::IO::read_points(path, std::back_inserter(points)) || points.empty()) {
-    WARN("skipped: " << path << " missing");
+    FAIL(path << " missing" << " (CGAL's data set: libcgal-demo, installed by scripts/install-dependencies.sh)");
     return;
   }
   check_oracle(points, "sphere_20k.xyz");
 #else
-  WARN("skipped: ICON_DATA_DIR not defined");
+  FAIL("ICON_DATA_DIR not defined");
 #endif
 }
 
@@ -189,7 +190,7 @@ TEST_CASE("wlop: oracle, cgal_compatible equals CGAL on noisy scans", "[wlop]")
   {
     const auto mesh = load_development_mesh("cow");
     if(!mesh) {
-      WARN("skipped: cow mesh not available");
+      FAIL("cow mesh not available" << " (CGAL's data set: libcgal-demo, installed by scripts/install-dependencies.sh)");
       return;
     }
     Scanner_options options;
@@ -237,7 +238,7 @@ TEST_CASE("wlop: quality versus CGAL in the default setting", "[wlop]")
   {
     const auto mesh = load_development_mesh("cow");
     if(!mesh) {
-      WARN("skipped: cow mesh not available");
+      FAIL("cow mesh not available" << " (CGAL's data set: libcgal-demo, installed by scripts/install-dependencies.sh)");
       return;
     }
     Scanner_options options;
@@ -294,34 +295,48 @@ TEST_CASE("wlop: thin features, OAWLOP keeps the sheets apart, WLOP and CGAL col
   }
 }
 
+namespace {
+struct Static_map {  // particle_is_static_map: keyed by the element of initial_particles
+  using key_type = Point_with_normal;
+  using value_type = bool;
+  using reference = bool;
+  using category = boost::readable_property_map_tag;
+  const std::map<Point_3, bool>* flags;
+  friend bool get(const Static_map& m, const Point_with_normal& e) { return m.flags->at(e.first); }
+};
+}  // namespace
+
 TEST_CASE("wlop: static particles stay fixed and weigh on the alive ones", "[wlop]")
 {
   Point_with_normal_vector pwn = sample_shape(Sphere(), 6000, 5);
   add_gaussian_noise_relative(pwn, 0.002, 6);
-  std::vector<Point_3> initial;
+  // Initial particles: elements of the input's type, read through the same point_map; the static
+  // flags are keyed by those elements (here: their position).
+  Point_with_normal_vector initial;
   for(std::size_t i = 0; i < pwn.size(); i += 20)
-    initial.push_back(pwn[i].first);
-  std::vector<unsigned char> flags(initial.size(), 0);
-  for(std::size_t i = 0; i < flags.size(); i += 2)
-    flags[i] = 1;
+    initial.push_back(pwn[i]);
+  std::map<Point_3, bool> flags, none;
+  for(std::size_t i = 0; i < initial.size(); ++i) {
+    flags[initial[i].first] = (i % 2 == 0);
+    none[initial[i].first] = false;
+  }
   const auto np = ICon::parameters::point_map(Pmap()).normal_map(Nmap()).initial_particles(initial);
 
   std::vector<Point_with_normal> with_statics, all_alive, no_set;
   ICon::wlop_simplify_and_regularize(pwn, std::back_inserter(with_statics),
-                                     np.particle_is_static_map(CGAL::make_property_map(flags)));
+                                     np.particle_is_static_map(Static_map{&flags}));
   REQUIRE(with_statics.size() == initial.size());
   std::size_t moved = 0;
   for(std::size_t i = 0; i < initial.size(); ++i) {
-    if(flags[i])
-      CHECK(with_statics[i].first == initial[i]);  // bit-identical
-    else if(with_statics[i].first != initial[i])
+    if(i % 2 == 0)
+      CHECK(with_statics[i].first == initial[i].first);  // bit-identical
+    else if(with_statics[i].first != initial[i].first)
       ++moved;
   }
   CHECK(moved == initial.size() / 2);
 
-  const std::vector<unsigned char> none(initial.size(), 0);
   ICon::wlop_simplify_and_regularize(pwn, std::back_inserter(all_alive),
-                                     np.particle_is_static_map(CGAL::make_property_map(none)));
+                                     np.particle_is_static_map(Static_map{&none}));
   ICon::wlop_simplify_and_regularize(pwn, std::back_inserter(no_set), np);
   CHECK(same_bits(all_alive, no_set));
   // Statics count in the sums: the alive particles end elsewhere than in the all-alive run.
@@ -337,7 +352,7 @@ TEST_CASE("wlop: deterministic for any concurrency tag and thread count", "[wlop
   add_gaussian_noise_relative(pwn, 0.002, 9);
   const std::vector<Point_3> points = points_of(pwn);
   const auto np = ICon::parameters::point_map(Pmap()).normal_map(Nmap()).normal_update_period(1);
-  const auto np_cgal = ICon::parameters::wlop_kernel(ICon::Wlop_kernel::cgal_compatible).require_uniform_sampling(true);
+  const auto np_cgal = ICon::parameters::wlop_kernel(ICon::Wlop_kernel::CGAL_COMPATIBLE).require_uniform_sampling(true);
 
   std::vector<Point_with_normal> ref_oa;
   std::vector<Point_3> ref_cgal;
@@ -475,9 +490,10 @@ TEST_CASE("wlop: cancel returns no particles and leaves the input as it was", "[
       progress.push_back(f);
       return progress.size() < 4;
     };
-    ICon::wlop_simplify_and_regularize<CGAL::Parallel_tag>(
-        pwn, std::back_inserter(out),
-        ICon::parameters::point_map(Pmap()).normal_map(Nmap()).orientation_aware(orientation_aware).callback(cb));
+    CHECK_THROWS_AS(ICon::wlop_simplify_and_regularize<CGAL::Parallel_tag>(
+                        pwn, std::back_inserter(out),
+                        ICon::parameters::point_map(Pmap()).normal_map(Nmap()).orientation_aware(orientation_aware).callback(cb)),
+                    ICon::Operation_cancelled);
     CHECK(out.empty());
     CHECK(progress.size() == 4);
     CHECK(pwn == copy);
@@ -563,7 +579,8 @@ TEST_CASE("wlop: CGAL::Point_set_3 and tuple ranges give the vector's particles"
   std::vector<Point_3> from_points;
   ICon::wlop_simplify_and_regularize(ps, std::back_inserter(from_ps_plain),
                                      ICon::parameters::extend(ps.parameters()).orientation_aware(false));
-  ICon::wlop_simplify_and_regularize(points_of(pwn), std::back_inserter(from_points));
+  const std::vector<Point_3> plain_points = points_of(pwn);
+  ICon::wlop_simplify_and_regularize(plain_points, std::back_inserter(from_points));
   CHECK(same_bits(first_of(from_ps_plain), from_points));
 
   // Tuples with an extra field.

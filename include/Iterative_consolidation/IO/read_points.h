@@ -18,6 +18,8 @@
 
 #include <Iterative_consolidation/config.h>
 #include <Iterative_consolidation/exceptions.h>
+#include <Iterative_consolidation/named_parameters.h>
+#include <Iterative_consolidation/internal/point_range.h>
 #include <Iterative_consolidation/IO/internal/file_extension.h>
 
 #include <CGAL/IO/OFF.h>
@@ -27,7 +29,12 @@
 #include <CGAL/Point_set_3.h>
 #include <CGAL/Simple_cartesian.h>
 #include <CGAL/boost/graph/named_params_helper.h>
+// CGAL 6.0 moved is_iterator.h to type_traits/; the old path is CGAL 5.x's.
+#if __has_include(<CGAL/type_traits/is_iterator.h>)
+#include <CGAL/type_traits/is_iterator.h>
+#else
 #include <CGAL/is_iterator.h>
+#endif
 #include <CGAL/property_map.h>
 #include <CGAL/value_type_traits.h>
 
@@ -513,9 +520,9 @@ inline Raw_points read_raw(const std::string& path) {
 ///   that disagree with the data, a truncated binary PLY, an invalid PLY header); when a coordinate or
 ///   normal is NaN or infinite (the message names the point, 0-based, and for XYZ/PWN the line).
 template <typename OutputIteratorValueType, typename OutputIterator,
-          typename NamedParameters = CGAL::parameters::Default_named_parameters>
+          typename NamedParameters = parameters::Default_named_parameters>
 bool read_points(const std::string& path, OutputIterator output,
-                 const NamedParameters& np = CGAL::parameters::default_values()) {
+                 const NamedParameters& np = parameters::default_values()) {
   using Fake_range = CGAL::Point_set_processing_3::Fake_point_range<OutputIteratorValueType>;
   using Helper = CGAL::Point_set_processing_3_np_helper<Fake_range, NamedParameters>;
   using Point_map = typename Helper::Point_map;
@@ -533,7 +540,7 @@ bool read_points(const std::string& path, OutputIterator output,
     OutputIteratorValueType value;
     const auto& p = raw.points[i];
     put(point_map, value, Point(FT(p[0]), FT(p[1]), FT(p[2])));
-    if constexpr (Helper::has_normal_map()) {
+    if constexpr (ICon::internal::normal_map_given<NamedParameters>()) {
       if (raw.has_normals) {
         const auto& n = raw.normals[i];
         put(normal_map, value, Vector(FT(n[0]), FT(n[1]), FT(n[2])));
@@ -550,9 +557,9 @@ bool read_points(const std::string& path, OutputIterator output,
 /// \brief Same as `read_points<OutputIteratorValueType>(path, output, np)` with
 /// `OutputIteratorValueType` deduced as `CGAL::value_type_traits<OutputIterator>::type` (so
 /// `std::back_inserter(vector)` works without naming the type).
-template <typename OutputIterator, typename NamedParameters = CGAL::parameters::Default_named_parameters>
+template <typename OutputIterator, typename NamedParameters = parameters::Default_named_parameters>
 bool read_points(const std::string& path, OutputIterator output,
-                 const NamedParameters& np = CGAL::parameters::default_values(),
+                 const NamedParameters& np = parameters::default_values(),
                  typename std::enable_if<CGAL::is_iterator<OutputIterator>::value>::type* = nullptr) {
   return read_points<typename CGAL::value_type_traits<OutputIterator>::type>(path, output, np);
 }

@@ -13,6 +13,8 @@
 
 #include <Iterative_consolidation/config.h>
 #include <Iterative_consolidation/exceptions.h>
+#include <Iterative_consolidation/named_parameters.h>
+#include <Iterative_consolidation/internal/point_range.h>
 #include <Iterative_consolidation/IO/internal/file_extension.h>
 
 #include <CGAL/Named_function_parameters.h>
@@ -273,9 +275,9 @@ void read_write_options(const NamedParameters& np, bool& binary, int& precision)
 ///   rename fails.
 /// \throws ICon::Invalid_input when `points` is empty, or a coordinate or normal is NaN or infinite
 ///   (the message names the point): the reader would reject such a file. Nothing is created.
-template <typename PointRange, typename NamedParameters = CGAL::parameters::Default_named_parameters>
+template <typename PointRange, typename NamedParameters = parameters::Default_named_parameters>
 void write_points(const std::string& path, const PointRange& points,
-                  const NamedParameters& np = CGAL::parameters::default_values()) {
+                  const NamedParameters& np = parameters::default_values()) {
   using Helper = CGAL::Point_set_processing_3_np_helper<PointRange, NamedParameters>;
   const auto point_map = Helper::get_const_point_map(points, np);
   const auto normal_map = Helper::get_normal_map(points, np);
@@ -284,11 +286,11 @@ void write_points(const std::string& path, const PointRange& points,
   internal::writer::read_write_options(np, binary, precision);
 
   internal::writer::Raw_points raw;
-  raw.has_normals = Helper::has_normal_map();
+  raw.has_normals = ICon::internal::normal_map_given<NamedParameters>();
   for (const auto& e : points) {
     const auto& p = get(point_map, e);
     raw.points.push_back({CGAL::to_double(p.x()), CGAL::to_double(p.y()), CGAL::to_double(p.z())});
-    if constexpr (Helper::has_normal_map()) {
+    if constexpr (ICon::internal::normal_map_given<NamedParameters>()) {
       const auto& n = get(normal_map, e);
       raw.normals.push_back({CGAL::to_double(n.x()), CGAL::to_double(n.y()), CGAL::to_double(n.z())});
     }
@@ -305,9 +307,9 @@ void write_points(const std::string& path, const PointRange& points,
 ///   `normal_map` are not read (the point set's own maps are used).
 /// \throws ICon::Io_error, ICon::Invalid_input as the property-map form (`.pwn` needs a normal map).
 template <typename Point, typename Vector,
-          typename NamedParameters = CGAL::parameters::Default_named_parameters>
+          typename NamedParameters = parameters::Default_named_parameters>
 void write_points(const std::string& path, const CGAL::Point_set_3<Point, Vector>& point_set,
-                  const NamedParameters& np = CGAL::parameters::default_values()) {
+                  const NamedParameters& np = parameters::default_values()) {
   bool binary;
   int precision;
   internal::writer::read_write_options(np, binary, precision);

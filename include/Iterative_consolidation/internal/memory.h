@@ -13,8 +13,11 @@
 // MADV_HUGEPAGE, so that it is faulted in 2 MiB at a time (measured: aligned_alloc from malloc's
 // heap instead made WLOP at 200k 7% slower when it ran after other allocations in the process). This needs THP in "madvise" or "always" mode (Debian's default is
 // madvise); otherwise, and on other systems, the advice is a no-op and the allocator is malloc's.
-// The extra memory is at most one huge page per block (the rounding of the size). Define
-// ICON_NO_HUGE_PAGES to use std::allocator's path for every size.
+// The extra memory is at most one huge page per block (the rounding of the size).
+// Opt-in (ICon::set_huge_page_arrays(), default off): the choice is held by each allocator object,
+// taken when it is created, and travels with the memory it allocated (the propagate_on_container_*
+// traits), so one type serves every translation unit (no macro, no ODR question) and every block is
+// freed the way it was allocated.
 #ifndef ICON_INTERNAL_MEMORY_H
 #define ICON_INTERNAL_MEMORY_H
 
@@ -24,9 +27,13 @@
 #include <new>
 #include <vector>
 
-#if defined(__linux__) && !defined(ICON_NO_HUGE_PAGES)
+#include <Iterative_consolidation/huge_page_arrays.h>
+
+#include <type_traits>
+
+#if defined(__linux__)
 #include <sys/mman.h>
-#define ICON_USE_HUGE_PAGES 1
+#define ICON_HAS_HUGE_PAGE_ADVICE 1
 #endif
 
 namespace ICon {
@@ -38,22 +45,29 @@ constexpr std::size_t huge_page_size = std::size_t(2) << 20;
 /// huge_page_size costs at most 50% at the threshold, typically a few %).
 constexpr std::size_t huge_page_threshold = std::size_t(4) << 20;
 
-/// \brief std::allocator for small blocks; 2 MiB-aligned, MADV_HUGEPAGE-advised blocks from
-/// huge_page_threshold on (Linux). Stateless: all instances compare equal.
+/// \brief std::allocator for small blocks and by default; with huge pages chosen
+/// (set_huge_page_arrays() when the allocator was created), 2 MiB-aligned, MADV_HUGEPAGE-advised
+/// blocks from huge_page_threshold on (Linux).
 template <class T>
 struct Large_array_allocator {
   using value_type = T;
+  // The choice travels with the memory: containers copy, move and swap their allocator with it.
+  using propagate_on_container_copy_assignment = std::true_type;
+  using propagate_on_container_move_assignment = std::true_type;
+  using propagate_on_container_swap = std::true_type;
 
-  Large_array_allocator() noexcept = default;
+  Large_array_allocator() noexcept : huge(huge_page_arrays()) {}
   template <class U>
-  Large_array_allocator(const Large_array_allocator<U>&) noexcept {}
+  Large_array_allocator(const Large_array_allocator<U>& other) noexcept : huge(other.huge) {}
+
+  bool huge;  ///< large blocks on huge pages
 
   T* allocate(std::size_t n)
   {
     if(n > std::numeric_limits<std::size_t>::max() / sizeof(T)) throw std::bad_array_new_length();
     const std::size_t bytes = n * sizeof(T);
-#ifdef ICON_USE_HUGE_PAGES
-    if(bytes >= huge_page_threshold) {
+#ifdef ICON_HAS_HUGE_PAGE_ADVICE
+    if(huge && bytes >= huge_page_threshold) {
       // A mapping of its own (not malloc's heap, whose mappings the advice would split), trimmed to
       // a 2 MiB-aligned window of the rounded size.
       const std::size_t size = rounded(bytes);
@@ -74,8 +88,8 @@ struct Large_array_allocator {
 
   void deallocate(T* p, std::size_t n) noexcept
   {
-#ifdef ICON_USE_HUGE_PAGES
-    if(n * sizeof(T) >= huge_page_threshold) {
+#ifdef ICON_HAS_HUGE_PAGE_ADVICE
+    if(huge && n * sizeof(T) >= huge_page_threshold) {
       ::munmap(static_cast<void*>(p), rounded(n * sizeof(T)));
       return;
     }
@@ -90,9 +104,9 @@ struct Large_array_allocator {
   }
 
   template <class U>
-  bool operator==(const Large_array_allocator<U>&) const noexcept { return true; }
+  bool operator==(const Large_array_allocator<U>& other) const noexcept { return huge == other.huge; }
   template <class U>
-  bool operator!=(const Large_array_allocator<U>&) const noexcept { return false; }
+  bool operator!=(const Large_array_allocator<U>& other) const noexcept { return huge != other.huge; }
 };
 
 /// A std::vector of the package's working data (large_array_allocator).

@@ -11,15 +11,16 @@
 //  - orientation_aware_pca_normals:  one OAPCA pass (Jacobi), neighbours with n.n_j < 0 left out
 //  - orient_from_reference:          sign of particle normals from the reference (input) normals
 //  - estimate_particle_normals:      Algorithm 2 in full (PCA, sign from the reference, one OAPCA pass)
-//  - spatial_order / Spatial_permutation: Z-order visiting order (speed only, never results)
 //
 // Every engine writes slot i from reads only, so the result is bit-identical for Sequential_tag,
 // Parallel_tag and any thread count. Neighbour buffers are per block of points (never per query).
 #ifndef ICON_INTERNAL_NORMAL_ESTIMATION_H
 #define ICON_INTERNAL_NORMAL_ESTIMATION_H
 
+#include <Iterative_consolidation/internal/kernels.h>
 #include <Iterative_consolidation/internal/neighbor_search.h>
 #include <Iterative_consolidation/internal/parallel.h>
+#include <Iterative_consolidation/internal/spatial_order.h>
 #include <Iterative_consolidation/internal/types.h>
 
 #include <CGAL/tags.h>
@@ -35,9 +36,6 @@
 #include <utility>
 #include <vector>
 
-#ifdef CGAL_LINKED_WITH_TBB
-#include <tbb/parallel_sort.h>
-#endif
 
 namespace ICon {
 namespace internal {
@@ -61,6 +59,9 @@ constexpr double close_eigen_gap = 1e-6;
 /// (a particle between two sheets, or a PCA normal nearly perpendicular to the average). The sign
 /// is then taken from the nearest reference normal.
 constexpr double vanishing_average_ratio = 0.25;
+
+/// Algorithm 2: the sign of a particle normal comes from its 18 nearest reference (input) points.
+constexpr std::size_t reference_orientation_neighbors = 18;
 
 /// Fallback normal of an all-coincident neighbourhood (no direction is defined).
 inline Vec3 fallback_normal() { return Vec3(0.0, 0.0, 1.0); }
@@ -88,104 +89,6 @@ inline Vec3 canonical_sign(const Vec3& n)
   if(a[2] > a[axis]) axis = 2;
   return n[axis] < 0.0 ? Vec3(-n) : n;
 }
-
-/// Points processed between two progress reports of the public functions (a few milliseconds).
-constexpr std::size_t progress_chunk_size = std::size_t(1) << 16;
-
-/// Calls `f(first, last)` on consecutive chunks of [0, n) and `report(fraction done)` after each;
-/// stops and returns false as soon as `report` returns false (a cancel).
-template <class Report, class F>
-bool for_each_chunk(std::size_t n, Report&& report, F&& f)
-{
-  for(std::size_t first = 0; first < n; first += progress_chunk_size) {
-    const std::size_t last = std::min(n, first + progress_chunk_size);
-    f(first, last);
-    if(!report(double(last) / double(n))) return false;
-  }
-  return true;
-}
-
-/// Morton (Z-order) code of 21-bit cell coordinates.
-inline std::uint64_t morton_code(std::uint64_t x, std::uint64_t y, std::uint64_t z)
-{
-  auto spread = [](std::uint64_t v) {
-    v &= 0x1fffff;
-    v = (v | v << 32) & 0x1f00000000ffffull;
-    v = (v | v << 16) & 0x1f0000ff0000ffull;
-    v = (v | v << 8) & 0x100f00f00f00f00full;
-    v = (v | v << 4) & 0x10c30c30c30c30c3ull;
-    v = (v | v << 2) & 0x1249249249249249ull;
-    return v;
-  };
-  return spread(x) | (spread(y) << 1) | (spread(z) << 2);
-}
-
-/// The indices of `points` sorted along a Z-order curve over their bounding box (ties by index).
-/// The per-point loops of this file visit the points in this order: consecutive queries then share
-/// tree nodes and neighbours in cache, which halves the time on unordered scans (measured: 3.2 s ->
-/// 1.6 s for PCA on 1M shuffled points). The order affects speed only: each point's result is
-/// computed on its own, so results are identical in any order.
-template <class ConcurrencyTag = CGAL::Sequential_tag>
-std::vector<Index> spatial_order(const Vec3_array& points)
-{
-  const std::size_t n = points.size();
-  std::vector<Index> order(n);
-  if(n == 0) return order;
-  Vec3 lo = points[0], hi = points[0];
-  for(const Vec3& p : points) {
-    lo = lo.cwiseMin(p);
-    hi = hi.cwiseMax(p);
-  }
-  const double extent = (hi - lo).maxCoeff();
-  const double scale = extent > 0.0 ? double((1u << 21) - 1) / extent : 0.0;
-  Array<std::pair<std::uint64_t, Index>> code(n);
-  for_each_index<ConcurrencyTag>(n, [&](std::size_t i) {
-    const Vec3 c = (points[i] - lo) * scale;
-    auto q = [](double v) { return std::uint64_t(std::clamp(v, 0.0, double((1u << 21) - 1))); };
-    code[i] = {morton_code(q(c.x()), q(c.y()), q(c.z())), Index(i)};
-  }, 4096);
-  // (code, index) pairs are distinct: the sorted sequence is unique, whatever the sort.
-#ifdef CGAL_LINKED_WITH_TBB
-  if constexpr(is_parallel<ConcurrencyTag>())
-    tbb::parallel_sort(code.begin(), code.end());
-  else
-#endif
-    std::sort(code.begin(), code.end());
-  for_each_index<ConcurrencyTag>(n, [&](std::size_t i) { order[i] = code[i].second; }, 4096);
-  return order;
-}
-
-/// A local copy of a point array permuted into spatial_order(), for the public functions: the
-/// tree is built on the permuted copy, so that the points a query touches are near each other in
-/// memory too (measured: PCA on 200k shuffled points 0.27 s -> 0.2 s, 2 threads). Results are
-/// computed on the permuted arrays and scattered back to the caller's order; the caller's points are
-/// never reordered. kNN ties are then broken by spatial rank instead of input index, which is also
-/// independent of the input order.
-struct Spatial_permutation {
-  std::vector<Index> order;     // position j holds original index order[j]
-  std::vector<Index> identity;  // 0, 1, ..., n-1 (the loop order over the permuted arrays)
-
-  template <class ConcurrencyTag>
-  Spatial_permutation(const Vec3_array& points, ConcurrencyTag)
-      : order(spatial_order<ConcurrencyTag>(points)), identity(points.size())
-  {
-    for(std::size_t j = 0; j < identity.size(); ++j) identity[j] = Index(j);
-  }
-  template <class Vector>
-  Vector gather(const Vector& in) const
-  {
-    Vector out(order.size());
-    for(std::size_t j = 0; j < order.size(); ++j) out[j] = in[order[j]];
-    return out;
-  }
-  template <class Vector>
-  Vector scatter(const Vector& in) const
-  {
-    Vector out(order.size());
-    for(std::size_t j = 0; j < order.size(); ++j) out[order[j]] = in[j];
-    return out;
-  }
-};
 
 /// Result of a plane fit: unit normal (smallest-eigenvalue eigenvector, sign canonical) and the
 /// surface variation lambda_0 / (lambda_0 + lambda_1 + lambda_2) (0 = flat, 1/3 = isotropic).
@@ -412,13 +315,6 @@ void orientation_aware_pca_normals(const Vec3_array& points, const Kd_tree& tree
   const Vec3_array old = normals;
   const std::vector<Index> order = spatial_order<ConcurrencyTag>(points);
   orientation_aware_pca_normals_in_range<ConcurrencyTag>(points, tree, k, old, normals, order, 0, points.size());
-}
-
-/// Gaussian weight theta(r) = exp(-16 r^2 / h^2) (WLOP kernel, thesis Eq. 3.2; ALGORITHMS E16);
-/// h <= 0 means unweighted (1).
-inline double theta_weight(double squared_distance, double h)
-{
-  return h > 0.0 ? std::exp(-16.0 * squared_distance / (h * h)) : 1.0;
 }
 
 /// kNN cursor over a Kd_tree (Knn_chain bounds), the interface of Grid_knn_cursor.

@@ -15,6 +15,7 @@
 #include <Iterative_consolidation/named_parameters.h>
 
 #include <CGAL/boost/graph/named_params_helper.h>
+#include <CGAL/assertions.h>
 #include <CGAL/property_map.h>
 
 #include <boost/property_map/property_map.hpp>
@@ -24,8 +25,22 @@
 #include <iterator>
 #include <type_traits>
 
+namespace CGAL {
+template <typename Point, typename Vector> class Point_set_3;  // CGAL/Point_set_3.h
+}
+
 namespace ICon {
 namespace internal {
+
+template <typename Range> struct is_point_set_3 : std::false_type {};
+template <typename Point, typename Vector>
+struct is_point_set_3<CGAL::Point_set_3<Point, Vector>> : std::true_type {};
+
+/// True when `normal_map` is among the named parameters.
+template <typename NamedParameters>
+constexpr bool normal_map_given() {
+  return !parameters::is_default_parameter<NamedParameters, CGAL::internal_np::normal_t>::value;
+}
 
 /// A rigid change of coordinates x_local = x_world - origin. Translation only: scale stays the
 /// user's so that every length an operator reports is in the user's units.
@@ -49,8 +64,20 @@ struct Point_range_access {
   using Point_3 = typename Geom_traits::Point_3;
   using Vector_3 = typename Geom_traits::Vector_3;
 
-  /// True when the caller gave a `normal_map` (or the range carries one, as CGAL::Point_set_3).
-  static constexpr bool has_normal_map() { return Helper::has_normal_map(); }
+  /// True when the elements may carry normals: a `normal_map` was given, or the range is a
+  /// `CGAL::Point_set_3` (whose normal property exists or not at run time: has_normals()).
+  /// The same on every supported CGAL version (CGAL 6.0 made the helper's test a run-time one).
+  static constexpr bool may_have_normals() {
+    return normal_map_given<NamedParameters>() || is_point_set_3<std::remove_const_t<PointRange>>::value;
+  }
+
+  /// True when normals can be read: a `normal_map` was given, or the `CGAL::Point_set_3` has its
+  /// normal property.
+  bool has_normals() const {
+    if constexpr (normal_map_given<NamedParameters>()) return true;
+    else if constexpr (is_point_set_3<std::remove_const_t<PointRange>>::value) return range.has_normal_map();
+    else return false;
+  }
 
   PointRange& range;
   Point_map point_map;
@@ -80,7 +107,8 @@ struct Point_range_access {
 
   /// Reads the normals in range order (requires a normal map).
   void read_normals(Vec3_array& out) const {
-    static_assert(has_normal_map(), "this operation needs a normal_map");
+    static_assert(may_have_normals(), "this operation needs a normal_map");
+    CGAL_precondition(has_normals());
     out.clear();
     out.reserve(size());
     for (auto it = std::begin(range); it != std::end(range); ++it) {
@@ -91,7 +119,8 @@ struct Point_range_access {
 
   /// Writes `normals` (one per element, range order) through the normal map.
   void write_normals(const Vec3_array& normals) const {
-    static_assert(has_normal_map(), "this operation needs a normal_map");
+    static_assert(may_have_normals(), "this operation needs a normal_map");
+    CGAL_precondition(has_normals());
     static_assert(!read_only, "the range is read only");
     std::size_t i = 0;
     for (auto it = std::begin(range); it != std::end(range); ++it, ++i)

@@ -11,9 +11,8 @@
 
 #include <Iterative_consolidation/internal/neighbor_search.h>
 #include <Iterative_consolidation/internal/parallel.h>
+#include <Iterative_consolidation/internal/thread_buffers.h>
 #include <Iterative_consolidation/internal/types.h>
-
-#include <tbb/enumerable_thread_specific.h>
 
 #include <algorithm>
 #include <cmath>
@@ -50,7 +49,7 @@ constexpr double support_over_l_avg = 2.0;
 template <typename ConcurrencyTag>
 void knn_spacings(const Vec3_array& points, const Kd_tree& tree, std::size_t k, std::vector<double>& out) {
   out.assign(points.size(), 0.0);
-  tbb::enumerable_thread_specific<Knn_buffer> buffers;
+  Per_thread<Knn_buffer> buffers;
   for_each_index<ConcurrencyTag>(points.size(), [&](std::size_t i) {
     Knn_buffer& buf = buffers.local();
     tree.knn_excluding(points[i], Index(i), k, buf);
@@ -76,7 +75,7 @@ double mean_knn_spacing(const Vec3_array& points, const Kd_tree& tree, std::size
 template <typename ConcurrencyTag>
 double cgal_average_spacing(const Vec3_array& points, const Kd_tree& tree, std::size_t k) {
   std::vector<double> s(points.size(), 0.0);
-  tbb::enumerable_thread_specific<Knn_buffer> buffers;
+  Per_thread<Knn_buffer> buffers;
   for_each_index<ConcurrencyTag>(points.size(), [&](std::size_t i) {
     Knn_buffer& buf = buffers.local();
     tree.knn(points[i], k + 1, buf);
@@ -101,7 +100,7 @@ struct Nearest_neighbor_stats {
 template <typename ConcurrencyTag>
 void positive_nearest_distances(const Vec3_array& points, const Kd_tree& tree, std::vector<double>& out) {
   out.assign(points.size(), 0.0);
-  tbb::enumerable_thread_specific<Knn_buffer> buffers;
+  Per_thread<Knn_buffer> buffers;
   for_each_index<ConcurrencyTag>(points.size(), [&](std::size_t i) {
     Knn_buffer& buf = buffers.local();
     // Duplicates come first at distance 0: widen the query until a positive distance appears.

@@ -73,12 +73,18 @@ inline std::size_t count_distinct(const Vec3_array& points) {
 inline double planarity_spread(const Vec3_array& points) {
   if (points.empty()) return 0.0;
   const Vec3 base = points.front();
+  // Coordinates relative to the first point and divided by the extent: the covariance of points at
+  // 1e160 (or 1e-300) is then that of points at 1, with no overflow (underflow) of the squares.
+  double extent = 0.0;
+  for (const Vec3& p : points) extent = std::max(extent, (p - base).cwiseAbs().maxCoeff());
+  if (!(extent > 0.0) || !std::isfinite(extent)) return 0.0;
+  const double inv = 1.0 / extent;
   Vec3 mean = Vec3::Zero();
-  for (const Vec3& p : points) mean += p - base;
+  for (const Vec3& p : points) mean += (p - base) * inv;
   mean /= double(points.size());
   Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
   for (const Vec3& p : points) {
-    const Vec3 d = (p - base) - mean;
+    const Vec3 d = (p - base) * inv - mean;
     cov.noalias() += d * d.transpose();
   }
   const double trace = cov.trace();
@@ -87,6 +93,13 @@ inline double planarity_spread(const Vec3_array& points) {
   const Vec3 l = eig.eigenvalues().cwiseMax(0.0);  // increasing
   return l[2] > 0.0 ? std::sqrt(l[1] / l[2]) : 0.0;
 }
+
+/// Largest and smallest accepted extent (largest bounding-box side, in the user's units) of a point
+/// set: every operator works with squared distances of local coordinates, which overflow beyond
+/// about 1e154 and lose all precision (subnormals) below about 1e-154; a margin of 1e4 on each side
+/// keeps sums of squares of many terms and ratios of spacing to extent (1e-8) representable.
+constexpr double max_point_set_extent = 1e150;
+constexpr double min_point_set_extent = 1e-140;
 
 /// Collinearity threshold on planarity_spread. The eigenvalues of a unit-trace covariance carry an
 /// absolute error of a few ulps (~1e-16), so the spread of an exactly collinear set comes out at
@@ -122,6 +135,15 @@ inline void check_points(const char* function, const Vec3_array& points, const I
     if (bmin == bmax)
       throw_invalid(function, "all " + std::to_string(points.size()) +
                                   " points coincide (zero-extent bounding box)");
+    const double extent = (bmax - bmin).maxCoeff();
+    if (!(extent <= max_point_set_extent) || !(extent >= min_point_set_extent)) {
+      std::ostringstream s;
+      s.precision(3);
+      s << "the point set's extent " << extent << " is outside [" << min_point_set_extent << ", "
+        << max_point_set_extent << "]: its squared distances would " << (extent > 1.0 ? "overflow" : "underflow")
+        << " (rescale the coordinates)";
+      throw_invalid(function, s.str());
+    }
   }
   if (req.min_distinct_points > 1) {
     const std::size_t distinct = count_distinct(points);

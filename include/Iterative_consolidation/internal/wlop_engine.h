@@ -10,7 +10,7 @@
 // R = `radius` (CGAL's `neighbor_radius`), h = 2 R the WLOP support, theta(r) = exp(-16 r^2 / h^2)
 // = exp(-4 r^2 / R^2) (the same Gaussian as CGAL's for the same R):
 //
-//  Wlop_kernel::wlop (corrected thesis Eq. 3.3, errata E1 and E2), sums over the ball of radius
+//  Wlop_kernel::WLOP (corrected thesis Eq. 3.3, errata E1 and E2), sums over the ball of radius
 //  wlop_support_cutoff * h = R (theta = e^-4 there; see the constant):
 //    x_i <- sum_j p_j a_ij / sum_j a_ij + mu sum_{q != i} (x_i - x_q) b_iq / sum_q b_iq
 //    a_ij = theta_OA(x_i, p_j) / (v_j r_ij),  b_iq = w_q theta(r_iq) / r_iq
@@ -24,7 +24,7 @@
 //    Weiszfeld step is singular there), and 1/r uses max(r, wlop_*_min_distance_ratio * h)
 //    (ALGORITHMS.md 1.5-1.6). All relative to h: scale-invariant.
 //
-//  Wlop_kernel::cgal_compatible (CGAL 5.5.1, ALGORITHMS.md 1.4), sums over the ball of radius R:
+//  Wlop_kernel::CGAL_COMPATIBLE (CGAL 5.5.1, ALGORITHMS.md 1.4), sums over the ball of radius R:
 //    exp(-4 d^2/R^2) attraction weight (no 1/r), optional 1/rho_j (input_density), theta/r^2
 //    repulsion weighted by the self-inclusive sample density, CGAL's absolute epsilons (1e-10 on
 //    squared distances, 1e-8 in rho_j, 1e-10 on weight sums) and its "fewer than 3 ball hits, no
@@ -41,16 +41,14 @@
 #ifndef ICON_INTERNAL_WLOP_ENGINE_H
 #define ICON_INTERNAL_WLOP_ENGINE_H
 
+#include <Iterative_consolidation/Wlop_kernel.h>
 #include <Iterative_consolidation/internal/callback.h>
-#include <Iterative_consolidation/internal/fast_exp.h>
+#include <Iterative_consolidation/internal/kernels.h>
 #include <Iterative_consolidation/internal/neighbor_search.h>
 #include <Iterative_consolidation/internal/normal_estimation.h>
 #include <Iterative_consolidation/internal/parallel.h>
+#include <Iterative_consolidation/internal/thread_buffers.h>
 #include <Iterative_consolidation/internal/types.h>
-
-#ifdef CGAL_LINKED_WITH_TBB
-#include <tbb/enumerable_thread_specific.h>
-#endif
 
 #include <algorithm>
 #include <cmath>
@@ -61,22 +59,9 @@
 
 namespace ICon {
 
-/// \ingroup PkgIconRef
-/// Kernel policy of WLOP / OAWLOP (named parameter `wlop_kernel`).
-enum class Wlop_kernel {
-  /// The corrected thesis Eq. 3.3 (WLOP of Huang et al. 2009): L1 attraction theta / (v_j r)
-  /// (1/r clamped at 0.2 h), repulsion w_q theta / r, h = 2 * neighbor_radius, sums over the ball
-  /// of radius h / 2 (see wlop_support_cutoff). The default.
-  wlop,
-  /// CGAL 5.5's `wlop_simplify_and_regularize_point_set` formula, reproduced exactly (for
-  /// regression against CGAL): Gaussian-mean attraction, theta / r^2 repulsion, ball of radius
-  /// neighbor_radius, CGAL's absolute epsilons.
-  cgal_compatible
-};
-
 namespace internal {
 
-/// Terms closer than this fraction of h are treated as coincident and skipped (Wlop_kernel::wlop).
+/// Terms closer than this fraction of h are treated as coincident and skipped (Wlop_kernel::WLOP).
 constexpr double wlop_coincident_ratio = 1e-6;
 /// r -> 0 guard of the L1 attraction weight theta / (v_j r): 1/r uses max(r, this * h), i.e. a
 /// Huber-type weight, flat (mean-like) inside 0.2 h and L1 (Weiszfeld) beyond. Measured
@@ -93,7 +78,7 @@ constexpr double wlop_repulsion_min_distance_ratio = 1e-3;
 /// and h: mean distance and CV within +-4% (either sign) on noisy sphere, torus and cow scan, thin
 /// sheets identical, for 2.25x (4x) less work.
 constexpr double wlop_support_cutoff = 0.5;
-/// CGAL 5.5.1's absolute epsilons (cgal_compatible only; wlop_simplify_and_regularize_point_set.h).
+/// CGAL 5.5.1's absolute epsilons (CGAL_COMPATIBLE only; wlop_simplify_and_regularize_point_set.h).
 constexpr double cgal_min_squared_distance = 1e-10;        // attraction and repulsion terms
 constexpr double cgal_density_min_squared_distance = 1e-8; // input density rho_j
 constexpr double cgal_min_weight_sum = 1e-10;              // both sums
@@ -101,9 +86,14 @@ constexpr std::size_t cgal_min_repulsion_hits = 3;         // "fewer than 3 ball
 /// The grid of the attracting set P has cells of the ball radius in y and z and a quarter of it in
 /// x (Uniform_grid::build): the 9 rows of a ball query are clipped to the ball's chord in finer
 /// steps, so fewer points outside the ball are tested. Measured on a 200k-point noisy sphere
-/// (bench_wlop radius, 2 threads): relaxation 5% faster in cgal_compatible mode, 3% in OAWLOP,
+/// (bench_wlop radius, 2 threads): relaxation 5% faster in CGAL_COMPATIBLE mode, 3% in OAWLOP,
 /// than cubic cells (2: about half of that).
 constexpr unsigned wlop_input_grid_x_subdivision = 4;
+/// Default percentage of the points drawn as initial particles (CGAL's `select_percentage`).
+constexpr double wlop_default_select_percentage = 5.0;
+/// CGAL's default neighbor_radius: 8 times compute_average_spacing over 6 neighbours (ALGORITHMS.md 1.4).
+constexpr double cgal_radius_over_spacing = 8.0;
+constexpr std::size_t cgal_spacing_neighbors = 6;
 /// Default number of WLOP iterations (CGAL's default; thesis E12).
 constexpr unsigned wlop_default_iterations = 35;
 /// Default repulsion weight mu (thesis, CGAL's hard-coded value).
@@ -115,9 +105,9 @@ constexpr unsigned wlop_default_normal_update_period = 10;
 /// k of the particle PCA / OAPCA (ALGORITHMS.md 2.2: 16-20) and of the reference orientation
 /// (Algorithm 2: 18 nearest input points).
 constexpr std::size_t wlop_normal_neighbors = 20;
-constexpr std::size_t wlop_reference_neighbors = 18;
+constexpr std::size_t wlop_reference_neighbors = reference_orientation_neighbors;
 
-/// \brief The L1 attraction weight of Wlop_kernel::wlop, tabulated in t = r^2 / R^2 in [0, 1]
+/// \brief The L1 attraction weight of Wlop_kernel::WLOP, tabulated in t = r^2 / R^2 in [0, 1]
 /// (R = h / 2 = the ball radius of the sums):
 ///   g(t) = exp(-4 t) / max(sqrt(t), 2 * wlop_attraction_min_distance_ratio)
 /// = R * theta(r) / max(r, wlop_attraction_min_distance_ratio * h). The common factor 1/R cancels in
@@ -156,55 +146,24 @@ private:
 
 /// Settings of one relaxation (the public function fills them from named parameters).
 struct Wlop_settings {
-  Wlop_kernel kernel = Wlop_kernel::wlop;
+  Wlop_kernel kernel = Wlop_kernel::WLOP;
   double radius = 0.0;                         ///< R > 0; the WLOP support is h = 2R
   double repulsion_weight = wlop_default_repulsion_weight;  ///< mu in [0, 0.5)
   unsigned iterations = wlop_default_iterations;
   bool orientation_aware = false;              ///< Eq. 3.4 gate (needs reference normals)
   unsigned normal_update_period = wlop_default_normal_update_period;  ///< >= 1
-  bool input_density = true;                   ///< divide by v_j (wlop) / rho_j (cgal_compatible)
+  bool input_density = true;                   ///< divide by v_j (wlop) / rho_j (CGAL_COMPATIBLE)
   std::size_t normal_neighbors = wlop_normal_neighbors;
   std::size_t reference_neighbors = wlop_reference_neighbors;
 
-  /// h: the WLOP support (2R), or R for cgal_compatible.
-  double support() const { return kernel == Wlop_kernel::wlop ? 2.0 * radius : radius; }
-  /// Radius of the ball every sum runs over: wlop_support_cutoff * h, or R for cgal_compatible.
-  double ball_radius() const { return kernel == Wlop_kernel::wlop ? wlop_support_cutoff * 2.0 * radius : radius; }
+  /// h: the WLOP support (2R), or R for CGAL_COMPATIBLE.
+  double support() const { return kernel == Wlop_kernel::WLOP ? 2.0 * radius : radius; }
+  /// Radius of the ball every sum runs over: wlop_support_cutoff * h, or R for CGAL_COMPATIBLE.
+  double ball_radius() const { return kernel == Wlop_kernel::WLOP ? wlop_support_cutoff * 2.0 * radius : radius; }
 };
 
-/// One gather buffer per thread for the duration of a relaxation (the loops below run on TBB
-/// workers). Each grows to the largest ball and is reused: no allocation per particle after
-/// warm-up, and the memory goes with the owner (a thread_local buffer would stay with the worker
-/// threads after the call, at the size of the largest ball ever gathered).
-class Wlop_thread_buffers {
-public:
-  Ball_buffer& local() {
-#ifdef CGAL_LINKED_WITH_TBB
-    return buffers_.local();
-#else
-    return buffer_;
-#endif
-  }
-
-private:
-#ifdef CGAL_LINKED_WITH_TBB
-  tbb::enumerable_thread_specific<Ball_buffer> buffers_;
-#else
-  Ball_buffer buffer_;
-#endif
-};
-
-/// theta = exp(c d2) of every gathered point, into buf.values(); returns init + their sum,
-/// accumulated in the buffer's order (the density sums 1 + sum theta). Every caller gathers a
-/// ball of radius R with c = -4 / R^2, so c d2 lies in [-4 (1 + 2^-50), 0]: fast_exp's domain.
-inline double gaussian_weights(Ball_buffer& buf, double c, double init) {
-  double* v = buf.values();
-  const std::size_t n = buf.size();
-  scaled_exp_array(buf.squared_distances(), c, v, n);
-  double sum = init;
-  for (std::size_t k = 0; k < n; ++k) sum += v[k];
-  return sum;
-}
+/// The per-thread gather buffers of a relaxation.
+using Wlop_thread_buffers = Per_thread<Ball_buffer>;
 
 /// The attracting set P of a relaxation: points (and normals) stored in grid cell order (so that
 /// the ball sums read memory sequentially), its grid (also the kNN index of the particle normal
@@ -239,8 +198,8 @@ public:
     inverse_density_.assign(points_.size(), 1.0);
     const double R = radius_;
     Wlop_thread_buffers buffers;
-    if (kernel_ == Wlop_kernel::cgal_compatible) {
-      const double c = -4.0 / (R * R);
+    if (kernel_ == Wlop_kernel::CGAL_COMPATIBLE) {
+      const double c = theta_coefficient_of_radius(R);
       for_each_index<ConcurrencyTag>(points_.size(), [&](std::size_t j) {
         Ball_buffer& buf = buffers.local();
         grid_.gather_in_ball(points_[j], R, Uniform_grid::no_index, cgal_density_min_squared_distance, buf);
@@ -248,7 +207,7 @@ public:
       });
     } else {
       const double h = support_;
-      const double c = -16.0 / (h * h);
+      const double c = theta_coefficient(h);
       for_each_index<ConcurrencyTag>(points_.size(), [&](std::size_t j) {
         Ball_buffer& buf = buffers.local();
         grid_.gather_in_ball(points_[j], ball_, Index(j), 0.0, buf);
@@ -266,7 +225,7 @@ public:
   double radius() const { return radius_; }
 
 private:
-  Wlop_kernel kernel_ = Wlop_kernel::wlop;
+  Wlop_kernel kernel_ = Wlop_kernel::WLOP;
   double radius_ = 0.0, support_ = 0.0, ball_ = 0.0;
   Vec3_array points_, normals_;
   Uniform_grid grid_;
@@ -315,7 +274,7 @@ bool wlop_relax(Wlop_reference& ref, Vec3_array& particles, Vec3_array& particle
                 Progress& progress) {
   const std::size_t m = particles.size();
   const bool oa = s.orientation_aware && ref.has_normals();
-  const bool cgal = s.kernel == Wlop_kernel::cgal_compatible;
+  const bool cgal = s.kernel == Wlop_kernel::CGAL_COMPATIBLE;
   const double R = s.radius;
   const double h = s.support();
   const double ball = s.ball_radius();    // radius of every sum
@@ -344,7 +303,7 @@ bool wlop_relax(Wlop_reference& ref, Vec3_array& particles, Vec3_array& particle
   const bool use_v = !inv_v.empty();
   const Uniform_grid& input_grid = ref.grid();
 
-  const double c_theta = cgal ? -4.0 / (R * R) : -16.0 / (h * h);   // theta(r) = exp(c r^2)
+  const double c_theta = cgal ? theta_coefficient_of_radius(R) : theta_coefficient(h);  // theta = exp(c r^2)
   const double skip2 = cgal ? cgal_min_squared_distance
                             : (wlop_coincident_ratio * h) * (wlop_coincident_ratio * h);
   const double* g_data = Wlop_attraction_table::instance().data();  // R theta / max(r, 0.2 h)

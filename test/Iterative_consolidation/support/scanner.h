@@ -16,7 +16,13 @@
 #include "support/shapes.h"
 
 #include <CGAL/AABB_face_graph_triangle_primitive.h>
+// CGAL 6.0 renamed AABB_traits to AABB_traits_3 (the old header is deprecated there).
+#include <CGAL/version.h>
+#if CGAL_VERSION_NR >= 1060000000
+#include <CGAL/AABB_traits_3.h>
+#else
 #include <CGAL/AABB_traits.h>
+#endif
 #include <CGAL/AABB_tree.h>
 #include <CGAL/Polygon_mesh_processing/bbox.h>
 #include <CGAL/Polygon_mesh_processing/compute_normal.h>
@@ -39,6 +45,7 @@
 #include <fstream>
 #include <map>
 #include <optional>
+#include <variant>
 #include <string>
 #include <vector>
 
@@ -47,7 +54,11 @@ namespace ICon_test {
 using Surface_mesh = CGAL::Surface_mesh<Point_3>;
 using Face_index = Surface_mesh::Face_index;
 using Mesh_primitive = CGAL::AABB_face_graph_triangle_primitive<Surface_mesh>;
+#if CGAL_VERSION_NR >= 1060000000
+using Mesh_aabb_traits = CGAL::AABB_traits_3<Kernel, Mesh_primitive>;
+#else
 using Mesh_aabb_traits = CGAL::AABB_traits<Kernel, Mesh_primitive>;
+#endif
 using Mesh_aabb_tree = CGAL::AABB_tree<Mesh_aabb_traits>;
 
 // ---------------------------------------------------------------------------------------------
@@ -409,7 +420,12 @@ inline Scan scan(const Surface_mesh& mesh, const Scanner_options& options = Scan
     const auto result = tree.first_intersection(Kernel::Ray_3(eye, dirs[r]));
     if(!result)
       return;
+    // boost::variant in CGAL 5.x, std::variant in CGAL 6.0.
+#if CGAL_VERSION_NR >= 1060000000
+    const Point_3* p = std::get_if<Point_3>(&result->first);
+#else
     const Point_3* p = boost::get<Point_3>(&result->first);
+#endif
     if(!p) { // the ray lies in the triangle's plane: the most grazing hit of all
       status[r] = grazing;
       return;

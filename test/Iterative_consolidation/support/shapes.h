@@ -171,7 +171,7 @@ inline double diagonal(const CGAL::Bbox_3& b)
 class Point_grid
 {
 public:
-  /// \param points the indexed points (kept by reference: must outlive the grid)
+  /// \param points the indexed points (copied: the grid never refers to the caller's vector)
   /// \param cell cell edge length, > 0; queries must use radius <= cell
   Point_grid(const std::vector<Point_3>& points, double cell) : points_(points), cell_(cell)
   {
@@ -218,7 +218,7 @@ private:
            ((std::uint64_t(c[2]) & m) << 42);
   }
 
-  const std::vector<Point_3>& points_;
+  std::vector<Point_3> points_;  // a copy: a grid built on a temporary stays valid
   double cell_;
   std::unordered_map<std::uint64_t, std::vector<std::size_t>> cells_;
 };

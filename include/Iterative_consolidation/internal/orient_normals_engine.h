@@ -1,0 +1,314 @@
+// Copyright (c) 2026 The Iterative Consolidation authors.
+// SPDX-License-Identifier: GPL-3.0-or-later
+//
+// The two orientation policies of ICon::orient_normals() on local arrays (ALGORITHMS.md section 7):
+// Hoppe's MST with the sign post-pass, and the priority-driven propagation of [HLZ*09] with
+// thin-feature detection. Nothing here validates (the public function does).
+
+#ifndef ICON_INTERNAL_ORIENT_NORMALS_ENGINE_H
+#define ICON_INTERNAL_ORIENT_NORMALS_ENGINE_H
+
+#include <Iterative_consolidation/Orientation_policy.h>
+#include <Iterative_consolidation/internal/callback.h>
+#include <Iterative_consolidation/internal/neighbor_search.h>
+#include <Iterative_consolidation/internal/normal_estimation.h>
+#include <Iterative_consolidation/internal/orientation_graph.h>
+#include <Iterative_consolidation/internal/orientation_outward.h>
+#include <Iterative_consolidation/internal/orientation_signs.h>
+#include <Iterative_consolidation/internal/parallel.h>
+#include <Iterative_consolidation/internal/types.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <numeric>
+#include <vector>
+
+namespace ICon {
+namespace internal {
+
+/// MST policy: edge cost 1 - |n_a . n_b| + sheet_penalty * s_ab (s_ab: edge_steepness), so that the
+/// tree goes around a thin part rather than across it. Measured (normals.md, "Post-pass"): with 1,
+/// no test shape is behind CGAL's mst_orient_normals; with 0.5 or 2 the cow is (by 5 / 2 points).
+constexpr double sheet_penalty = 1.0;
+
+/// Thin-feature detection (PRIORITY_PROPAGATION, detect_thin_features): both height clusters hold
+/// at least `thin_min_points` points and their means are more than `thin_min_gap` times the
+/// neighbourhood radius apart.
+constexpr double thin_min_gap = 0.05;
+/// Default number of rounds of PRIORITY_PROPAGATION (option number_of_iterations).
+constexpr std::size_t priority_default_rounds = 1;
+constexpr std::size_t thin_min_points = 3;
+
+/// Hoppe MST orientation on local arrays; `normals` are unit, any signs. Returns the report.
+///  1. minimum spanning forest under the cost 1 - |n_a . n_b| + sheet_penalty * s_ab (edge_steepness),
+///     signs propagated along it (child flipped when n_parent . n_child < 0);
+///  2. post-pass with the couplings c_ab = (n_a . n_b)(1 - s_ab)^2: sign relaxation (relax_signs,
+///     at most relaxation_rounds Jacobi rounds), subtree flips (flip_subtrees), and when a subtree
+///     flipped, relaxation again;
+///  3. each component turned outward.
+template <class ConcurrencyTag>
+Orientation_report orient_normals_mst(const Vec3_array& points, const Kd_tree& tree, std::size_t k,
+                                      Vec3_array& normals, Knn_graph* graph_out = nullptr)
+{
+  Knn_graph local;
+  Knn_graph& g = graph_out ? *graph_out : local;
+  build_knn_graph<ConcurrencyTag>(points, tree, k, g);
+  const std::size_t m = g.edge_a.size();
+  std::vector<std::uint32_t> key(m);
+  for_each_index<ConcurrencyTag>(m, [&](std::size_t e) {
+    const Index a = g.edge_a[e], b = g.edge_b[e];
+    key[e] = weight_key(1.0 - std::abs(normals[a].dot(normals[b])) +
+                        sheet_penalty * edge_steepness(points[a], points[b], normals[a], normals[b]));
+  });
+  std::vector<Index> tree_edges, component;
+  spanning_forest(g, key, tree_edges, component);
+  propagate_on_forest(g, tree_edges, component, normals, [&](Index, Index u, Index v) {
+    return normals[u].dot(normals[v]) < 0.0;
+  });
+  // Post-pass: sign relaxation, subtree flips, relaxation again when a subtree flipped.
+  {
+    Signed_graph sg;
+    build_signed_graph_from_knn<ConcurrencyTag>(
+        g, [&](Index a, Index b) { return relaxation_coupling(points[a], points[b], normals[a], normals[b]); }, sg);
+    std::vector<signed char> sign(g.n, 1);
+    relax_signs<ConcurrencyTag>(sg, sign, relaxation_rounds);
+    if(flip_subtrees(g, sg, tree_edges, component, sign, subtree_flip_passes, std::max<std::size_t>(g.k, 1)) > 0)
+      relax_signs<ConcurrencyTag>(sg, sign, relaxation_rounds);
+    for(std::size_t i = 0; i < g.n; ++i)
+      if(sign[i] < 0) normals[i] = -normals[i];
+  }
+  Orientation_report rep;
+  rep.number_of_ambiguous_components = orient_components_outward(points, g, component, normals);
+  for(std::size_t i = 0; i < g.n; ++i) rep.number_of_components += (component[i] == Index(i));
+  return rep;
+}
+
+/// Thin-feature detection of point i (PRIORITY_PROPAGATION): the heights t_j = n_i . (p_j - p_i) of
+/// its k neighbours and itself (t = 0) are split in two clusters by the best 1-D two-means cut. The
+/// neighbourhood straddles two facing sheets ("slab") when the within-cluster variance is at most
+/// `thin_bimodality` of the total (a Gaussian height profile, i.e. noise, leaves 36%), both clusters
+/// hold at least `thin_min_points` points, and their means are more than `thin_min_gap` times the
+/// neighbourhood radius apart.
+constexpr double thin_bimodality = 0.12;
+
+struct Thin_cut {
+  bool slab = false;
+  bool self_above = false;  // is p_i in the upper cluster
+  // Does p_i lie on its sheet: is it closer to the mean height of its own cluster than to the cut?
+  // False for a point *between* the sheets (the rim of a closed plate), whose cluster is a coin
+  // toss: chains of such points would otherwise join the two sheets by safe edges.
+  bool on_sheet = false;
+  double cut = 0.0;         // heights > cut are in the upper cluster
+  // Is a neighbour at height t (along n_i) on the other sheet?
+  bool other(double t) const { return slab && ((t > cut) != self_above); }
+};
+
+template <class ConcurrencyTag>
+void detect_thin_features(const Vec3_array& points, const Knn_graph& g, const Vec3_array& normals,
+                          std::vector<Thin_cut>& cuts)
+{
+  const std::size_t n = g.n, k = g.k;
+  cuts.assign(n, Thin_cut());
+  for_each_block<ConcurrencyTag>(n, normal_block_size, [&](std::size_t b, std::size_t e) {
+    std::vector<double> h, prefix;
+    h.reserve(k + 1);
+    prefix.reserve(k + 2);
+    for(std::size_t i = b; i < e; ++i) {
+      h.clear();
+      h.push_back(0.0);
+      for(std::size_t r = 0; r < k; ++r) h.push_back(normals[i].dot(points[g.knn[i * k + r]] - points[i]));
+      std::sort(h.begin(), h.end());
+      const std::size_t m = h.size();
+      double mean = 0.0;
+      for(double t : h) mean += t;
+      mean /= double(m);
+      double total = 0.0;
+      for(double t : h) total += (t - mean) * (t - mean);
+      if(!(total > 0.0)) continue;
+      prefix.assign(1, 0.0);
+      for(double t : h) prefix.push_back(prefix.back() + (t - mean));
+      // Two-means on sorted values: maximise the between-cluster sum of squares over the cut.
+      double best = -1.0;
+      std::size_t at = 0;
+      for(std::size_t c = thin_min_points; c + thin_min_points <= m; ++c) {
+        const double s = prefix[c];  // sum of (t - mean) over the lower c values
+        const double between = s * s / double(c) + s * s / double(m - c);
+        if(between > best) { best = between; at = c; }
+      }
+      if(best < 0.0) continue;
+      const double within = total - best;
+      const double lo_mean = mean + prefix[at] / double(at);
+      const double hi_mean = mean - prefix[at] / double(m - at);
+      const double radius = std::sqrt(g.knn_d2[i * k + k - 1]);
+      if(within <= thin_bimodality * total && hi_mean - lo_mean > thin_min_gap * radius) {
+        cuts[i].slab = true;
+        cuts[i].cut = 0.5 * (h[at - 1] + h[at]);
+        cuts[i].self_above = 0.0 > cuts[i].cut;
+        cuts[i].on_sheet = std::abs(cuts[i].self_above ? hi_mean : lo_mean) < std::abs(cuts[i].cut);
+      }
+    }
+  });
+}
+
+/// PRIORITY_PROPAGATION on local arrays (see Orientation_policy). `normals` unit, any signs; on
+/// return they are re-estimated by OAPCA and oriented. Per round:
+///  1. thin features are detected (detect_thin_features); an edge is *thin* when one end lies on
+///     the other sheet of the other end's slab, *safe* when it is not thin and either no slab is
+///     near (neither end nor any of their neighbours is a slab) or both ends are slabs that lie on
+///     their sheet (Thin_cut::on_sheet: not between the sheets, as the rim of a closed plate is) and
+///     see each other on their own sheet (one end's word is not enough: a tilted normal misplaces a
+///     few points of the other sheet);
+///  2. regions: the spanning forest of the safe edges under the priority cost
+///     1 - |n_i . n_j| + sigma_i + sigma_j (sigma: surface variation; confident, flat, agreeing
+///     neighbours first), signs propagated inside each region (fronts stop at thin features);
+///  3. regions are oriented relative to each other by a vote over all the edges between them
+///     (thin edges vote "back to back": each normal points away from the other point; the other
+///     edges vote Hoppe's n_i . n_j > 0), along the maximum spanning forest of the vote magnitudes:
+///     one wrong edge cannot flip a sheet;
+///  4. each connected component is turned outward; one OAPCA pass re-estimates the normals;
+///  5. sign relaxation (relax_signs) of the OAPCA normals over the edges that are not thin, with the
+///     MST policy's couplings, and each component outward again.
+template <class ConcurrencyTag>
+Orientation_report orient_normals_priority(const Vec3_array& points, const Kd_tree& tree, std::size_t k,
+                                           std::size_t rounds, Vec3_array& normals,
+                                           Progress* progress = nullptr, bool* completed = nullptr)
+{
+  Knn_graph g;
+  build_knn_graph<ConcurrencyTag>(points, tree, k, g);
+  const std::size_t n = g.n, m = g.edge_a.size();
+  std::vector<double> variation;
+  {
+    Vec3_array tmp;
+    pca_normals<ConcurrencyTag>(points, tree, g.k, tmp, &variation);
+  }
+  Orientation_report rep;
+  std::vector<Thin_cut> cuts;
+  std::vector<unsigned char> thin(m), safe(m), near(n);
+  std::vector<std::uint32_t> key(m);
+  std::vector<Index> tree_edges, region, component;
+  for(std::size_t round = 0; round < rounds; ++round) {
+    detect_thin_features<ConcurrencyTag>(points, g, normals, cuts);
+    for_each_index<ConcurrencyTag>(n, [&](std::size_t i) {
+      bool s = cuts[i].slab;
+      for(std::size_t r = 0; r < g.k && !s; ++r) s = cuts[g.knn[i * g.k + r]].slab;
+      near[i] = s;
+    });
+    for_each_index<ConcurrencyTag>(m, [&](std::size_t e) {
+      const Index a = g.edge_a[e], b = g.edge_b[e];
+      const Vec3 d = points[b] - points[a];
+      const bool other_ab = cuts[a].other(normals[a].dot(d)), other_ba = cuts[b].other(-normals[b].dot(d));
+      thin[e] = other_ab || other_ba;
+      safe[e] = !thin[e] && ((!near[a] && !near[b]) || (cuts[a].slab && cuts[b].slab && cuts[a].on_sheet && cuts[b].on_sheet));
+      const double cost = (1.0 - std::abs(normals[a].dot(normals[b]))) + variation[a] + variation[b];
+      key[e] = safe[e] ? weight_key(cost) : std::numeric_limits<std::uint32_t>::max();
+    });
+    // 2. Regions: spanning forest of the safe edges only.
+    {
+      Knn_graph safe_graph;
+      safe_graph.n = n;
+      safe_graph.k = g.k;
+      for(std::size_t e = 0; e < m; ++e)
+        if(safe[e]) {
+          safe_graph.edge_a.push_back(g.edge_a[e]);
+          safe_graph.edge_b.push_back(g.edge_b[e]);
+        }
+      std::vector<std::uint32_t> skey;
+      skey.reserve(safe_graph.edge_a.size());
+      for(std::size_t e = 0; e < m; ++e)
+        if(safe[e]) skey.push_back(key[e]);
+      spanning_forest(safe_graph, skey, tree_edges, region);
+      propagate_on_forest(safe_graph, tree_edges, region, normals,
+                          [&](Index, Index u, Index v) { return normals[u].dot(normals[v]) < 0.0; });
+    }
+    // 3. Votes between regions over the unsafe edges.
+    struct Vote { Index ra, rb; double v; };
+    std::vector<Vote> votes;
+    for(std::size_t e = 0; e < m; ++e) {
+      if(safe[e]) continue;
+      const Index a = g.edge_a[e], b = g.edge_b[e];
+      Index ra = region[a], rb = region[b];
+      if(ra == rb) continue;
+      const double w = std::abs(normals[a].dot(normals[b])) + 1e-3;
+      bool wants_flip;
+      if(thin[e]) {
+        const Vec3 d = points[b] - points[a];
+        wants_flip = (normals[a].dot(d) < 0.0) == (normals[b].dot(d) < 0.0);
+      } else {
+        wants_flip = normals[a].dot(normals[b]) < 0.0;
+      }
+      if(ra > rb) std::swap(ra, rb);
+      votes.push_back(Vote{ra, rb, wants_flip ? -w : w});
+    }
+    std::sort(votes.begin(), votes.end(), [](const Vote& x, const Vote& y) {
+      return x.ra < y.ra || (x.ra == y.ra && x.rb < y.rb);
+    });
+    Knn_graph region_graph;
+    region_graph.n = n;
+    std::vector<double> region_vote;
+    for(std::size_t t = 0; t < votes.size();) {
+      std::size_t u = t;
+      double sum = 0.0;
+      while(u < votes.size() && votes[u].ra == votes[t].ra && votes[u].rb == votes[t].rb) sum += votes[u++].v;
+      region_graph.edge_a.push_back(votes[t].ra);
+      region_graph.edge_b.push_back(votes[t].rb);
+      region_vote.push_back(sum);
+      t = u;
+    }
+    {
+      std::vector<std::uint32_t> rkey(region_vote.size());
+      for(std::size_t e = 0; e < region_vote.size(); ++e) rkey[e] = weight_key(1.0 / (1.0 + std::abs(region_vote[e])));
+      std::vector<Index> rtree, rcomp;
+      spanning_forest(region_graph, rkey, rtree, rcomp);
+      // Region flips, propagated over the region forest. Its nodes are point ids: only the region
+      // representatives carry edges, the other points are isolated roots.
+      Vec3_array sign(n, Vec3(1.0, 0.0, 0.0));
+      propagate_on_forest(region_graph, rtree, rcomp, sign,
+                          [&](Index id, Index u, Index v) {
+                            const double want = region_vote[id] < 0.0 ? -sign[u].x() : sign[u].x();
+                            return want * sign[v].x() < 0.0;
+                          });
+      for(std::size_t i = 0; i < n; ++i)
+        if(sign[region[i]].x() < 0.0) normals[i] = -normals[i];
+    }
+    // 4. Components of the whole graph, outward; then OAPCA.
+    {
+      std::vector<std::uint32_t> all(m, 0);
+      spanning_forest(g, all, tree_edges, component);
+    }
+    rep.number_of_ambiguous_components = orient_components_outward(points, g, component, normals);
+    orientation_aware_pca_normals<ConcurrencyTag>(points, tree, g.k, normals);
+    // Post-pass on the OAPCA normals: sign relaxation over the edges that are not thin (a thin edge
+    // joins facing sheets, whose relative sign Hoppe's rule gets wrong), then outward again.
+    {
+      std::vector<float> coupling(m);
+      for_each_index<ConcurrencyTag>(m, [&](std::size_t e) {
+        const Index a = g.edge_a[e], b = g.edge_b[e];
+        coupling[e] = thin[e] ? 0.0f : relaxation_coupling(points[a], points[b], normals[a], normals[b]);
+      });
+      Signed_graph sg;
+      build_signed_graph(g, coupling, sg);
+      std::vector<signed char> sign(n, 1);
+      relax_signs<ConcurrencyTag>(sg, sign, relaxation_rounds);
+      for(std::size_t i = 0; i < n; ++i)
+        if(sign[i] < 0) normals[i] = -normals[i];
+      rep.number_of_ambiguous_components = orient_components_outward(points, g, component, normals);
+    }
+    if(progress && !progress->report(double(round + 1) / double(rounds + 1))) {
+      if(completed) *completed = false;
+      return rep;
+    }
+  }
+  rep.number_of_components = 0;
+  for(std::size_t i = 0; i < g.n; ++i) rep.number_of_components += (component[i] == Index(i));
+  rep.number_of_thin_feature_edges = std::size_t(std::count(thin.begin(), thin.end(), 1));
+  return rep;
+}
+
+} // namespace internal
+} // namespace ICon
+
+#endif // ICON_INTERNAL_ORIENT_NORMALS_ENGINE_H
