@@ -12,6 +12,10 @@ target_compile_definitions(icon_tests PRIVATE ICON_DATA_DIR="${ICON_DATA_DIR}/da
 target_compile_options(icon_tests PRIVATE -Wall -Wextra)
 catch_discover_tests(icon_tests PROPERTIES TIMEOUT 900)
 
+# Every TEST_CASE is one CTest entry (no ';' in names, which would cut them).
+add_test(NAME test_names_are_ctest_safe
+  COMMAND ${CMAKE_COMMAND} -DDIR=${CMAKE_CURRENT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/check_test_names.cmake)
+
 # The installed package must be usable from a fresh consumer project.
 add_test(NAME consumer_project_against_installed_prefix
   COMMAND ${CMAKE_COMMAND}

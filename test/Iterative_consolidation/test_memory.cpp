@@ -18,7 +18,7 @@ using ICon::internal::huge_page_threshold;
 using ICon::internal::Vec3;
 using ICon::internal::Vec3_array;
 
-TEST_CASE("memory: huge pages are opt-in; large arrays are huge-page aligned and behave as vectors", "[memory]")
+TEST_CASE("memory: huge pages are opt-in, large arrays are huge-page aligned and behave as vectors", "[memory]")
 {
   REQUIRE_FALSE(ICon::huge_page_arrays());  // the default: off
   {

@@ -54,7 +54,7 @@ Seen read_options(const NamedParameters& pack) {
 
 } // namespace
 
-TEST_CASE("named_parameters: an empty pack holds no option (every read falls back; the code's own defaults: test_conventions.cpp)", "[named_parameters]") {
+TEST_CASE("named_parameters: an empty pack holds no option (every read falls back, the code defaults are checked in test_conventions.cpp)", "[named_parameters]") {
   const Seen s = read_options(ICon::parameters::default_values());
   CHECK(s.repulsion_weight == 0.45);
   CHECK(s.orientation_aware);

@@ -457,7 +457,7 @@ TEST_CASE("normals: orientation does not depend on the order of the points", "[n
   for(std::size_t i = 0; i < perm.size(); ++i) REQUIRE(b[i].second == a[perm[i]].second);
 }
 
-TEST_CASE("normals: several components are each oriented outward; flip_orientation flips all", "[normals]")
+TEST_CASE("normals: several components are each oriented outward, flip_orientation flips all", "[normals]")
 {
   PN_vector all;
   std::vector<Vector_3> truth;
@@ -734,7 +734,7 @@ TEST_CASE("normals: bad input raises ICon::Invalid_input and changes nothing", "
   CHECK(c == good);
 }
 
-TEST_CASE("normals: callback progress is monotone and ends at 1; cancel reports it", "[normals]")
+TEST_CASE("normals: callback progress is monotone and ends at 1, a cancel throws", "[normals]")
 {
   Sample s = make_sample(ICon_test::Sphere(), 150000, 0.001, 95);
   PN_vector pts = s.points;

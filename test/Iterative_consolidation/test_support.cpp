@@ -428,7 +428,7 @@ TEST_CASE("support: accuracy grows in proportion to the noise", "[support]")
   }
 }
 
-TEST_CASE("support: outlier fraction counts injected outliers; normal metrics see flips", "[support]")
+TEST_CASE("support: outlier fraction counts injected outliers, normal metrics see flips", "[support]")
 {
   const Surface_mesh mesh = make_sphere_mesh(Point_3(0, 0, 0), 1.0, 3);
   const Mesh_reference ref(mesh);
