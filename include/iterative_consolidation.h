@@ -27,6 +27,8 @@
 
 // WLOP and orientation-aware WLOP (doc/Iterative_consolidation/wlop.md)
 #include <Iterative_consolidation/wlop_simplify_and_regularize.h>
+#include <Iterative_consolidation/remove_outliers_by_mean_shift.h>
+#include <Iterative_consolidation/remove_points_far_from_reference.h>
 
 // Point-set IO (doc/Iterative_consolidation/io.md)
 #include <Iterative_consolidation/IO/read_points.h>

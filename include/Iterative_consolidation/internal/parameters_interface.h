@@ -22,5 +22,9 @@ ICON_add_named_parameter(orientation_policy_t, orientation_policy, orientation_p
 ICON_add_named_parameter(orientation_neighbors_t, orientation_neighbors, orientation_neighbors)
 ICON_add_named_parameter(flip_orientation_t, flip_orientation, flip_orientation)
 
+// Outlier removal: mean shift (section 3) and sample-noise removal (section 5.6)
+ICON_add_named_parameter(mean_shift_factor_t, mean_shift_factor, mean_shift_factor)
+ICON_add_named_parameter(outlier_map_t, outlier_map, outlier_map)
+
 // Options of the later stages (mean-shift, APSS, up-sampling, the driver) are added here with
 // the functions that read them, never ahead of them.
