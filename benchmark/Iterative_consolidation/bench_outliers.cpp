@@ -5,7 +5,9 @@
 // spheres of 200k and 1M points with 1% uniform outliers in the bounding box: the mean-shift removal
 // (T = 3 steps, s = 3) and CGAL's (threshold_percent 5, threshold_distance 0) with the same k (20
 // and 24), at most `threads` threads, each call on a fresh copy of the points (copy not timed). Prints
-// the median of `runs` timings and the median of the per-run CGAL / ours ratios, and the time of the
+// the median of `runs` timings and the median of the per-run CGAL / ours ratios (wall clock with the
+// Parallel_tag; then thread CPU time of both with the Sequential_tag, which a loaded machine disturbs
+// less), and the time of the
 // sample-noise removal (remove_points_far_from_reference, reference: a quarter-density sampling of
 // the sphere, default threshold), which has no CGAL counterpart.
 //
@@ -26,6 +28,8 @@
 #include <random>
 #include <vector>
 
+#include <time.h>
+
 using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
 using Point_3 = Kernel::Point_3;
 
@@ -44,6 +48,17 @@ static std::vector<Point_3> noisy_sphere(std::size_t n, double outliers, std::ui
   }
   for (std::size_t i = 0; i < n_out; ++i) out.emplace_back(ud(g), ud(g), ud(g));
   return out;
+}
+
+// Thread CPU time of a sequential call: robust to other processes on the machine (a loaded machine
+// still slows it through shared caches, less than wall-clock time).
+template <typename F>
+static double cpu_seconds(F&& f) {
+  timespec a, b;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &a);
+  f();
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &b);
+  return double(b.tv_sec - a.tv_sec) + 1e-9 * double(b.tv_nsec - a.tv_nsec);
 }
 
 template <typename F>
@@ -83,8 +98,22 @@ int main(int argc, char** argv) {
         to.push_back(1e3 * o);
         ratio.push_back(c / o);
       }
-      std::printf("| mean shift vs remove_outliers | %zu | %u | %.1f | %.1f | %.2f | %zu / %zu |\n", n, k, median(tc),
-                  median(to), median(ratio), removed_c, removed_o);
+      std::printf("| mean shift vs remove_outliers, %d threads, wall | %zu | %u | %.1f | %.1f | %.2f | %zu / %zu |\n",
+                  threads, n, k, median(tc), median(to), median(ratio), removed_c, removed_o);
+      std::fflush(stdout);
+      tc.clear(); to.clear(); ratio.clear();
+      for (int r = 0; r < runs; ++r) {
+        std::vector<Point_3> a = points, b = points;
+        const double c = cpu_seconds([&] {
+          CGAL::remove_outliers<CGAL::Sequential_tag>(a, k, CGAL::parameters::threshold_percent(5.0).threshold_distance(0.0));
+        });
+        const double o = cpu_seconds([&] { ICon::remove_outliers_by_mean_shift<CGAL::Sequential_tag>(b, k); });
+        tc.push_back(1e3 * c);
+        to.push_back(1e3 * o);
+        ratio.push_back(c / o);
+      }
+      std::printf("| mean shift vs remove_outliers, Sequential_tag, CPU | %zu | %u | %.1f | %.1f | %.2f | |\n", n, k,
+                  median(tc), median(to), median(ratio));
       std::fflush(stdout);
     }
     // Sample-noise removal (no CGAL counterpart).

@@ -277,15 +277,37 @@ TEST_CASE("mean shift: injected outliers on WLOP particles, beside CGAL::remove_
 {
   const Surface_mesh mesh = test_mesh("cow");
   const Mesh_reference ref(mesh);
-  struct Case { const char* name; double fraction; std::size_t clusters; bool far_beyond; };
+  struct Case {
+    const char* name;
+    double fraction;
+    std::size_t clusters;
+    bool checked;          // sparse outliers: recall and precision required
+    double percentage = 10.0;
+    std::size_t views = 6, resolution = 110;
+    double noise = 0.002;
+  };
   const Case cases[] = {{"1% uniform", 0.01, 0, true},
                         {"5% uniform", 0.05, 0, true},
                         {"20% uniform", 0.20, 0, false},
-                        {"2% + 6 clusters of 30", 0.02, 6, true}};
-  std::printf("mean shift on WLOP particles (10%% of a scan of the cow, k = 20, T = 3, s = 3):\n");
+                        {"2% + 6 clusters of 30", 0.02, 6, true},
+                        {"5% uniform, 5% particles", 0.05, 0, true, 5.0},
+                        // Denser particles, so denser outlier particles: some far ones have other
+                        // outliers among their k nearest and hold their mean (reported, not required).
+                        {"5% uniform, 20% particles", 0.05, 0, false, 20.0},
+                        // The README demo's scan: 4 views of 200^2 rays, noise 0.25%, 2% + 3 x 30.
+                        {"demo: 2% + 3 x 30, 20% part.", 0.02, 3, true, 20.0, 4, 200, 0.0025}};
+  std::printf("mean shift on WLOP particles (10%% of a scan of the cow unless said, k = 20, T = 3, s = 3):\n");
   for(const Case& c : cases) {
-    const Scan s = scan_with(mesh, c.fraction, c.clusters, 21);
-    const Particles p = relaxed_particles(s, ref);
+    Scanner_options opt;
+    opt.n_viewpoints = c.views;
+    opt.grid_resolution = c.resolution;
+    opt.depth_noise = c.noise;
+    opt.outlier_fraction = c.fraction;
+    opt.n_clusters = c.clusters;
+    opt.cluster_size = 30;
+    opt.seed = 21;
+    const Scan s = scan(mesh, opt);
+    const Particles p = relaxed_particles(s, ref, c.percentage);
     const std::vector<std::uint8_t> o = ours(p.points);
     std::size_t count = 0;
     for(auto f : o) count += f;
@@ -293,13 +315,13 @@ TEST_CASE("mean shift: injected outliers on WLOP particles, beside CGAL::remove_
     const Scores sc = score(cgal_removing(p.points, count), p.far, p.far_beyond);
     report(c.name, so, sc);
     INFO(c.name);
-    if(c.far_beyond) {
+    if(c.checked) {
       CHECK(so.recall_far() >= 0.95);
       CHECK(so.precision() >= 0.95);
     }
     // Same number removed: at least as many true outliers as CGAL's.
     CHECK(so.true_positives >= sc.true_positives);
-    if(c.fraction == 0.05) {
+    if(c.fraction == 0.05 && c.percentage == 10.0) {
       // The factor s: smaller removes more (section 3.2.3); the precision stays.
       std::size_t previous = 0;
       for(const double f : {3.0, 2.5, 2.0, 1.5}) {
