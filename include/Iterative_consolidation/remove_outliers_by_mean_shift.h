@@ -12,6 +12,8 @@
 #include <Iterative_consolidation/internal/callback.h>
 #include <Iterative_consolidation/internal/mean_shift_engine.h>
 #include <Iterative_consolidation/internal/neighbor_search.h>
+#include <Iterative_consolidation/internal/operator_input.h>
+#include <Iterative_consolidation/internal/options.h>
 #include <Iterative_consolidation/internal/point_range.h>
 #include <Iterative_consolidation/internal/point_removal.h>
 #include <Iterative_consolidation/internal/validation.h>
@@ -34,12 +36,14 @@ namespace ICon {
 /// `dbar_i = (1/k) sum_{x in kNN_k(y^T)} |x - y^T|`, and x_i is an outlier when
 /// `|y^T - x_i| > s * dbar_i` (strictly): its total shift over the T steps exceeds s times the mean
 /// distance to its k nearest points at its final position. kNN_k(y) is the k nearest points of the
-/// whole range to y by (distance, index), x_i itself included when it is among them (so at t = 1 the
+/// whole range to y by distance (ties: see below), x_i itself included when it is among them (so at t = 1 the
 /// mean is over x_i and its k - 1 nearest other points). An isolated outlier jumps onto the surface
 /// in one step, where dbar is a local spacing, and is flagged; a surface or boundary point drifts by
 /// less than about one dbar and is kept; a cluster of about k/2 or more outliers holds its own mean
 /// and is kept (the structural noise the thesis leaves to the sample-noise removal).
-/// The result is bit-identical for every ConcurrencyTag and thread count.
+/// The result is bit-identical for every ConcurrencyTag and thread count. (The points are processed
+/// in a spatial order, so exact distance ties are broken by spatial rank, which does not depend on
+/// the input order either.)
 ///
 /// \tparam ConcurrencyTag `CGAL::Sequential_tag`, `CGAL::Parallel_tag` or
 ///         `CGAL::Parallel_if_available_tag`.
@@ -52,8 +56,8 @@ namespace ICon {
 ///        decision 3) and what the driver uses.
 /// \param np named parameters (`ICon::parameters::...`, chainable), all optional:
 ///  - `point_map`, `geom_traits`: as in CGAL.
-///  - `number_of_iterations` (default 3, the thesis' value): T, the number of mean-shift steps, at
-///    least 1.
+///  - `number_of_iterations` (default 3, the thesis' value): T, the number of mean-shift steps, an
+///    integer in [1, 1000000].
 ///  - `mean_shift_factor` (default 3, the thesis' value): s, positive and finite; a smaller s removes
 ///    more.
 ///  - `outlier_map` (default none): a writable property map, key the range's value type, value
@@ -67,7 +71,7 @@ namespace ICon {
 ///          always when `outlier_map` is given).
 /// \throws ICon::Invalid_input before anything is modified when: the range is empty, has at most k
 ///         points, k < 2, a coordinate is NaN or infinite, all points coincide,
-///         `number_of_iterations` is outside [1, 1000], or `mean_shift_factor` is not positive and
+///         `number_of_iterations` is not an integer in [1, 1000000], or `mean_shift_factor` is not positive and
 ///         finite.
 /// \throws ICon::Operation_cancelled when the callback returned false (the range is unchanged).
 template <typename ConcurrencyTag = CGAL::Parallel_if_available_tag, typename PointRange,
@@ -76,55 +80,42 @@ auto remove_outliers_by_mean_shift(PointRange& points, unsigned int k,
                                    const NamedParameters& np = parameters::default_values())
     -> decltype(std::begin(points))
 {
-  using parameters::choose_parameter;
-  using parameters::get_parameter;
-  using parameters::is_default_parameter;
   using namespace internal;
   const char* fn = "remove_outliers_by_mean_shift";
-  constexpr bool has_outlier_map = !is_default_parameter<NamedParameters, ICon::internal_np::outlier_map_t>::value;
+  constexpr bool has_outlier_map = is_given<NamedParameters, ICon::internal_np::outlier_map_t>();
 
+  // ---- options (counts range-checked before any conversion: a -1 is refused, not wrapped)
+  Mean_shift_settings s;
+  s.iterations = static_cast<unsigned>(count_option(fn, "number_of_iterations", np,
+                                                    CGAL::internal_np::number_of_iterations,
+                                                    mean_shift_default_iterations, 1, max_iterations));
+  s.factor = real_option(fn, "mean_shift_factor", np, ICon::internal_np::mean_shift_factor,
+                         mean_shift_default_factor, positive_reals());
+
+  // ---- read and validate everything before computing (local frame)
   using Access = Point_range_access<PointRange, NamedParameters>;
   Access access(points, np);
-
-  // ---- options (integers read wide and signed: a -1 must be refused, not wrapped)
-  const long long iterations = static_cast<long long>(
-      choose_parameter(get_parameter(np, CGAL::internal_np::number_of_iterations), mean_shift_default_iterations));
-  const double factor =
-      double(choose_parameter(get_parameter(np, ICon::internal_np::mean_shift_factor), mean_shift_default_factor));
-
-  // ---- read and validate everything before computing
-  Vec3_array pts;
-  access.read_points(pts);
-  check_points(fn, pts, Input_requirements{1, 1, true, false});
+  const Operator_input in = read_operator_input(fn, access, Input_requirements{1, 1, true, false}, Normal_use::NONE);
   require(k >= 2, fn, "k must be at least 2, got " + std::to_string(k));
-  require(std::size_t(k) < pts.size(), fn,
+  require(std::size_t(k) < in.points.size(), fn,
           "k (" + std::to_string(k) + ") must be smaller than the number of points (" +
-              std::to_string(pts.size()) + ")");
-  require(iterations >= 1 && iterations <= mean_shift_max_iterations, fn,
-          "number_of_iterations must be in [1, " + std::to_string(mean_shift_max_iterations) + "], got " +
-              std::to_string(iterations));
-  require(std::isfinite(factor) && factor > 0.0, fn,
-          "mean_shift_factor must be positive and finite, got " + std::to_string(factor));
-
-  Mean_shift_settings s;
+              std::to_string(in.points.size()) + ")");
   s.k = k;
-  s.iterations = static_cast<unsigned>(iterations);
-  s.factor = factor;
 
-  // ---- local frame, compute
-  to_local(make_local_frame(pts), pts);
+  // ---- compute on the points in spatial order, flags scattered back to range order
   Progress progress(np);
-  Kd_tree tree;
-  tree.build<ConcurrencyTag>(pts.data(), pts.size());
+  const Sorted_input sorted(in, ConcurrencyTag());
   Mean_shift_result result;
-  if(!mean_shift_outliers<ConcurrencyTag>(pts, tree, nullptr, s, result, progress)) throw_cancelled(fn);
+  if(!mean_shift_outliers<ConcurrencyTag>(sorted.points, sorted.tree, nullptr, s, result, progress))
+    throw_cancelled(fn);
+  const std::vector<std::uint8_t> outlier = sorted.permutation.scatter(result.outlier);
 
   // ---- hand back
   if constexpr (has_outlier_map) {
-    write_flags(points, parameters::get_parameter(np, ICon::internal_np::outlier_map), result.outlier);
+    write_flags(points, parameters::get_parameter(np, ICon::internal_np::outlier_map), outlier);
     return std::end(points);
   } else {
-    return stable_partition_by_flags(points, result.outlier);
+    return stable_partition_by_flags(points, outlier);
   }
 }
 

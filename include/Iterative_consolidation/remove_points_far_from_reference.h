@@ -12,7 +12,10 @@
 #include <Iterative_consolidation/internal/callback.h>
 #include <Iterative_consolidation/internal/far_point_engine.h>
 #include <Iterative_consolidation/internal/neighbor_search.h>
+#include <Iterative_consolidation/internal/operator_input.h>
+#include <Iterative_consolidation/internal/options.h>
 #include <Iterative_consolidation/internal/point_range.h>
+#include <Iterative_consolidation/internal/spatial_order.h>
 #include <Iterative_consolidation/internal/point_removal.h>
 #include <Iterative_consolidation/internal/spacing.h>
 #include <Iterative_consolidation/internal/validation.h>
@@ -75,46 +78,34 @@ auto remove_points_far_from_reference(PointRange& points, const ReferenceRange& 
                                       const ReferenceNamedParameters& reference_np = parameters::default_values())
     -> decltype(std::begin(points))
 {
-  using parameters::choose_parameter;
-  using parameters::get_parameter;
-  using parameters::is_default_parameter;
   using namespace internal;
   const char* fn = "remove_points_far_from_reference";
-  constexpr bool has_outlier_map = !is_default_parameter<NamedParameters, ICon::internal_np::outlier_map_t>::value;
-  constexpr bool has_constraints =
-      !is_default_parameter<NamedParameters, CGAL::internal_np::point_is_constrained_t>::value;
-  constexpr bool threshold_given =
-      !is_default_parameter<NamedParameters, CGAL::internal_np::threshold_distance_t>::value;
+  constexpr bool has_outlier_map = is_given<NamedParameters, ICon::internal_np::outlier_map_t>();
+  constexpr bool has_constraints = is_given<NamedParameters, CGAL::internal_np::point_is_constrained_t>();
+  constexpr bool threshold_given = is_given<NamedParameters, CGAL::internal_np::threshold_distance_t>();
 
+  // ---- options
+  double threshold = real_option(fn, "threshold_distance", np, CGAL::internal_np::threshold_distance, 0.0,
+                                 positive_reals());
+
+  // ---- read and validate everything before computing; one local frame (the points') for both sets
   using Access = Point_range_access<PointRange, NamedParameters>;
   using Ref_access = Point_range_access<const ReferenceRange, ReferenceNamedParameters>;
   Access access(points, np);
   Ref_access ref_access(reference, reference_np);
-  const double given_threshold =
-      double(choose_parameter(get_parameter(np, CGAL::internal_np::threshold_distance), 0.0));
-
-  // ---- read and validate everything before computing
-  Vec3_array pts, ref;
-  access.read_points(pts);
+  const Operator_input in = read_operator_input(fn, access, Input_requirements{1, 1, false, false}, Normal_use::NONE);
+  Vec3_array ref;
   ref_access.read_points(ref);
-  check_points(fn, pts, Input_requirements{1, 1, false, false});
   require(!ref.empty(), fn, "the reference range is empty");
   check_finite(fn, ref, "reference point");
-  require(!threshold_given || (std::isfinite(given_threshold) && given_threshold > 0.0), fn,
-          "threshold_distance must be positive and finite, got " + std::to_string(given_threshold));
+  to_local(in.frame, ref);
   std::vector<std::uint8_t> test;  // 1: may be removed (not constrained)
   if constexpr (has_constraints) {
-    const auto constrained = get_parameter(np, CGAL::internal_np::point_is_constrained);
-    test.reserve(pts.size());
+    const auto constrained = parameters::get_parameter(np, CGAL::internal_np::point_is_constrained);
+    test.reserve(in.points.size());
     for(auto it = std::begin(points); it != std::end(points); ++it) test.push_back(bool(get(constrained, *it)) ? 0 : 1);
   }
-
-  // ---- one local frame for both sets (the reference's), default threshold
-  const Local_frame frame = make_local_frame(ref);
-  to_local(frame, pts);
-  to_local(frame, ref);
-  double threshold = given_threshold;
-  if(!threshold_given) {
+  if constexpr (!threshold_given) {
     Kd_tree tree;
     tree.build<ConcurrencyTag>(ref.data(), ref.size());
     threshold = support_over_l_avg * mean_knn_spacing<ConcurrencyTag>(ref, tree, l_avg_neighbors);
@@ -122,16 +113,18 @@ auto remove_points_far_from_reference(PointRange& points, const ReferenceRange& 
             "cannot derive threshold_distance (the reference has fewer than 2 distinct points): give it");
   }
 
-  // ---- compute
+  // ---- compute: the points visited in spatial order (cache locality of the grid queries)
   Progress progress(np);
   const Uniform_grid grid(ref.data(), ref.size(), threshold);
+  const std::vector<Index> order = spatial_order<ConcurrencyTag>(in.points);
   std::vector<std::uint8_t> far;
-  if(!points_far_from<ConcurrencyTag>(pts, grid, threshold, test.empty() ? nullptr : test.data(), far, progress))
+  if(!points_far_from<ConcurrencyTag>(in.points, grid, threshold, test.empty() ? nullptr : test.data(),
+                                      order.data(), far, progress))
     throw_cancelled(fn);
 
   // ---- hand back
   if constexpr (has_outlier_map) {
-    write_flags(points, get_parameter(np, ICon::internal_np::outlier_map), far);
+    write_flags(points, parameters::get_parameter(np, ICon::internal_np::outlier_map), far);
     return std::end(points);
   } else {
     return stable_partition_by_flags(points, far);

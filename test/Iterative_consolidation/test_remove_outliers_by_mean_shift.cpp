@@ -185,12 +185,12 @@ Particles relaxed_particles(const Scan& s, const Mesh_reference& ref, double per
   return p;
 }
 
+/// A mesh of CGAL's data set (libcgal-demo); the test fails when the data set is absent.
 Surface_mesh test_mesh(const char* name)
 {
   std::optional<Surface_mesh> m = load_development_mesh(name);
-  if(m) return *m;
-  WARN("CGAL's data set not found: " << name << " replaced by a torus");
-  return make_torus_mesh();
+  if(!m) FAIL("CGAL data set not found (ICON_DATA_DIR/meshes/" << name << ".off) (CGAL's data set: libcgal-demo, installed by scripts/install-dependencies.sh)");
+  return *m;
 }
 
 // ------------------------------------------------------------------------------------------------
@@ -369,11 +369,7 @@ TEST_CASE("mean shift: detail preservation on clean scans of thin shapes", "[out
   std::vector<std::pair<std::string, Surface_mesh>> meshes;
   meshes.emplace_back("thin plate 1 x 1 x 0.01", make_box_mesh(Point_3(-0.5, -0.5, -0.005), Point_3(0.5, 0.5, 0.005)));
   meshes.emplace_back("torus R = 1, r = 0.05", make_torus_mesh(Point_3(0, 0, 0), 1.0, 0.05, 96, 12));
-  for(const char* name : {"elk", "diplodocus"}) {
-    std::optional<Surface_mesh> m = load_development_mesh(name);
-    if(m) meshes.emplace_back(name, *m);
-    else WARN("CGAL's data set not found: " << name << " skipped");
-  }
+  for(const char* name : {"elk", "diplodocus"}) meshes.emplace_back(name, test_mesh(name));
   constexpr double bound = 0.005;
   std::printf("detail preservation (clean scans, depth noise 0.1%% of the diagonal; removed fraction):\n");
   for(const auto& [name, mesh] : meshes) {

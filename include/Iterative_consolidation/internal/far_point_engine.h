@@ -15,7 +15,7 @@
 #include <Iterative_consolidation/internal/parallel.h>
 #include <Iterative_consolidation/internal/types.h>
 
-#include <tbb/enumerable_thread_specific.h>
+#include <Iterative_consolidation/internal/thread_buffers.h>
 
 #include <algorithm>
 #include <cstddef>
@@ -27,29 +27,28 @@ namespace internal {
 
 /// Sets far[i] = 1 for every tested point (test == null: all) with no point of `reference_grid`
 /// within `threshold`, 0 otherwise. `reference_grid` should have cells of `threshold` (any size is
-/// correct). Progress from the calling thread between blocks; false when cancelled (discard `far`).
+/// correct). `order` (null: 0..n-1) is the visiting order, a permutation of the points (speed only).
+/// Progress from the calling thread between chunks; false when cancelled (discard `far`).
 template <typename ConcurrencyTag>
 bool points_far_from(const Vec3_array& points, const Uniform_grid& reference_grid, double threshold,
-                     const std::uint8_t* test, std::vector<std::uint8_t>& far, Progress& progress)
+                     const std::uint8_t* test, const Index* order, std::vector<std::uint8_t>& far,
+                     Progress& progress)
 {
   const std::size_t n = points.size();
   far.assign(n, 0);
-  tbb::enumerable_thread_specific<Ball_buffer> buffers;
-  constexpr std::size_t blocks = 16;
-  const std::size_t block = std::max<std::size_t>(1, (n + blocks - 1) / blocks);
+  Per_thread<Ball_buffer> buffers;
   if(!progress.report(0.0)) return false;
-  for(std::size_t b = 0; b < n; b += block) {
-    const std::size_t e = std::min(n, b + block);
-    for_each_index<ConcurrencyTag>(e - b, [&](std::size_t j) {
-      const std::size_t i = b + j;
-      if(test != nullptr && !test[i]) return;
-      const std::size_t hits =
-          reference_grid.gather_in_ball(points[i], threshold, Uniform_grid::no_index, 0.0, buffers.local());
-      far[i] = hits == 0 ? 1 : 0;
-    }, 256);
-    if(!progress.report(double(e) / double(n))) return false;
-  }
-  return true;
+  return for_each_chunk(
+      n, [&](double f) { return progress.report(f); },
+      [&](std::size_t first, std::size_t last) {
+        for_each_index<ConcurrencyTag>(last - first, [&](std::size_t j) {
+          const std::size_t i = order != nullptr ? std::size_t(order[first + j]) : first + j;
+          if(test != nullptr && !test[i]) return;
+          const std::size_t hits =
+              reference_grid.gather_in_ball(points[i], threshold, Uniform_grid::no_index, 0.0, buffers.local());
+          far[i] = hits == 0 ? 1 : 0;
+        }, 256);
+      });
 }
 
 } // namespace internal

@@ -30,7 +30,7 @@
 #include <Iterative_consolidation/internal/parallel.h>
 #include <Iterative_consolidation/internal/types.h>
 
-#include <tbb/enumerable_thread_specific.h>
+#include <Iterative_consolidation/internal/thread_buffers.h>
 
 #include <algorithm>
 #include <cmath>
@@ -49,8 +49,6 @@ constexpr unsigned mean_shift_default_iterations = 3;
 constexpr double mean_shift_default_factor = 3.0;
 /// k: neighbours of each mean-shift step (unspecified in the thesis, E11; ALGORITHMS.md decision 3).
 constexpr std::size_t mean_shift_default_neighbors = 20;
-/// Largest accepted number of steps (a guard against a wrapped negative count; 3 is the default).
-constexpr long long mean_shift_max_iterations = 1000;
 /// Candidates gathered around x_i by its one kd-tree query: this many times k. Measured on WLOP
 /// particles and scans (doc/Iterative_consolidation/outliers.md, "Speed"): with 2k the later queries
 /// of surface points are answered from the candidates in most cases.
@@ -91,7 +89,7 @@ struct Mean_shift_buffers {
   std::vector<Vec3> positions;   // candidate positions, fetched once per point
   std::vector<double> distances; // their squared distances to the current query
   std::vector<Mean_shift_candidate> ranked;
-  std::size_t tree_queries = 0, queries = 0;
+  std::size_t tree_queries = 0;  // of the current point
 };
 
 /// What a step needs of kNN_k(y): the mean of the k positions and of their distances to y (summed
@@ -110,7 +108,6 @@ inline Mean_shift_knn_summary mean_shift_knn(const Kd_tree& tree, const Vec3_arr
                                              const Vec3& prev, double prev_d2, bool with_distances,
                                              Mean_shift_buffers& buf)
 {
-  ++buf.queries;
   Mean_shift_knn_summary out;
   const std::size_t m = buf.candidates.size();
   const std::size_t kk = std::min(k, m);
@@ -196,12 +193,14 @@ bool mean_shift_outliers(const Vec3_array& points, const Kd_tree& tree, const st
   const std::size_t k = s.k;
   const std::size_t kc = std::min(n, std::max(k, (s.candidate_factor_percent * k + 99) / 100));
   const std::vector<Index>& order = tree.indices_in_leaf_order();  // spatial order: cache locality
-  tbb::enumerable_thread_specific<Mean_shift_buffers> buffers;
+  Per_thread<Mean_shift_buffers> buffers;
+  std::vector<std::uint8_t> fallbacks(n, 0);  // tree queries per point (statistics)
 
   auto process = [&](std::size_t j) {
     const std::size_t i = order[j];
     if(test != nullptr && !test[i]) return;
     Mean_shift_buffers& buf = buffers.local();
+    buf.tree_queries = 0;
     const Vec3& x = points[i];
     buf.chain.knn(tree, x, kc, buf.candidates);
     const Knn_buffer& cand = buf.candidates;
@@ -230,20 +229,20 @@ bool mean_shift_outliers(const Vec3_array& points, const Kd_tree& tree, const st
     result.shift[i] = shift;
     result.mean_distance[i] = dbar;
     result.outlier[i] = shift > s.factor * dbar ? 1 : 0;
+    fallbacks[i] = std::uint8_t(std::min<std::size_t>(buf.tree_queries, 255));
   };
 
-  // Blocks of points between progress reports (from this thread only).
-  constexpr std::size_t blocks = 16;
-  const std::size_t block = std::max<std::size_t>(1, (n + blocks - 1) / blocks);
+  // Chunks of points between progress reports (from this thread only).
   if(!progress.report(0.0)) return false;
-  for(std::size_t b = 0; b < n; b += block) {
-    const std::size_t e = std::min(n, b + block);
-    for_each_index<ConcurrencyTag>(e - b, [&](std::size_t j) { process(b + j); }, 64);
-    if(!progress.report(double(e) / double(n))) return false;
-  }
-  for(const Mean_shift_buffers& buf : buffers) {
-    result.tree_queries += buf.tree_queries;
-    result.queries += buf.queries;
+  const bool done = for_each_chunk(
+      n, [&](double f) { return progress.report(f); },
+      [&](std::size_t first, std::size_t last) {
+        for_each_index<ConcurrencyTag>(last - first, [&](std::size_t j) { process(first + j); }, 64);
+      });
+  if(!done) return false;
+  for(std::size_t i = 0; i < n; ++i) {
+    result.tree_queries += fallbacks[i];
+    if(test == nullptr || test[i]) result.queries += s.iterations;
   }
   return true;
 }
