@@ -22,5 +22,9 @@ ICON_add_named_parameter(orientation_policy_t, orientation_policy, orientation_p
 ICON_add_named_parameter(orientation_neighbors_t, orientation_neighbors, orientation_neighbors)
 ICON_add_named_parameter(flip_orientation_t, flip_orientation, flip_orientation)
 
-// Options of the later stages (mean-shift, APSS, up-sampling, the driver) are added here with
+// APSS projection and APSS-based repulsion (section 4)
+ICON_add_named_parameter(projection_tolerance_t, projection_tolerance, projection_tolerance)
+ICON_add_named_parameter(repulsion_angle_factor_t, repulsion_angle_factor, repulsion_angle_factor)
+
+// Options of the later stages (mean-shift, up-sampling, the driver) are added here with
 // the functions that read them, never ahead of them.

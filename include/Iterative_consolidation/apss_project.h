@@ -1,0 +1,191 @@
+// Copyright (c) 2026 The Iterative Consolidation authors.
+// SPDX-License-Identifier: GPL-3.0-or-later
+//
+// Projection onto the Algebraic Point Set Surface of an oriented point set (Guennebaud & Gross
+// 2007; thesis section 3.3; ALGORITHMS.md 4.3-4.6, decision 4). Manual:
+// doc/Iterative_consolidation/apss.md. Engine: internal/apss_engine.h.
+#ifndef ICON_APSS_PROJECT_H
+#define ICON_APSS_PROJECT_H
+
+#include <Iterative_consolidation/config.h>
+#include <Iterative_consolidation/exceptions.h>
+#include <Iterative_consolidation/named_parameters.h>
+#include <Iterative_consolidation/internal/apss_engine.h>
+#include <Iterative_consolidation/internal/apss_input.h>
+#include <Iterative_consolidation/internal/callback.h>
+#include <Iterative_consolidation/internal/neighbor_search.h>
+#include <Iterative_consolidation/internal/point_range.h>
+#include <Iterative_consolidation/internal/spacing.h>
+#include <Iterative_consolidation/internal/validation.h>
+
+#include <CGAL/tags.h>
+
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace ICon {
+
+namespace internal {
+
+/// Options of apss_project(), read from the named parameters and validated.
+struct Apss_project_options {
+  double h = 0.0;
+  Apss_projection_settings projection;
+};
+
+/// Reads and validates neighbor_radius (h > 0; default 2 L_avg of `local_points`),
+/// number_of_iterations and projection_tolerance.
+template <typename ConcurrencyTag, typename NamedParameters>
+Apss_project_options read_apss_project_options(const char* fn, const Vec3_array& local_points,
+                                               const NamedParameters& np) {
+  using parameters::choose_parameter;
+  using parameters::get_parameter;
+  using parameters::is_default_parameter;
+  Apss_project_options o;
+  const long long steps = static_cast<long long>(choose_parameter(
+      get_parameter(np, CGAL::internal_np::number_of_iterations), apss_default_max_projection_steps));
+  require(steps >= 1 && steps <= 1000000, fn,
+          "number_of_iterations (maximum projection steps) must be in [1, 1e6], got " + std::to_string(steps));
+  o.projection.max_steps = static_cast<unsigned>(steps);
+  o.projection.tolerance = double(choose_parameter(get_parameter(np, ICon::internal_np::projection_tolerance),
+                                                   apss_default_projection_tolerance));
+  require(std::isfinite(o.projection.tolerance) && o.projection.tolerance >= 0.0, fn,
+          "projection_tolerance must be finite and >= 0");
+  if constexpr (!is_default_parameter<NamedParameters, CGAL::internal_np::neighbor_radius_t>::value) {
+    o.h = double(choose_parameter(get_parameter(np, CGAL::internal_np::neighbor_radius), 0.0));
+    require(std::isfinite(o.h) && o.h > 0.0, fn, "neighbor_radius must be positive and finite");
+  } else {
+    o.h = support_over_l_avg * order_independent_mean_knn_spacing<ConcurrencyTag>(local_points, l_avg_neighbors);
+    require(std::isfinite(o.h) && o.h > 0.0, fn,
+            "cannot derive neighbor_radius (the points have no distinct neighbours): give neighbor_radius");
+  }
+  return o;
+}
+
+} // namespace internal
+
+/// \ingroup PkgIconRef
+/// \brief Projects every point of `points` onto the APSS of `points` itself (smoothing), in place:
+/// positions and normals are overwritten.
+///
+/// The surface is defined by the input as given (all projections read the unmodified points:
+/// Jacobi). For each point q: x_0 = q; fit the algebraic sphere at x_k from the oriented points
+/// within h (closed form of ALGORITHMS.md 4.3, weights (1 - r^2/h^2)^4, Eq. 3.9); x_{k+1} = the
+/// orthogonal projection of q onto that sphere; stop when |x_{k+1} - x_k| < projection_tolerance * h
+/// or after number_of_iterations fits. The new normal is the unit gradient of the last sphere, so
+/// it keeps the orientation of the input normals. A point with fewer than 3 points within h keeps
+/// its position and normal. The result is bit-identical for every ConcurrencyTag, thread count and
+/// order of the points.
+///
+/// \tparam ConcurrencyTag `CGAL::Sequential_tag`, `CGAL::Parallel_tag` or `CGAL::Parallel_if_available_tag`.
+/// \param points oriented points (read and written through the maps).
+/// \param np named parameters, all optional:
+///  - `point_map`, `normal_map`, `geom_traits`: as in CGAL; oriented normals are required (not
+///    necessarily unit; zero or non-finite normals are refused).
+///  - `neighbor_radius` (default 2 L_avg, L_avg the mean distance from a point to its 20 nearest
+///    points: about 35 points per ball on a uniform sampling, the thesis' support): h.
+///  - `number_of_iterations` (default 16): maximum number of fits per point, >= 1.
+///  - `projection_tolerance` (default 1e-4): the iteration stops when a move is below this times h.
+///  - `callback` (default none): progress in [0, 1] from the calling thread; returning false
+///    stops and leaves the points unchanged.
+/// \returns the number of points that had fewer than 3 points within h (left unchanged).
+/// \throws ICon::Invalid_input before anything is modified when: fewer than 3 points, a
+///   coordinate or normal is not finite, a normal is zero, the range has no normals, the points
+///   coincide, or an option is out of range.
+template <typename ConcurrencyTag = CGAL::Parallel_if_available_tag, typename PointRange,
+          typename NamedParameters = parameters::Default_named_parameters>
+std::size_t apss_project(PointRange& points, const NamedParameters& np = parameters::default_values()) {
+  using namespace internal;
+  const char* fn = "apss_project";
+  using Access = Point_range_access<PointRange, NamedParameters>;
+  static_assert(Access::has_normal_map(), "apss_project needs oriented normals: give a normal_map");
+  Access access(points, np);
+  Vec3_array pts, normals;
+  access.read_points(pts);
+  check_points(fn, pts, Input_requirements{apss_min_fit_points, 1, true, false});
+  read_apss_normals(fn, access, np, normals);
+  const Local_frame frame = make_local_frame(pts);
+  to_local(frame, pts);
+  const Apss_project_options o = read_apss_project_options<ConcurrencyTag>(fn, pts, np);
+
+  Progress progress(np);
+  if (!progress.report(0.0)) return 0;
+  Apss_surface surface;
+  surface.build(pts, normals, o.h);
+  Vec3_array out_points, out_normals;
+  std::vector<std::uint8_t> defined;
+  if (!apss_project_all<ConcurrencyTag>(surface, pts, o.projection, out_points, out_normals, defined,
+                                        [&](double f) { return progress.report(f); }))
+    return 0;
+  std::size_t undefined = 0;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    if (defined[i]) {
+      out_points[i] = frame.to_world(out_points[i]);
+    } else {
+      ++undefined;
+      out_points[i] = frame.to_world(pts[i]);
+      out_normals[i] = normals[i];
+    }
+  }
+  access.write_points(out_points);
+  access.write_normals(out_normals);
+  return undefined;
+}
+
+/// \ingroup PkgIconRef
+/// \brief Projects `queries` onto the APSS of the oriented `points` and writes the projected points
+/// with their unit normals to `output` (in the order of `queries`); `points` is not modified.
+///
+/// Same iteration as the in-place overload, starting at each query. A query with fewer than 3
+/// points within h is written unchanged with a zero normal. Bit-identical for every ConcurrencyTag,
+/// thread count, and order of `points`.
+///
+/// \tparam QueryRange a range of the `Point_3` of `geom_traits`.
+/// \tparam OutputIterator accepts `std::pair<Point_3, Vector_3>`.
+/// \param np named parameters of `points`: as the in-place overload (`point_map`, `normal_map`,
+///   `geom_traits`, `neighbor_radius`, `number_of_iterations`, `projection_tolerance`, `callback`:
+///   on cancel nothing is written).
+/// \returns the output iterator past the last pair written.
+/// \throws ICon::Invalid_input before anything is written: as the in-place overload, or a query
+///   coordinate is not finite.
+template <typename ConcurrencyTag = CGAL::Parallel_if_available_tag, typename PointRange, typename QueryRange,
+          typename OutputIterator, typename NamedParameters = parameters::Default_named_parameters>
+OutputIterator apss_project(const PointRange& points, const QueryRange& queries, OutputIterator output,
+                            const NamedParameters& np = parameters::default_values()) {
+  using namespace internal;
+  const char* fn = "apss_project";
+  using Access = Point_range_access<const PointRange, NamedParameters>;
+  static_assert(Access::has_normal_map(), "apss_project needs oriented normals: give a normal_map");
+  Access access(points, np);
+  Vec3_array pts, normals, qs;
+  access.read_points(pts);
+  check_points(fn, pts, Input_requirements{apss_min_fit_points, 1, true, false});
+  read_apss_normals(fn, access, np, normals);
+  for (const auto& q : queries)
+    qs.emplace_back(CGAL::to_double(q.x()), CGAL::to_double(q.y()), CGAL::to_double(q.z()));
+  check_finite(fn, qs, "query");
+  const Local_frame frame = make_local_frame(pts);
+  to_local(frame, pts);
+  to_local(frame, qs);
+  const Apss_project_options o = read_apss_project_options<ConcurrencyTag>(fn, pts, np);
+
+  Progress progress(np);
+  if (!progress.report(0.0)) return output;
+  Apss_surface surface;
+  surface.build(pts, normals, o.h);
+  Vec3_array out_points, out_normals;
+  std::vector<std::uint8_t> defined;
+  if (!apss_project_all<ConcurrencyTag>(surface, qs, o.projection, out_points, out_normals, defined,
+                                        [&](double f) { return progress.report(f); }))
+    return output;
+  for (std::size_t i = 0; i < qs.size(); ++i)
+    *output++ = std::make_pair(Access::to_point(frame.to_world(out_points[i])), Access::to_vector(out_normals[i]));
+  return output;
+}
+
+} // namespace ICon
+
+#endif // ICON_APSS_PROJECT_H

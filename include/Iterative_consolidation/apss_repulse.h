@@ -1,0 +1,141 @@
+// Copyright (c) 2026 The Iterative Consolidation authors.
+// SPDX-License-Identifier: GPL-3.0-or-later
+//
+// APSS-based repulsion of particles into sparse regions along their own surface (thesis section
+// 3.3, Eqs. 3.11-3.17 with errata E1, E5, E6; ALGORITHMS.md 4.7, decision 4). Manual:
+// doc/Iterative_consolidation/apss.md. Engine: internal/apss_repulsion_engine.h.
+#ifndef ICON_APSS_REPULSE_H
+#define ICON_APSS_REPULSE_H
+
+#include <Iterative_consolidation/config.h>
+#include <Iterative_consolidation/exceptions.h>
+#include <Iterative_consolidation/named_parameters.h>
+#include <Iterative_consolidation/internal/apss_engine.h>
+#include <Iterative_consolidation/internal/apss_input.h>
+#include <Iterative_consolidation/internal/apss_repulsion_engine.h>
+#include <Iterative_consolidation/internal/callback.h>
+#include <Iterative_consolidation/internal/point_range.h>
+#include <Iterative_consolidation/internal/spacing.h>
+#include <Iterative_consolidation/internal/validation.h>
+
+#include <CGAL/tags.h>
+
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace ICon {
+
+/// \ingroup PkgIconRef
+/// \brief Moves the particles `points` (with oriented normals) tangentially along the APSS they
+/// define, away from dense and into sparse regions, in place (positions and normals overwritten).
+///
+/// Each of `number_of_iterations` passes works on a frozen copy of all particles (Jacobi). For an
+/// alive particle x_i: the algebraic sphere is fitted at x_i to the particles within h (Eq. 3.5-3.10,
+/// closed form); the WLOP repulsion l = mu sum (x_i - x_p) w_p rho_p / sum w_p rho_p
+/// (rho_p = theta(r)/r, theta(r) = exp(-16 r^2/h^2), w_p the WLOP particle density; corrected Eq.
+/// 3.11) is made tangent, l' = l - (l.n_i) n_i (Eq. 3.12); x_i is rotated about the sphere's centre
+/// c, axis (x_i - c) x l', by min(kappa |l'|, kappa L_avg, pi/4 |x_i - c|) / |x_i - c| (Eqs.
+/// 3.13-3.16); when the fit is a plane, x_i moves by kappa min(|l'|, L_avg) along l' (the limit of
+/// the rotation); then 3 times: refit at x_i and project x_i onto the sphere (Eq. 3.17). After the
+/// passes the normals of the moved particles are re-estimated (PCA among the 20 nearest particles,
+/// signed like the previous normal, one orientation-aware PCA pass: Algorithm 2 without P).
+/// L_avg is the mean distance from a particle to its 20 nearest particles. Bit-identical for
+/// every ConcurrencyTag, thread count and particle order.
+///
+/// \tparam ConcurrencyTag `CGAL::Sequential_tag`, `CGAL::Parallel_tag` or `CGAL::Parallel_if_available_tag`.
+/// \param points the particles (read and written through the maps).
+/// \param np named parameters, all optional:
+///  - `point_map`, `normal_map`, `geom_traits`: as in CGAL; oriented normals are required (not
+///    necessarily unit; zero or non-finite normals are refused).
+///  - `neighbor_radius` (default 2 L_avg, the thesis' h): the support h of the sphere fits and of
+///    theta.
+///  - `repulsion_weight` (default 0.45, WLOP's mu): in [0, 0.5).
+///  - `repulsion_angle_factor` (default 1/(2 pi), the thesis' kappa, erratum E5): in [0, 1].
+///  - `number_of_iterations` (default 2, thesis Fig. 3.5): passes, >= 0 (0 changes nothing).
+///  - `point_is_constrained_map` (default: none constrained): a readable property map from the
+///    range's elements to bool; constrained (static) particles take part in every fit and sum but
+///    keep their position and normal bit for bit.
+///  - `callback` (default none): progress in [0, 1] from the calling thread after each pass;
+///    returning false stops and leaves the particles unchanged.
+/// \throws ICon::Invalid_input before anything is modified when: fewer than 3 particles, a
+///   coordinate or normal is not finite, a normal is zero, the range has no normals, the particles
+///   coincide or have no distinct neighbours (L_avg = 0), or an option is out of range.
+template <typename ConcurrencyTag = CGAL::Parallel_if_available_tag, typename PointRange,
+          typename NamedParameters = parameters::Default_named_parameters>
+void apss_repulse(PointRange& points, const NamedParameters& np = parameters::default_values()) {
+  using parameters::choose_parameter;
+  using parameters::get_parameter;
+  using parameters::is_default_parameter;
+  using namespace internal;
+  const char* fn = "apss_repulse";
+  using Access = Point_range_access<PointRange, NamedParameters>;
+  static_assert(Access::has_normal_map(), "apss_repulse needs oriented normals: give a normal_map");
+  Access access(points, np);
+
+  // ---- read and validate everything before computing
+  Vec3_array pts, normals;
+  access.read_points(pts);
+  check_points(fn, pts, Input_requirements{apss_min_fit_points, 1, true, false});
+  read_apss_normals(fn, access, np, normals);
+
+  Apss_repulsion_settings s;
+  s.repulsion_weight = double(choose_parameter(get_parameter(np, ICon::internal_np::repulsion_weight),
+                                               wlop_default_repulsion_weight));
+  require(s.repulsion_weight >= 0.0 && s.repulsion_weight < 0.5, fn,
+          "repulsion_weight must be in [0, 0.5), got " + std::to_string(s.repulsion_weight));
+  s.angle_factor = double(choose_parameter(get_parameter(np, ICon::internal_np::repulsion_angle_factor),
+                                           apss_default_angle_factor));
+  require(s.angle_factor >= 0.0 && s.angle_factor <= 1.0, fn,
+          "repulsion_angle_factor must be in [0, 1], got " + std::to_string(s.angle_factor));
+  const long long passes = static_cast<long long>(choose_parameter(
+      get_parameter(np, CGAL::internal_np::number_of_iterations), apss_default_repulsion_passes));
+  require(passes >= 0 && passes <= 1000000, fn,
+          "number_of_iterations (passes) must be in [0, 1e6], got " + std::to_string(passes));
+  s.passes = static_cast<unsigned>(passes);
+  constexpr bool radius_given = !is_default_parameter<NamedParameters, CGAL::internal_np::neighbor_radius_t>::value;
+  if constexpr (radius_given) {
+    s.h = double(choose_parameter(get_parameter(np, CGAL::internal_np::neighbor_radius), 0.0));
+    require(std::isfinite(s.h) && s.h > 0.0, fn, "neighbor_radius must be positive and finite");
+  }
+  std::vector<std::uint8_t> is_static;
+  constexpr bool has_static = !is_default_parameter<NamedParameters, CGAL::internal_np::point_is_constrained_t>::value;
+  if constexpr (has_static) {
+    const auto static_map = get_parameter(np, CGAL::internal_np::point_is_constrained);
+    is_static.reserve(pts.size());
+    for (auto it = std::begin(points); it != std::end(points); ++it)
+      is_static.push_back(bool(get(static_map, *it)) ? 1 : 0);
+  }
+
+  const Local_frame frame = make_local_frame(pts);
+  Vec3_array local = pts;
+  to_local(frame, local);
+  s.l_avg = order_independent_mean_knn_spacing<ConcurrencyTag>(local, l_avg_neighbors);
+  require(std::isfinite(s.l_avg) && s.l_avg > 0.0, fn,
+          "the particles have no distinct neighbours (L_avg = 0): nothing to repel");
+  if constexpr (!radius_given) s.h = support_over_l_avg * s.l_avg;
+
+  // ---- compute
+  Progress progress(np);
+  if (!progress.report(0.0)) return;
+  Vec3_array new_normals = normals;
+  if (!apss_repulse_particles<ConcurrencyTag>(local, new_normals, is_static, s, Apss_orientation_reference{},
+                                              progress))
+    return;
+
+  // ---- write back (statics: the caller's values, bit for bit)
+  for (std::size_t i = 0; i < local.size(); ++i) {
+    if (!is_static.empty() && is_static[i]) {
+      local[i] = pts[i];
+    } else {
+      local[i] = frame.to_world(local[i]);
+    }
+  }
+  access.write_points(local);
+  access.write_normals(new_normals);
+}
+
+} // namespace ICon
+
+#endif // ICON_APSS_REPULSE_H

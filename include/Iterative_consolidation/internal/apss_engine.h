@@ -1,0 +1,439 @@
+// Copyright (c) 2026 The Iterative Consolidation authors.
+// SPDX-License-Identifier: GPL-3.0-or-later
+//
+// APSS engine (ALGORITHMS.md section 4, decision 4; thesis section 3.3, Eqs. 3.5-3.10, 3.17):
+// the closed-form algebraic sphere fit with normals at one evaluation point, and the projection
+// onto the Algebraic Point Set Surface, one query at a time, over a Uniform_grid of oriented points.
+// The public functions ICon::fit_algebraic_sphere, ICon::apss_project and ICon::apss_repulse, the
+// up-sampling and the driver all call the interfaces of this file.
+//
+// Fit at an evaluation point q, in the frame centred at q (x = p - q), weights
+// w_i = phi(|p_i - q| / h), phi(r) = (1 - r^2)^4 for r < 1 (Eq. 3.9):
+//   u_q = 1/2 (sum w x.n - (sum w x).(sum w n) / sum w) / (sum w x.x - |sum w x|^2 / sum w)
+//   u_l = (sum w n - 2 u_q sum w x) / sum w
+//   u_c = -(u_l . sum w x + u_q sum w x.x) / sum w
+// This is the beta -> infinity limit of the corrected least-squares system of Eqs. 3.5-3.8
+// (errata E3, E4; test_algebraic_sphere.cpp solves that system as an oracle). The coefficients are
+// then Pratt-normalised (|u_l|^2 - 4 u_c u_q = 1), so that s(x) = u_c + u_l.x + u_q |x|^2 is a
+// first-order signed distance near the surface, positive on the side the normals point to.
+// Degenerate cases (ALGORITHMS.md 4.5): fewer than 3 points of positive weight -> undefined;
+// all points coincident, or an imaginary sphere (Pratt norm^2 <= 0) -> the plane through the
+// weighted centroid with the weighted mean normal (undefined if that mean vanishes); radius above
+// apss_plane_radius_ratio * h -> the plane limit of the sphere itself (u_q = 0).
+//
+// Projection (ALGORITHMS.md 4.6, the MLS iteration of GG07 / MeshLab): x_0 = q; fit at x_k;
+// x_{k+1} = the closed-form projection of q onto that sphere along its gradient,
+//   t = -2 s(q) / (|g| (|g| + sqrt(|g|^2 - 4 u_q s(q)))),  g = grad s(q),  x_{k+1} = q + t g
+// (cancellation-free, exact orthogonal projection onto a sphere, continuous into the plane
+// limit); stop when |x_{k+1} - x_k| < tolerance * h or after max_steps fits. The normal is
+// grad s / |grad s| of the last fit at the result.
+//
+// Everything is relative to h: scale-invariant; the fit frame is centred at the query, so
+// coordinate offsets cost no precision (tested at +1e6).
+#ifndef ICON_INTERNAL_APSS_ENGINE_H
+#define ICON_INTERNAL_APSS_ENGINE_H
+
+#include <Iterative_consolidation/internal/neighbor_search.h>
+#include <Iterative_consolidation/internal/parallel.h>
+#include <Iterative_consolidation/internal/spacing.h>
+#include <Iterative_consolidation/internal/types.h>
+
+#ifdef CGAL_LINKED_WITH_TBB
+#include <tbb/enumerable_thread_specific.h>
+#endif
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <numeric>
+#include <vector>
+
+namespace ICon {
+
+/// \ingroup PkgIconRef
+/// What an algebraic sphere fit produced (ALGORITHMS.md section 4.5).
+enum class Algebraic_sphere_status {
+  /// No surface: fewer than 3 points of positive weight within h, or a vanishing mean normal where
+  /// the plane fallback was needed. Projections leave points where they are.
+  undefined,
+  /// A plane: the plane limit of a sphere of radius above 5e5 h, or the fallback plane (weighted
+  /// centroid, weighted mean normal) of coincident points or of an imaginary sphere.
+  plane,
+  /// A proper sphere: centre and radius are defined.
+  sphere
+};
+
+namespace internal {
+
+/// Below this many points of positive weight no sphere is fitted (Ponca's UNDEFINED; ALGORITHMS 4.5).
+constexpr std::size_t apss_min_fit_points = 3;
+/// A fitted sphere whose radius exceeds this many h is its plane limit (ALGORITHMS.md 4.5: scale-aware
+/// |u_q| h < 1e-6 after the Pratt normalisation, i.e. R = 1 / (2 |u_q|) > 5e5 h): over the support h
+/// the sphere and its tangent plane differ by h^2 / (2R) < 1e-6 h.
+constexpr double apss_plane_radius_ratio = 5e5;
+/// The positional variance sum w |x - xbar|^2 is treated as zero (all points coincident) below this
+/// fraction of max(sum w x.x, |sum w x|^2 / sum w): 64 ulps of the two terms it is the difference of.
+constexpr double apss_coincident_variance_ratio = 64.0 * std::numeric_limits<double>::epsilon();
+/// The weighted mean normal of the fallback plane vanishes when |sum w n| <= this * sum w (unit
+/// normals): the normals cancel to a millionth of a consistent neighbourhood's.
+constexpr double apss_vanishing_normal_ratio = 1e-6;
+/// Default tolerance of the projection iteration, relative to h (h = 2 L_avg by default, so 5e-5
+/// spacings): measured in test_apss_project.cpp, the iteration then stops after 2-4 fits on noisy
+/// spheres and tori; 1e-6 costs 1-2 more fits for moves below the noise by 4 orders of magnitude.
+constexpr double apss_default_projection_tolerance = 1e-4;
+/// Default maximum number of fits of one projection (MeshLab's APSS uses 10-20 iterations): reached
+/// only by queries that oscillate between two fits (an undersampled thin feature).
+constexpr unsigned apss_default_max_projection_steps = 16;
+
+/// The APSS weight phi(r / h) = (1 - r^2 / h^2)^4 for r < h, 0 beyond (thesis Eq. 3.9), from the
+/// squared distance and 1 / h^2.
+inline double apss_weight(double squared_distance, double inv_h2) {
+  const double t = 1.0 - squared_distance * inv_h2;
+  if (!(t > 0.0)) return 0.0;
+  const double t2 = t * t;
+  return t2 * t2;
+}
+
+/// \brief An algebraic sphere s(x) = u_c + u_l.(x - basis) + u_q |x - basis|^2, Pratt-normalised.
+///
+/// Never holds a NaN: `undefined` has all coefficients 0 and projects nothing; `plane` has u_q = 0
+/// and |u_l| = 1. All operations are exact for a sphere up to rounding, in the frame of `basis`.
+struct Sphere_fit {
+  Algebraic_sphere_status status = Algebraic_sphere_status::undefined;
+  Vec3 basis = Vec3::Zero();   ///< the evaluation point the coefficients are relative to
+  double uc = 0.0;
+  Vec3 ul = Vec3::Zero();
+  double uq = 0.0;
+  std::size_t neighbors = 0;   ///< points of positive weight in the fit
+
+  bool is_defined() const { return status != Algebraic_sphere_status::undefined; }
+  bool is_sphere() const { return status == Algebraic_sphere_status::sphere; }
+  bool is_plane() const { return status == Algebraic_sphere_status::plane; }
+
+  /// s(p), a first-order signed distance near the surface (positive on the normals' side).
+  double value(const Vec3& p) const {
+    const Vec3 x = p - basis;
+    return uc + ul.dot(x) + uq * x.squaredNorm();
+  }
+  /// grad s(p) = u_l + 2 u_q (p - basis); unit on the surface of a Pratt-normalised sphere.
+  Vec3 gradient(const Vec3& p) const { return ul + (2.0 * uq) * (p - basis); }
+  /// Centre (sphere only; the basis point otherwise).
+  Vec3 center() const { return is_sphere() ? Vec3(basis - ul / (2.0 * uq)) : basis; }
+  /// Radius 1 / (2 |u_q|) (sphere only; 0 otherwise).
+  double radius() const { return is_sphere() ? 1.0 / (2.0 * std::abs(uq)) : 0.0; }
+  /// Unit normal grad s / |grad s| at p (zero when undefined or at the centre).
+  Vec3 normal(const Vec3& p) const {
+    const Vec3 g = gradient(p);
+    const double l = g.norm();
+    return l > 0.0 ? Vec3(g / l) : Vec3::Zero();
+  }
+  /// Orthogonal projection of p onto the sphere / plane along its gradient (ALGORITHMS.md 4.6,
+  /// cancellation-free; |g|^2 - 4 u_q s = the Pratt norm^2 = 1 identically, kept general for
+  /// rounding). Undefined fits and the centre itself return p.
+  Vec3 project(const Vec3& p) const {
+    if (!is_defined()) return p;
+    const Vec3 g = gradient(p);
+    const double g2 = g.squaredNorm();
+    if (!(g2 > 0.0)) return p;
+    const double gn = std::sqrt(g2);
+    const double s = value(p);
+    const double disc = std::max(0.0, g2 - 4.0 * uq * s);
+    const double t = -2.0 * s / (gn * (gn + std::sqrt(disc)));
+    return p + t * g;
+  }
+};
+
+/// Weighted sums of a fit, accumulated in the frame of the evaluation point.
+struct Sphere_sums {
+  double w = 0.0, pn = 0.0, pp = 0.0;
+  double px = 0.0, py = 0.0, pz = 0.0;
+  double nx = 0.0, ny = 0.0, nz = 0.0;
+  std::size_t count = 0;
+
+  /// Adds a point at x = p - basis with unit normal n and weight w > 0.
+  void add(double x, double y, double z, double ax, double ay, double az, double weight) {
+    w += weight;
+    px += weight * x; py += weight * y; pz += weight * z;
+    nx += weight * ax; ny += weight * ay; nz += weight * az;
+    pn += weight * (x * ax + y * ay + z * az);
+    pp += weight * (x * x + y * y + z * z);
+    ++count;
+  }
+};
+
+/// The plane through the weighted centroid with the weighted mean normal (ALGORITHMS.md 4.5), or
+/// undefined when the normals cancel.
+inline Sphere_fit fallback_plane(const Sphere_sums& S, const Vec3& basis) {
+  Sphere_fit f;
+  f.basis = basis;
+  f.neighbors = S.count;
+  const Vec3 sn(S.nx, S.ny, S.nz);
+  const double l = sn.norm();
+  if (!(l > apss_vanishing_normal_ratio * S.w)) return f;  // undefined
+  f.status = Algebraic_sphere_status::plane;
+  f.ul = sn / l;
+  f.uc = -f.ul.dot(Vec3(S.px, S.py, S.pz)) / S.w;
+  f.uq = 0.0;
+  return f;
+}
+
+/// The closed-form fit from its sums (see the file comment); `h` decides the plane limit.
+inline Sphere_fit solve_sphere(const Sphere_sums& S, const Vec3& basis, double h) {
+  Sphere_fit f;
+  f.basis = basis;
+  f.neighbors = S.count;
+  if (S.count < apss_min_fit_points || !(S.w > 0.0)) return f;  // undefined
+  const Vec3 sp(S.px, S.py, S.pz), sn(S.nx, S.ny, S.nz);
+  const double inv_w = 1.0 / S.w;
+  const double spp_mean = sp.squaredNorm() * inv_w;
+  const double den = S.pp - spp_mean;
+  if (!(den > apss_coincident_variance_ratio * std::max(S.pp, spp_mean))) return fallback_plane(S, basis);
+  const double num = S.pn - sp.dot(sn) * inv_w;
+  const double uq = 0.5 * num / den;
+  const Vec3 ul = (sn - (2.0 * uq) * sp) * inv_w;
+  const double uc = -(ul.dot(sp) + uq * S.pp) * inv_w;
+  const double pratt2 = ul.squaredNorm() - 4.0 * uc * uq;
+  if (!(pratt2 > 0.0) || !std::isfinite(pratt2)) return fallback_plane(S, basis);  // imaginary sphere
+  const double inv_norm = 1.0 / std::sqrt(pratt2);
+  f.uc = uc * inv_norm;
+  f.ul = ul * inv_norm;
+  f.uq = uq * inv_norm;
+  if (std::abs(f.uq) * h * (2.0 * apss_plane_radius_ratio) < 1.0) {
+    // Plane limit (R > 5e5 h): u_q = 0, the remaining linear part renormalised.
+    const double l = f.ul.norm();
+    if (!(l > 0.0)) return fallback_plane(S, basis);
+    f.uq = 0.0;
+    f.uc /= l;
+    f.ul /= l;
+    f.status = Algebraic_sphere_status::plane;
+  } else {
+    f.status = Algebraic_sphere_status::sphere;
+  }
+  return f;
+}
+
+/// Fit at `q` from explicit oriented points (unit normals), for the single-query public function
+/// and for tests: every point with |p - q| < h enters with weight phi.
+inline Sphere_fit fit_sphere_on_points(const Vec3& q, const Vec3* points, const Vec3* normals, std::size_t n, double h) {
+  Sphere_sums S;
+  const double inv_h2 = 1.0 / (h * h);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3 x = points[i] - q;
+    const double w = apss_weight(x.squaredNorm(), inv_h2);
+    if (w > 0.0) S.add(x.x(), x.y(), x.z(), normals[i].x(), normals[i].y(), normals[i].z(), w);
+  }
+  return solve_sphere(S, q, h);
+}
+
+/// Result of one projection.
+struct Apss_projection {
+  Vec3 point = Vec3::Zero();
+  Vec3 normal = Vec3::Zero();   ///< unit, from the last fit's gradient; zero when undefined
+  unsigned fits = 0;            ///< fits computed
+  bool defined = false;         ///< false: no surface near the query (point returned unchanged)
+  bool converged = false;       ///< the last move was below the tolerance
+};
+
+/// Settings of a projection.
+struct Apss_projection_settings {
+  double tolerance = apss_default_projection_tolerance;   ///< relative to h
+  unsigned max_steps = apss_default_max_projection_steps; ///< >= 1
+};
+
+/// Per-thread gather buffers (one per TBB worker, owned by the caller's scope).
+class Apss_thread_buffers {
+public:
+  Ball_buffer& local() {
+#ifdef CGAL_LINKED_WITH_TBB
+    return buffers_.local();
+#else
+    return buffer_;
+#endif
+  }
+
+private:
+#ifdef CGAL_LINKED_WITH_TBB
+  tbb::enumerable_thread_specific<Ball_buffer> buffers_;
+#else
+  Ball_buffer buffer_;
+#endif
+};
+
+/// \brief The oriented point set that defines an APSS, indexed for fits of support h.
+///
+/// Points are stored in a canonical order (lexicographic in position, then normal) before the
+/// grid is built, so that the order of every fit's sums, hence every result bit, is independent of
+/// the order the caller gave the points in; `stored_index(i)` maps a caller index to its slot.
+/// Normals are normalised on build (the callers refuse zero normals). Thread-safe once built.
+class Apss_surface {
+public:
+  /// Copies `points` and `normals` (same size, finite, non-zero normals) and builds the grid of
+  /// cells h; h > 0.
+  void build(const Vec3_array& points, const Vec3_array& normals, double h) {
+    h_ = h;
+    inv_h2_ = 1.0 / (h * h);
+    const std::size_t n = points.size();
+    std::vector<Index> order(n);
+    std::iota(order.begin(), order.end(), Index(0));
+    std::sort(order.begin(), order.end(), [&](Index a, Index b) {
+      const double* pa = points[a].data();
+      const double* pb = points[b].data();
+      for (int k = 0; k < 3; ++k)
+        if (pa[k] != pb[k]) return pa[k] < pb[k];
+      const double* na = normals[a].data();
+      const double* nb = normals[b].data();
+      for (int k = 0; k < 3; ++k)
+        if (na[k] != nb[k]) return na[k] < nb[k];
+      return false;  // identical oriented points: interchangeable, any order gives the same bits
+    });
+    // Canonical order -> grid cell order (the grid's stable sort keeps the canonical order within
+    // a cell); the arrays are stored in cell order so that a fit reads memory row by row.
+    Vec3_array canonical(n);
+    for (std::size_t k = 0; k < n; ++k) canonical[k] = points[order[k]];
+    grid_.build(canonical.data(), n, h);
+    const auto& cells = grid_.indices_in_cell_order();
+    original_.resize(n);
+    for (std::size_t k = 0; k < n; ++k) original_[k] = order[cells[k]];
+    stored_.resize(n);
+    for (std::size_t k = 0; k < n; ++k) stored_[original_[k]] = Index(k);
+    points_.resize(n);
+    normals_.resize(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      points_[k] = points[original_[k]];
+      const Vec3& nn = normals[original_[k]];
+      const double l = nn.norm();
+      normals_[k] = l > 0.0 ? Vec3(nn / l) : Vec3::Zero();
+    }
+    grid_.build(points_.data(), n, h);  // grid index == stored index now
+  }
+
+  double support() const { return h_; }
+  std::size_t size() const { return points_.size(); }
+  const Vec3_array& points() const { return points_; }      ///< stored order
+  const Vec3_array& normals() const { return normals_; }    ///< stored order, unit
+  const Uniform_grid& grid() const { return grid_; }
+  Index stored_index(std::size_t original) const { return stored_[original]; }
+  Index original_index(std::size_t stored) const { return original_[stored]; }
+
+  /// Gathers the ball of radius h at q into buf (stored indices).
+  void gather(const Vec3& q, Ball_buffer& buf) const { grid_.gather_in_ball(q, h_, Uniform_grid::no_index, 0.0, buf); }
+
+  /// The fit at q on a ball already gathered at q into buf.
+  Sphere_fit fit_gathered(const Vec3& q, const Ball_buffer& buf) const {
+    Sphere_sums S;
+    const Index* ids = buf.indices();
+    const double* d2 = buf.squared_distances();
+    const double* P = points_.data()->data();
+    const double* N = normals_.data()->data();
+    const double qx = q.x(), qy = q.y(), qz = q.z();
+    for (std::size_t e = 0, n = buf.size(); e < n; ++e) {
+      const double w = apss_weight(d2[e], inv_h2_);
+      if (!(w > 0.0)) continue;
+      const std::size_t j = 3 * std::size_t(ids[e]);
+      S.add(P[j] - qx, P[j + 1] - qy, P[j + 2] - qz, N[j], N[j + 1], N[j + 2], w);
+    }
+    return solve_sphere(S, q, h_);
+  }
+
+  /// The fit at q (gathers into buf).
+  Sphere_fit fit(const Vec3& q, Ball_buffer& buf) const {
+    gather(q, buf);
+    return fit_gathered(q, buf);
+  }
+
+  /// Projects q onto the APSS (see the file comment).
+  Apss_projection project(const Vec3& q, const Apss_projection_settings& s, Ball_buffer& buf) const {
+    Apss_projection r;
+    r.point = q;
+    const double tol2 = (s.tolerance * h_) * (s.tolerance * h_);
+    Vec3 x = q;
+    Sphere_fit f;
+    for (unsigned k = 0; k < s.max_steps; ++k) {
+      f = fit(x, buf);
+      ++r.fits;
+      if (!f.is_defined()) break;
+      r.defined = true;
+      const Vec3 next = f.project(q);
+      const double move2 = (next - x).squaredNorm();
+      x = next;
+      r.point = x;
+      r.normal = f.normal(x);
+      if (move2 < tol2) {
+        r.converged = true;
+        break;
+      }
+    }
+    return r;
+  }
+
+  /// The projection steps of T-3.17 (erratum E6): `steps` times, refit at x and project x itself
+  /// onto that fit. Stops early when a fit is undefined. Returns the last fit (undefined if none).
+  Sphere_fit project_steps(Vec3& x, unsigned steps, Ball_buffer& buf) const {
+    Sphere_fit f;
+    for (unsigned k = 0; k < steps; ++k) {
+      Sphere_fit g = fit(x, buf);
+      if (!g.is_defined()) break;
+      f = g;
+      x = f.project(x);
+    }
+    return f;
+  }
+
+private:
+  double h_ = 0.0, inv_h2_ = 0.0;
+  Vec3_array points_, normals_;
+  std::vector<Index> original_, stored_;
+  Uniform_grid grid_;
+};
+
+/// L_avg = mean distance from a point to its k nearest other points (spacing.h), with the per-point
+/// values summed in increasing order: the same bits for any order of the points (the APSS
+/// operators promise order-independent results, and h = 2 L_avg feeds every weight).
+template <typename ConcurrencyTag>
+double order_independent_mean_knn_spacing(const Vec3_array& points, std::size_t k) {
+  if (points.empty()) return 0.0;
+  Kd_tree tree;
+  tree.build<ConcurrencyTag>(points.data(), points.size());
+  std::vector<double> s;
+  knn_spacings<ConcurrencyTag>(points, tree, k, s);
+  std::sort(s.begin(), s.end());
+  return deterministic_sum<ConcurrencyTag, double>(s.size(), [&](std::size_t i) { return s[i]; }) / double(s.size());
+}
+
+/// Projects every query onto `surface` (independent queries, one slot each: any order, any thread
+/// count gives the same bits), writing points, normals and `defined` (0: no surface near the
+/// query, left unchanged with a zero normal). Queries are visited in the cell order of a grid of
+/// cell h over them (neighbouring queries share cache), in chunks of progress_chunk of them;
+/// `report(fraction)` is called from the calling thread after each chunk and a false return stops
+/// (the function then returns false; the outputs are partial).
+constexpr std::size_t apss_progress_chunk = std::size_t(1) << 16;
+template <typename ConcurrencyTag, typename Report>
+bool apss_project_all(const Apss_surface& surface, const Vec3_array& queries, const Apss_projection_settings& s,
+                      Vec3_array& points_out, Vec3_array& normals_out, std::vector<std::uint8_t>& defined,
+                      Report&& report) {
+  const std::size_t n = queries.size();
+  points_out.resize(n);
+  normals_out.resize(n);
+  defined.assign(n, 0);
+  Uniform_grid order_grid(queries.data(), n, surface.support());
+  const std::vector<Index>& order = order_grid.indices_in_cell_order();
+  Apss_thread_buffers buffers;
+  for (std::size_t first = 0; first < n; first += apss_progress_chunk) {
+    const std::size_t last = std::min(n, first + apss_progress_chunk);
+    for_each_index<ConcurrencyTag>(last - first, [&](std::size_t k) {
+      const std::size_t i = order[first + k];
+      const Apss_projection r = surface.project(queries[i], s, buffers.local());
+      points_out[i] = r.point;
+      normals_out[i] = r.normal;
+      defined[i] = r.defined ? 1 : 0;
+    }, 64);
+    if (!report(double(last) / double(n))) return false;
+  }
+  return true;
+}
+
+} // namespace internal
+} // namespace ICon
+
+#endif // ICON_INTERNAL_APSS_ENGINE_H

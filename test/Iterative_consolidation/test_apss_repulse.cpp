@@ -1,0 +1,274 @@
+// Copyright (c) 2026 The Iterative Consolidation authors.
+// SPDX-License-Identifier: GPL-3.0-or-later
+//
+// Tests of ICon::apss_repulse (APSS-based repulsion, thesis Eqs. 3.11-3.17, issue 10): a sphere
+// with a dense cap and a sparse remainder (uniformity, coverage, particles into the sparse
+// region, distance to the sphere, against no repulsion), a plane with a hole (the plane-limit
+// move), static particles, determinism, order independence, bad input, cancel, range types.
+#include <Iterative_consolidation/apss_repulse.h>
+
+#include <support/shapes.h>
+
+#include <CGAL/Point_set_3.h>
+#include <CGAL/property_map.h>
+
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <iostream>
+#include <limits>
+#include <numeric>
+#include <tuple>
+#include <vector>
+
+namespace {
+
+using namespace ICon_test;
+using Pmap = CGAL::First_of_pair_property_map<Point_with_normal>;
+using Nmap = CGAL::Second_of_pair_property_map<Point_with_normal>;
+
+auto pwn_np() { return ICon::parameters::point_map(Pmap()).normal_map(Nmap()); }
+
+bool bits_equal(const std::vector<Point_with_normal>& a, const std::vector<Point_with_normal>& b)
+{
+  if(a.size() != b.size())
+    return false;
+  for(std::size_t i = 0; i < a.size(); ++i)
+    if(a[i].first != b[i].first || a[i].second != b[i].second)
+      return false;
+  return true;
+}
+
+/// Unit sphere: `dense` particles on the cap z > 0.5 (a quarter of the area), `sparse` on the rest,
+/// exact outward normals.
+Point_with_normal_vector dense_cap_sphere(std::size_t dense, std::size_t sparse, std::uint64_t seed)
+{
+  Random rng(seed);
+  Point_with_normal_vector out;
+  std::size_t d = 0, s = 0;
+  while(d < dense || s < sparse) {
+    const Vector_3 u = rng.unit_vector();
+    const bool cap = u.z() > 0.5;
+    if(cap && d < dense) { out.emplace_back(CGAL::ORIGIN + u, u); ++d; }
+    if(!cap && s < sparse) { out.emplace_back(CGAL::ORIGIN + u, u); ++s; }
+  }
+  return out;
+}
+
+struct Uniformity {
+  double cv = 0.0;          ///< coefficient of variation of the nearest-neighbour distance
+  double coverage = 0.0;    ///< fraction of a uniform probe set within `radius` of a particle
+  double sparse_fraction = 0.0;  ///< particles outside the cap
+  double max_surface = 0.0; ///< max | |x| - 1 |
+};
+
+Uniformity measure(const Point_with_normal_vector& p, double coverage_radius)
+{
+  Uniformity u;
+  const std::size_t n = p.size();
+  std::vector<double> nn(n, std::numeric_limits<double>::infinity());
+  for(std::size_t i = 0; i < n; ++i)
+    for(std::size_t j = i + 1; j < n; ++j) {
+      const double d = CGAL::squared_distance(p[i].first, p[j].first);
+      nn[i] = std::min(nn[i], d);
+      nn[j] = std::min(nn[j], d);
+    }
+  double mean = 0.0, m2 = 0.0;
+  for(double& d : nn) { d = std::sqrt(d); mean += d; }
+  mean /= double(n);
+  for(double d : nn) m2 += (d - mean) * (d - mean);
+  u.cv = std::sqrt(m2 / double(n)) / mean;
+  const auto probes = sample_shape(Sphere(Point_3(0, 0, 0), 1.0), 10000, 99);
+  std::size_t covered = 0;
+  for(const auto& q : probes) {
+    double best = std::numeric_limits<double>::infinity();
+    for(const auto& x : p) best = std::min(best, CGAL::squared_distance(q.first, x.first));
+    covered += best <= coverage_radius * coverage_radius;
+  }
+  u.coverage = double(covered) / double(probes.size());
+  std::size_t sparse = 0;
+  for(const auto& x : p) {
+    sparse += x.first.z() <= 0.5;
+    u.max_surface = std::max(u.max_surface, std::abs(std::sqrt((x.first - CGAL::ORIGIN).squared_length()) - 1.0));
+  }
+  u.sparse_fraction = double(sparse) / double(n);
+  return u;
+}
+
+} // namespace
+
+TEST_CASE("apss_repulse: a sphere with a dense cap becomes more uniform and stays on the sphere", "[apss]")
+{
+  const auto input = dense_cap_sphere(1200, 800, 1);
+  const double ideal_spacing = std::sqrt(4.0 * pi / 2000.0);  // uniform spacing of 2000 particles
+  const Uniformity none = measure(input, ideal_spacing);
+  std::cout << "[apss] repulsion, dense cap sphere (1200 + 800): passes 0: CV " << none.cv << ", coverage "
+            << none.coverage << ", outside the cap " << none.sparse_fraction << "\n";
+  Uniformity prev = none;
+  for(unsigned passes : {2u, 10u, 30u}) {
+    auto p = input;
+    ICon::apss_repulse(p, pwn_np().number_of_iterations(passes));
+    const Uniformity u = measure(p, ideal_spacing);
+    std::cout << "[apss] repulsion passes " << passes << ": CV " << u.cv << ", coverage " << u.coverage
+              << ", outside the cap " << u.sparse_fraction << ", max distance to the sphere " << u.max_surface
+              << "\n";
+    INFO("passes " << passes);
+    CHECK(u.cv < prev.cv);
+    CHECK(u.coverage > prev.coverage);
+    CHECK(u.sparse_fraction > prev.sparse_fraction);
+    CHECK(u.max_surface < 1e-9);  // exact normals: the APSS of a sphere sampling is the sphere
+    // Normals re-estimated, outward.
+    double worst = 0.0;
+    for(const auto& x : p) {
+      const Vector_3 r = (x.first - CGAL::ORIGIN) / std::sqrt((x.first - CGAL::ORIGIN).squared_length());
+      worst = std::max(worst, std::acos(std::clamp(r * x.second, -1.0, 1.0)) * 180.0 / pi);
+    }
+    CHECK(worst < 10.0);
+    prev = u;
+  }
+}
+
+TEST_CASE("apss_repulse: a plane with a hole: exact plane-limit moves into the hole", "[apss]")
+{
+  Random rng(5);
+  Point_with_normal_vector p;
+  const double offset = 1e6;
+  while(p.size() < 2000) {
+    const double x = rng.uniform(-1, 1), y = rng.uniform(-1, 1);
+    if(x * x + y * y < 0.3 * 0.3)
+      continue;
+    p.emplace_back(Point_3(offset + x, offset + y, offset), Vector_3(0, 0, 1));
+  }
+  auto hole_radius = [&](const Point_with_normal_vector& q) {
+    double r = std::numeric_limits<double>::infinity();
+    for(const auto& x : q) r = std::min(r, std::hypot(x.first.x() - offset, x.first.y() - offset));
+    return r;
+  };
+  const double before = hole_radius(p);
+  ICon::apss_repulse(p, pwn_np().number_of_iterations(10));
+  const double after = hole_radius(p);
+  double off_plane = 0.0;
+  for(const auto& x : p) off_plane = std::max(off_plane, std::abs(x.first.z() - offset));
+  std::cout << "[apss] repulsion, plane with a hole of radius 0.3 at +1e6: empty radius " << before << " -> "
+            << after << " after 10 passes, max off-plane " << off_plane << "\n";
+  CHECK(after < before - 0.02);
+  CHECK(off_plane < 1e-9);
+  double worst_normal = 0.0;
+  for(const auto& x : p) worst_normal = std::max(worst_normal, std::abs(x.second.z() - 1.0));
+  CHECK(worst_normal < 1e-12);
+}
+
+TEST_CASE("apss_repulse: static particles do not move but push", "[apss]")
+{
+  const auto input = dense_cap_sphere(600, 400, 2);
+  std::vector<std::tuple<Point_3, Vector_3, bool>> t;
+  for(const auto& p : input) t.emplace_back(p.first, p.second, p.first.x() > 0.0);
+  ICon::apss_repulse(t, ICon::parameters::point_map(CGAL::Nth_of_tuple_property_map<0, decltype(t)::value_type>())
+                            .normal_map(CGAL::Nth_of_tuple_property_map<1, decltype(t)::value_type>())
+                            .point_is_constrained_map(CGAL::Nth_of_tuple_property_map<2, decltype(t)::value_type>())
+                            .number_of_iterations(3));
+  std::size_t moved = 0, statics_moved = 0;
+  for(std::size_t i = 0; i < t.size(); ++i) {
+    const bool st = std::get<2>(t[i]);
+    const bool same = std::get<0>(t[i]) == input[i].first && std::get<1>(t[i]) == input[i].second;
+    if(st) statics_moved += !same;
+    else moved += !same;
+  }
+  CHECK(statics_moved == 0);
+  CHECK(moved > 300);
+  // All static: nothing moves.
+  auto all = t;
+  for(auto& e : all) std::get<2>(e) = true;
+  const auto all0 = all;
+  ICon::apss_repulse(all, ICon::parameters::point_map(CGAL::Nth_of_tuple_property_map<0, decltype(t)::value_type>())
+                              .normal_map(CGAL::Nth_of_tuple_property_map<1, decltype(t)::value_type>())
+                              .point_is_constrained_map(CGAL::Nth_of_tuple_property_map<2, decltype(t)::value_type>()));
+  CHECK(all == all0);
+}
+
+TEST_CASE("apss_repulse: deterministic across tags, independent of the order, scale and offset", "[apss]")
+{
+  auto input = dense_cap_sphere(900, 600, 3);
+  add_normal_noise(input, 3.0, 4);
+  auto seq = input, par = input;
+  ICon::apss_repulse<CGAL::Sequential_tag>(seq, pwn_np());
+  ICon::apss_repulse<CGAL::Parallel_tag>(par, pwn_np());
+  CHECK(bits_equal(seq, par));
+  auto rev = input;
+  std::reverse(rev.begin(), rev.end());
+  ICon::apss_repulse(rev, pwn_np());
+  std::reverse(rev.begin(), rev.end());
+  double worst_order = 0.0;
+  for(std::size_t i = 0; i < rev.size(); ++i)
+    worst_order = std::max(worst_order, std::sqrt(CGAL::squared_distance(rev[i].first, seq[i].first)));
+  // Positions are bit-identical (canonical order of every sum); the normal re-estimation breaks kNN
+  // distance ties by index, which only duplicates could meet.
+  CHECK(worst_order == 0.0);
+
+  const double scale = 1000.0;
+  const Vector_3 offset(1e6, 2e6, -1e6);
+  auto moved = input;
+  for(auto& p : moved) p.first = Point_3(p.first.x() * scale, p.first.y() * scale, p.first.z() * scale) + offset;
+  ICon::apss_repulse(moved, pwn_np());
+  double worst = 0.0;
+  for(std::size_t i = 0; i < moved.size(); ++i) {
+    const Point_3 back((moved[i].first.x() - offset.x()) / scale, (moved[i].first.y() - offset.y()) / scale,
+                       (moved[i].first.z() - offset.z()) / scale);
+    worst = std::max(worst, std::sqrt(CGAL::squared_distance(back, seq[i].first)));
+  }
+  std::cout << "[apss] repulsion x1000 and +1e6: max position difference " << worst << "\n";
+  CHECK(worst < 1e-8);
+}
+
+TEST_CASE("apss_repulse: bad input throws before anything is modified; cancel leaves it", "[apss]")
+{
+  auto p = dense_cap_sphere(300, 200, 6);
+  const auto p0 = p;
+  auto expect_throw = [&](auto&& f, const char* what) {
+    INFO(what);
+    CHECK_THROWS_AS(f(), ICon::Invalid_input);
+    CHECK(bits_equal(p, p0));
+  };
+  expect_throw([&] { ICon::apss_repulse(p, pwn_np().neighbor_radius(0.0)); }, "h = 0");
+  expect_throw([&] { ICon::apss_repulse(p, pwn_np().neighbor_radius(-0.1)); }, "h < 0");
+  expect_throw([&] { ICon::apss_repulse(p, pwn_np().repulsion_weight(0.5)); }, "mu = 0.5");
+  expect_throw([&] { ICon::apss_repulse(p, pwn_np().repulsion_weight(-0.1)); }, "mu < 0");
+  expect_throw([&] { ICon::apss_repulse(p, pwn_np().repulsion_angle_factor(-0.1)); }, "kappa < 0");
+  expect_throw([&] { ICon::apss_repulse(p, pwn_np().repulsion_angle_factor(std::nan(""))); }, "kappa NaN");
+  expect_throw([&] { ICon::apss_repulse(p, pwn_np().number_of_iterations(-1)); }, "passes -1");
+  auto two = Point_with_normal_vector(p.begin(), p.begin() + 2);
+  CHECK_THROWS_AS(ICon::apss_repulse(two, pwn_np()), ICon::Invalid_input);
+  auto zero = p;
+  zero[5].second = Vector_3(0, 0, 0);
+  const auto zero0 = zero;
+  CHECK_THROWS_WITH(ICon::apss_repulse(zero, pwn_np()), Catch::Contains("normal 5 is zero"));
+  CHECK(bits_equal(zero, zero0));
+  Point_with_normal_vector same(10, Point_with_normal(Point_3(1, 2, 3), Vector_3(0, 0, 1)));
+  CHECK_THROWS_AS(ICon::apss_repulse(same, pwn_np()), ICon::Invalid_input);
+  CGAL::Point_set_3<Point_3, Vector_3> ps;
+  for(const auto& x : p) ps.insert(x.first);
+  CHECK_THROWS_WITH(ICon::apss_repulse(ps), Catch::Contains("no normal property"));
+
+  // 0 passes: unchanged. Cancel: unchanged.
+  ICon::apss_repulse(p, pwn_np().number_of_iterations(0));
+  CHECK(bits_equal(p, p0));
+  ICon::apss_repulse(p, pwn_np().callback(std::function<bool(double)>([](double f) { return f < 0.4; })));
+  CHECK(bits_equal(p, p0));
+}
+
+TEST_CASE("apss_repulse: Point_set_3 with normals gives the pairs' result", "[apss]")
+{
+  const auto input = dense_cap_sphere(300, 200, 7);
+  auto expected = input;
+  ICon::apss_repulse(expected, pwn_np());
+  CGAL::Point_set_3<Point_3, Vector_3> ps;
+  ps.add_normal_map();
+  for(const auto& x : input) ps.insert(x.first, x.second);
+  ICon::apss_repulse(ps);
+  bool same = true;
+  std::size_t i = 0;
+  for(auto it = ps.begin(); it != ps.end(); ++it, ++i)
+    same = same && ps.point(*it) == expected[i].first && ps.normal(*it) == expected[i].second;
+  CHECK(same);
+}
