@@ -28,6 +28,12 @@
 // WLOP and orientation-aware WLOP (doc/Iterative_consolidation/wlop.md)
 #include <Iterative_consolidation/wlop_simplify_and_regularize.h>
 
+// APSS: algebraic sphere fit, projection, APSS-based repulsion (doc/Iterative_consolidation/apss.md)
+#include <Iterative_consolidation/algebraic_sphere.h>
+#include <Iterative_consolidation/fit_algebraic_sphere.h>
+#include <Iterative_consolidation/apss_project.h>
+#include <Iterative_consolidation/apss_repulse.h>
+
 // Point-set IO (doc/Iterative_consolidation/io.md)
 #include <Iterative_consolidation/IO/read_points.h>
 #include <Iterative_consolidation/IO/write_points.h>

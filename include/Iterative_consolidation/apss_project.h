@@ -88,7 +88,7 @@ Apss_project_options read_apss_project_options(const char* fn, const Vec3_array&
 ///  - `neighbor_radius` (default 2 L_avg, L_avg the mean distance from a point to its 20 nearest
 ///    points: about 35 points per ball on a uniform sampling, the thesis' support): h.
 ///  - `number_of_iterations` (default 16): maximum number of fits per point, >= 1.
-///  - `projection_tolerance` (default 1e-4): the iteration stops when a move is below this times h.
+///  - `projection_tolerance` (default 1e-3): the iteration stops when a move is below this times h.
 ///  - `callback` (default none): progress in [0, 1] from the calling thread; returning false
 ///    stops and leaves the points unchanged.
 /// \returns the number of points that had fewer than 3 points within h (left unchanged).

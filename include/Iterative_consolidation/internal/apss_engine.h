@@ -78,10 +78,20 @@ constexpr double apss_coincident_variance_ratio = 64.0 * std::numeric_limits<dou
 /// The weighted mean normal of the fallback plane vanishes when |sum w n| <= this * sum w (unit
 /// normals): the normals cancel to a millionth of a consistent neighbourhood's.
 constexpr double apss_vanishing_normal_ratio = 1e-6;
-/// Default tolerance of the projection iteration, relative to h (h = 2 L_avg by default, so 5e-5
-/// spacings): measured in test_apss_project.cpp, the iteration then stops after 2-4 fits on noisy
-/// spheres and tori; 1e-6 costs 1-2 more fits for moves below the noise by 4 orders of magnitude.
-constexpr double apss_default_projection_tolerance = 1e-4;
+/// Default tolerance of the projection iteration, relative to h (h = 2 L_avg by default, so 5e-4
+/// L_avg). Measured on the 200k-point noisy sphere of bench_apss (noise 0.07 h): 2.67 fits per
+/// projection on average and the same mean distance to the sphere (4.28e-4) as with 1e-4 (3.38 fits)
+/// or 1e-2 (1.90 fits); 1e-3 keeps the last move 1/70 of the noise, at 15% less time than 1e-4.
+constexpr double apss_default_projection_tolerance = 1e-3;
+/// The projection gathers the ball of radius (1 + apss_gather_margin) h once and fits from that
+/// buffer while the estimate stays within apss_gather_margin h of the gather centre (re-gathering
+/// otherwise): every fit sees exactly the points a fresh ball query would give, in the same order
+/// (increasing stored index), so the bits do not change. The grid's cells are that radius. With
+/// 0.1 the buffer holds 1.21x the ball's points. Measured on the 200k-point noisy sphere (default h,
+/// 1 thread, min of 5 interleaved runs on a loaded machine): margin 0 (a grid query per fit)
+/// 214k projections/s, 0.1: 227k/s, 0.25: 189k/s, 0.4: 171k/s (the larger buffers cost more in the
+/// sums than the saved queries).
+constexpr double apss_gather_margin = 0.1;
 /// Default maximum number of fits of one projection (MeshLab's APSS uses 10-20 iterations): reached
 /// only by queries that oscillate between two fits (an undersampled thin feature).
 constexpr unsigned apss_default_max_projection_steps = 16;
@@ -260,6 +270,25 @@ private:
 #endif
 };
 
+/// Per-thread kNN buffers.
+class Apss_knn_buffers {
+public:
+  Knn_buffer& local() {
+#ifdef CGAL_LINKED_WITH_TBB
+    return buffers_.local();
+#else
+    return buffer_;
+#endif
+  }
+
+private:
+#ifdef CGAL_LINKED_WITH_TBB
+  tbb::enumerable_thread_specific<Knn_buffer> buffers_;
+#else
+  Knn_buffer buffer_;
+#endif
+};
+
 /// \brief The oriented point set that defines an APSS, indexed for fits of support h.
 ///
 /// Points are stored in a canonical order (lexicographic in position, then normal) before the
@@ -270,8 +299,10 @@ class Apss_surface {
 public:
   /// Copies `points` and `normals` (same size, finite, non-zero normals) and builds the grid of
   /// cells h; h > 0.
-  void build(const Vec3_array& points, const Vec3_array& normals, double h) {
+  /// `margin`: the gather margin (apss_gather_margin; 0 gathers at every fit), for measurements.
+  void build(const Vec3_array& points, const Vec3_array& normals, double h, double margin = apss_gather_margin) {
     h_ = h;
+    margin_ = margin;
     inv_h2_ = 1.0 / (h * h);
     const std::size_t n = points.size();
     std::vector<Index> order(n);
@@ -291,7 +322,8 @@ public:
     // a cell); the arrays are stored in cell order so that a fit reads memory row by row.
     Vec3_array canonical(n);
     for (std::size_t k = 0; k < n; ++k) canonical[k] = points[order[k]];
-    grid_.build(canonical.data(), n, h);
+    gather_radius_ = (1.0 + margin_) * h;
+    grid_.build(canonical.data(), n, gather_radius_);
     const auto& cells = grid_.indices_in_cell_order();
     original_.resize(n);
     for (std::size_t k = 0; k < n; ++k) original_[k] = order[cells[k]];
@@ -305,7 +337,7 @@ public:
       const double l = nn.norm();
       normals_[k] = l > 0.0 ? Vec3(nn / l) : Vec3::Zero();
     }
-    grid_.build(points_.data(), n, h);  // grid index == stored index now
+    grid_.build(points_.data(), n, gather_radius_);  // grid index == stored index now
   }
 
   double support() const { return h_; }
@@ -319,22 +351,9 @@ public:
   /// Gathers the ball of radius h at q into buf (stored indices).
   void gather(const Vec3& q, Ball_buffer& buf) const { grid_.gather_in_ball(q, h_, Uniform_grid::no_index, 0.0, buf); }
 
-  /// The fit at q on a ball already gathered at q into buf.
-  Sphere_fit fit_gathered(const Vec3& q, const Ball_buffer& buf) const {
-    Sphere_sums S;
-    const Index* ids = buf.indices();
-    const double* d2 = buf.squared_distances();
-    const double* P = points_.data()->data();
-    const double* N = normals_.data()->data();
-    const double qx = q.x(), qy = q.y(), qz = q.z();
-    for (std::size_t e = 0, n = buf.size(); e < n; ++e) {
-      const double w = apss_weight(d2[e], inv_h2_);
-      if (!(w > 0.0)) continue;
-      const std::size_t j = 3 * std::size_t(ids[e]);
-      S.add(P[j] - qx, P[j + 1] - qy, P[j + 2] - qz, N[j], N[j + 1], N[j + 2], w);
-    }
-    return solve_sphere(S, q, h_);
-  }
+  /// The fit at q on a ball already gathered at q into buf (any gather radius >= h: the distances
+  /// are recomputed, points at h or beyond get weight 0).
+  Sphere_fit fit_gathered(const Vec3& q, const Ball_buffer& buf) const { return fit_from_buffer(q, buf); }
 
   /// The fit at q (gathers into buf).
   Sphere_fit fit(const Vec3& q, Ball_buffer& buf) const {
@@ -342,15 +361,62 @@ public:
     return fit_gathered(q, buf);
   }
 
+  /// Gathers the ball of radius (1 + apss_gather_margin) h at c into buf: fit_from_buffer() is then
+  /// exact for any evaluation point within apss_gather_margin h of c.
+  void gather_wide(const Vec3& c, Ball_buffer& buf) const {
+    grid_.gather_in_ball(c, gather_radius_, Uniform_grid::no_index, 0.0, buf);
+  }
+
+  /// The fit at q from the points of a wide gather (see gather_wide), distances recomputed.
+  /// Branch-free with scalar accumulators (the sums stay in registers; a weight-0 term adds +-0 and
+  /// changes no bit): measured 1.6x faster than a Sphere_sums::add per point behind a branch.
+  Sphere_fit fit_from_buffer(const Vec3& q, const Ball_buffer& buf) const {
+    const Index* ids = buf.indices();
+    const double* P = points_.data()->data();
+    const double* N = normals_.data()->data();
+    const double qx = q.x(), qy = q.y(), qz = q.z();
+    const double inv_h2 = inv_h2_;
+    double sw = 0.0, spn = 0.0, spp = 0.0, spx = 0.0, spy = 0.0, spz = 0.0, snx = 0.0, sny = 0.0, snz = 0.0;
+    std::size_t count = 0;
+    for (std::size_t e = 0, n = buf.size(); e < n; ++e) {
+      const std::size_t j = 3 * std::size_t(ids[e]);
+      const double dx = P[j] - qx, dy = P[j + 1] - qy, dz = P[j + 2] - qz;
+      const double d2 = dx * dx + dy * dy + dz * dz;
+      const double t = std::max(1.0 - d2 * inv_h2, 0.0);
+      const double t2 = t * t;
+      const double w = t2 * t2;
+      const double nx = N[j], ny = N[j + 1], nz = N[j + 2];
+      sw += w;
+      spx += w * dx; spy += w * dy; spz += w * dz;
+      snx += w * nx; sny += w * ny; snz += w * nz;
+      spn += w * (dx * nx + dy * ny + dz * nz);
+      spp += w * d2;
+      count += (w > 0.0);
+    }
+    Sphere_sums S;
+    S.w = sw; S.pn = spn; S.pp = spp;
+    S.px = spx; S.py = spy; S.pz = spz;
+    S.nx = snx; S.ny = sny; S.nz = snz;
+    S.count = count;
+    return solve_sphere(S, q, h_);
+  }
+
   /// Projects q onto the APSS (see the file comment).
   Apss_projection project(const Vec3& q, const Apss_projection_settings& s, Ball_buffer& buf) const {
     Apss_projection r;
     r.point = q;
     const double tol2 = (s.tolerance * h_) * (s.tolerance * h_);
+    const double margin2 = (margin_ * h_) * (margin_ * h_);
     Vec3 x = q;
+    Vec3 centre = q;
+    gather_wide(centre, buf);
     Sphere_fit f;
     for (unsigned k = 0; k < s.max_steps; ++k) {
-      f = fit(x, buf);
+      if (k > 0 && (x - centre).squaredNorm() >= margin2) {
+        centre = x;
+        gather_wide(centre, buf);
+      }
+      f = fit_from_buffer(x, buf);
       ++r.fits;
       if (!f.is_defined()) break;
       r.defined = true;
@@ -371,8 +437,15 @@ public:
   /// onto that fit. Stops early when a fit is undefined. Returns the last fit (undefined if none).
   Sphere_fit project_steps(Vec3& x, unsigned steps, Ball_buffer& buf) const {
     Sphere_fit f;
+    const double margin2 = (margin_ * h_) * (margin_ * h_);
+    Vec3 centre = x;
+    gather_wide(centre, buf);
     for (unsigned k = 0; k < steps; ++k) {
-      Sphere_fit g = fit(x, buf);
+      if (k > 0 && (x - centre).squaredNorm() >= margin2) {
+        centre = x;
+        gather_wide(centre, buf);
+      }
+      Sphere_fit g = fit_from_buffer(x, buf);
       if (!g.is_defined()) break;
       f = g;
       x = f.project(x);
@@ -381,22 +454,55 @@ public:
   }
 
 private:
-  double h_ = 0.0, inv_h2_ = 0.0;
+  double h_ = 0.0, inv_h2_ = 0.0, gather_radius_ = 0.0, margin_ = apss_gather_margin;
   Vec3_array points_, normals_;
   std::vector<Index> original_, stored_;
   Uniform_grid grid_;
 };
 
-/// L_avg = mean distance from a point to its k nearest other points (spacing.h), with the per-point
-/// values summed in increasing order: the same bits for any order of the points (the APSS
-/// operators promise order-independent results, and h = 2 L_avg feeds every weight).
+/// At most this many points are the queries of the default-support estimate L_avg (below): the
+/// mean of 16384 per-point spacings is within 0.2% of the mean over all points (per-point spacings
+/// of a surface sampling vary by about 20%: 0.2 / sqrt(16384)), and the estimate of a 200k-point
+/// set costs 1/12 of the full pass (the full pass took longer than the projection it serves).
+constexpr std::size_t apss_spacing_samples = 16384;
+
+/// Lexicographic order of the points (ties by index): the canonical order of the APSS operators.
+inline std::vector<Index> lexicographic_order(const Vec3_array& points) {
+  std::vector<Index> order(points.size());
+  std::iota(order.begin(), order.end(), Index(0));
+  std::sort(order.begin(), order.end(), [&](Index a, Index b) {
+    const double* pa = points[a].data();
+    const double* pb = points[b].data();
+    for (int k = 0; k < 3; ++k)
+      if (pa[k] != pb[k]) return pa[k] < pb[k];
+    return a < b;
+  });
+  return order;
+}
+
+/// L_avg = mean distance from a point to its k nearest other points (spacing.h), estimated on at
+/// most apss_spacing_samples query points taken evenly in lexicographic order (neighbours among
+/// all points), the per-point values summed in increasing order: the same bits for any order of
+/// the points (the APSS operators promise order-independent results, and h = 2 L_avg feeds every
+/// weight). Duplicated points are at distance 0, as in mean_knn_spacing.
 template <typename ConcurrencyTag>
 double order_independent_mean_knn_spacing(const Vec3_array& points, std::size_t k) {
-  if (points.empty()) return 0.0;
+  const std::size_t n = points.size();
+  if (n < 2) return 0.0;
   Kd_tree tree;
-  tree.build<ConcurrencyTag>(points.data(), points.size());
-  std::vector<double> s;
-  knn_spacings<ConcurrencyTag>(points, tree, k, s);
+  tree.build<ConcurrencyTag>(points.data(), n);
+  const std::vector<Index> order = lexicographic_order(points);
+  const std::size_t samples = std::min(n, apss_spacing_samples);
+  std::vector<double> s(samples, 0.0);
+  Apss_knn_buffers buffers;
+  for_each_index<ConcurrencyTag>(samples, [&](std::size_t j) {
+    const std::size_t i = order[(j * n) / samples];
+    Knn_buffer& buf = buffers.local();
+    tree.knn_excluding(points[i], Index(i), k, buf);
+    double sum = 0.0;
+    for (const Neighbor& nb : buf) sum += std::sqrt(nb.squared_distance);
+    s[j] = buf.empty() ? 0.0 : sum / double(buf.size());
+  }, 64);
   std::sort(s.begin(), s.end());
   return deterministic_sum<ConcurrencyTag, double>(s.size(), [&](std::size_t i) { return s[i]; }) / double(s.size());
 }
