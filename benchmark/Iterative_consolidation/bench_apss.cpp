@@ -158,7 +158,7 @@ int main(int argc, char** argv) {
     fits /= double((n + 9) / 10);
     double neighbors = 0.0;
     const auto ref_points = cgal_project(pts, h, tol, steps, &neighbors);
-    std::printf("\nh = %.3g L_avg-multiples x 2 = %.5f: %.1f neighbours per fit, %.2f fits per projection\n", h_factor, h,
+    std::printf("\nh = %.2f x 2 L_avg = %.5f: %.1f neighbours per fit, %.2f fits per projection\n", h_factor, h,
                 neighbors, fits);
 
     // Same result check.

@@ -272,3 +272,49 @@ TEST_CASE("apss_repulse: Point_set_3 with normals gives the pairs' result", "[ap
     same = same && ps.point(*it) == expected[i].first && ps.normal(*it) == expected[i].second;
   CHECK(same);
 }
+
+TEST_CASE("apss_repulse engine: normals signed from a reference point set (Algorithm 2)", "[apss]")
+{
+  using namespace ICon::internal;
+  const auto input = dense_cap_sphere(600, 400, 8);
+  Vec3_array particles, normals, ref_points, ref_normals;
+  for(const auto& p : input) {
+    particles.emplace_back(p.first.x(), p.first.y(), p.first.z());
+    normals.emplace_back(p.second.x(), p.second.y(), p.second.z());
+  }
+  for(const auto& p : sample_shape(Sphere(Point_3(0, 0, 0), 1.0), 5000, 9)) {
+    ref_points.emplace_back(p.first.x(), p.first.y(), p.first.z());
+    ref_normals.emplace_back(p.second.x(), p.second.y(), p.second.z());
+  }
+  Kd_tree ref_tree;
+  ref_tree.build(ref_points.data(), ref_points.size());
+  Apss_repulsion_settings s;
+  s.l_avg = order_independent_mean_knn_spacing<CGAL::Sequential_tag>(particles, 20);
+  s.h = 2.0 * s.l_avg;
+  std::vector<std::uint8_t> none;
+  ICon::parameters::Default_named_parameters np;
+  Progress progress(np);
+  // Without a reference the re-estimated normals keep the previous sign (outward here).
+  auto p1 = particles;
+  auto n1 = normals;
+  REQUIRE(apss_repulse_particles<CGAL::Parallel_tag>(p1, n1, none, s, Apss_orientation_reference{}, progress));
+  std::size_t outward = 0;
+  for(std::size_t i = 0; i < p1.size(); ++i) outward += n1[i].dot(p1[i]) > 0.0;
+  CHECK(outward == p1.size());
+  // With the reference (outward) the sign follows P even where a particle's normal had been flipped
+  // after the passes: run with all normals flipped inward (a consistent inward APSS, so positions
+  // are the same) and check the output is outward.
+  auto p2 = particles;
+  auto n2 = normals;
+  for(auto& n : n2) n = -n;
+  REQUIRE(apss_repulse_particles<CGAL::Parallel_tag>(p2, n2, none, s, Apss_orientation_reference{&ref_normals, &ref_tree},
+                                                     progress));
+  outward = 0;
+  double worst = 0.0;
+  for(std::size_t i = 0; i < p2.size(); ++i) {
+    outward += n2[i].dot(p2[i]) > 0.0;
+    worst = std::max(worst, (p2[i] - p1[i]).norm());
+  }
+  CHECK(outward == p2.size());
+  CHECK(worst < 1e-12);
+}
