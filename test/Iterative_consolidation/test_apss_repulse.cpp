@@ -318,3 +318,72 @@ TEST_CASE("apss_repulse engine: normals signed from a reference point set (Algor
   CHECK(outward == p2.size());
   CHECK(worst < 1e-12);
 }
+
+namespace {
+struct Particle {
+  double p[3];
+  float n[3];
+  bool pinned;
+};
+struct Particle_point_map {
+  using key_type = Particle;
+  using value_type = Point_3;
+  using reference = Point_3;
+  using category = boost::read_write_property_map_tag;
+  friend Point_3 get(const Particle_point_map&, const Particle& q) { return Point_3(q.p[0], q.p[1], q.p[2]); }
+  friend void put(const Particle_point_map&, Particle& q, const Point_3& v)
+  {
+    q.p[0] = v.x(); q.p[1] = v.y(); q.p[2] = v.z();
+  }
+};
+struct Particle_normal_map {
+  using key_type = Particle;
+  using value_type = Vector_3;
+  using reference = Vector_3;
+  using category = boost::read_write_property_map_tag;
+  friend Vector_3 get(const Particle_normal_map&, const Particle& q) { return Vector_3(q.n[0], q.n[1], q.n[2]); }
+  friend void put(const Particle_normal_map&, Particle& q, const Vector_3& v)
+  {
+    q.n[0] = float(v.x()); q.n[1] = float(v.y()); q.n[2] = float(v.z());
+  }
+};
+struct Particle_pinned_map {
+  using key_type = Particle;
+  using value_type = bool;
+  using reference = bool;
+  using category = boost::readable_property_map_tag;
+  friend bool get(const Particle_pinned_map&, const Particle& q) { return q.pinned; }
+};
+} // namespace
+
+TEST_CASE("apss_repulse: a user struct with float normals and its own constrained map", "[apss]")
+{
+  const auto input = dense_cap_sphere(300, 200, 10);
+  std::vector<Particle> user;
+  Point_with_normal_vector pairs;
+  std::vector<unsigned char> pinned;
+  for(std::size_t i = 0; i < input.size(); ++i) {
+    const auto& x = input[i];
+    Particle q{{x.first.x(), x.first.y(), x.first.z()},
+               {float(x.second.x()), float(x.second.y()), float(x.second.z())}, i % 3 == 0};
+    user.push_back(q);
+    pairs.emplace_back(x.first, Vector_3(q.n[0], q.n[1], q.n[2]));
+    pinned.push_back(q.pinned);
+  }
+  ICon::apss_repulse(user, ICon::parameters::point_map(Particle_point_map())
+                               .normal_map(Particle_normal_map())
+                               .point_is_constrained_map(Particle_pinned_map()));
+  // The pairs with the same (float) normals and a constrained map keyed by the pair (its index).
+  std::vector<std::tuple<Point_3, Vector_3, bool>> t;
+  for(std::size_t i = 0; i < pairs.size(); ++i) t.emplace_back(pairs[i].first, pairs[i].second, pinned[i] != 0);
+  using T = std::tuple<Point_3, Vector_3, bool>;
+  ICon::apss_repulse(t, ICon::parameters::point_map(CGAL::Nth_of_tuple_property_map<0, T>())
+                            .normal_map(CGAL::Nth_of_tuple_property_map<1, T>())
+                            .point_is_constrained_map(CGAL::Nth_of_tuple_property_map<2, T>()));
+  bool same = true;
+  for(std::size_t i = 0; i < user.size(); ++i)
+    same = same && Point_3(user[i].p[0], user[i].p[1], user[i].p[2]) == std::get<0>(t[i]) &&
+           user[i].n[0] == float(std::get<1>(t[i]).x());
+  CHECK(same);
+  for(std::size_t i = 0; i < user.size(); i += 3) CHECK(Point_3(user[i].p[0], user[i].p[1], user[i].p[2]) == input[i].first);
+}
