@@ -151,7 +151,7 @@ int main(int argc, char** argv) {
     ICon::internal::Apss_surface surface;
     ICon::internal::Vec3_array normals;
     for (const auto& p : pts) normals.emplace_back(p.second.x(), p.second.y(), p.second.z());
-    surface.build(local, normals, h);
+    surface.build<CGAL::Parallel_tag>(local, normals, h);
     ICon::internal::Ball_buffer buf;
     double fits = 0.0;
     for (std::size_t i = 0; i < n; i += 10) fits += surface.project(local[i], {tol, steps}, buf).fits;

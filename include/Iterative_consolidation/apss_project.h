@@ -114,7 +114,7 @@ std::size_t apss_project(PointRange& points, const NamedParameters& np = paramet
   Progress progress(np);
   if (!progress.report(0.0)) return 0;
   Apss_surface surface;
-  surface.build(pts, normals, o.h);
+  surface.build<ConcurrencyTag>(pts, normals, o.h);
   Vec3_array out_points, out_normals;
   std::vector<std::uint8_t> defined;
   if (!apss_project_all<ConcurrencyTag>(surface, pts, o.projection, out_points, out_normals, defined,
@@ -175,7 +175,7 @@ OutputIterator apss_project(const PointRange& points, const QueryRange& queries,
   Progress progress(np);
   if (!progress.report(0.0)) return output;
   Apss_surface surface;
-  surface.build(pts, normals, o.h);
+  surface.build<ConcurrencyTag>(pts, normals, o.h);
   Vec3_array out_points, out_normals;
   std::vector<std::uint8_t> defined;
   if (!apss_project_all<ConcurrencyTag>(surface, qs, o.projection, out_points, out_normals, defined,

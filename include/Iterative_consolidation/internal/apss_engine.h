@@ -38,8 +38,11 @@
 #include <Iterative_consolidation/internal/spacing.h>
 #include <Iterative_consolidation/internal/types.h>
 
+#include <CGAL/tags.h>
+
 #ifdef CGAL_LINKED_WITH_TBB
 #include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_sort.h>
 #endif
 
 #include <algorithm>
@@ -298,8 +301,9 @@ private:
 class Apss_surface {
 public:
   /// Copies `points` and `normals` (same size, finite, non-zero normals) and builds the grid of
-  /// cells h; h > 0.
+  /// cells (1 + margin) h; h > 0. The canonical sort runs in parallel with a parallel tag (same result).
   /// `margin`: the gather margin (apss_gather_margin; 0 gathers at every fit), for measurements.
+  template <typename ConcurrencyTag = CGAL::Sequential_tag>
   void build(const Vec3_array& points, const Vec3_array& normals, double h, double margin = apss_gather_margin) {
     h_ = h;
     margin_ = margin;
@@ -307,7 +311,9 @@ public:
     const std::size_t n = points.size();
     std::vector<Index> order(n);
     std::iota(order.begin(), order.end(), Index(0));
-    std::sort(order.begin(), order.end(), [&](Index a, Index b) {
+    // A total order (position, normal, then index: only identical oriented points, interchangeable
+    // in every sum, are ordered by index), so a parallel sort gives the sequential sort's result.
+    auto less = [&](Index a, Index b) {
       const double* pa = points[a].data();
       const double* pb = points[b].data();
       for (int k = 0; k < 3; ++k)
@@ -316,8 +322,14 @@ public:
       const double* nb = normals[b].data();
       for (int k = 0; k < 3; ++k)
         if (na[k] != nb[k]) return na[k] < nb[k];
-      return false;  // identical oriented points: interchangeable, any order gives the same bits
-    });
+      return a < b;
+    };
+#ifdef CGAL_LINKED_WITH_TBB
+    if constexpr (is_parallel<ConcurrencyTag>()) tbb::parallel_sort(order.begin(), order.end(), less);
+    else std::sort(order.begin(), order.end(), less);
+#else
+    std::sort(order.begin(), order.end(), less);
+#endif
     // Canonical order -> grid cell order (the grid's stable sort keeps the canonical order within
     // a cell); the arrays are stored in cell order so that a fit reads memory row by row.
     Vec3_array canonical(n);

@@ -193,7 +193,7 @@ bool apss_repulse_particles(Vec3_array& particles, Vec3_array& normals, const st
   const double c_theta = -16.0 / (s.h * s.h);
   const double total = double(s.passes) + 1.0;
   for (unsigned pass = 0; pass < s.passes; ++pass) {
-    surface.build(cur, cur_normals, s.h);
+    surface.build<ConcurrencyTag>(cur, cur_normals, s.h);
     const Vec3_array& P = surface.points();
     // Particle densities w_q in stored order (statics included), self excluded (WLOP).
     for_each_index<ConcurrencyTag>(m, [&](std::size_t q) {
