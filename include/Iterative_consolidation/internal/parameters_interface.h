@@ -26,5 +26,9 @@ ICON_add_named_parameter(flip_orientation_t, flip_orientation, flip_orientation)
 ICON_add_named_parameter(mean_shift_factor_t, mean_shift_factor, mean_shift_factor)
 ICON_add_named_parameter(outlier_map_t, outlier_map, outlier_map)
 
-// Options of the later stages (mean-shift, APSS, up-sampling, the driver) are added here with
+// APSS projection and APSS-based repulsion (section 4)
+ICON_add_named_parameter(projection_tolerance_t, projection_tolerance, projection_tolerance)
+ICON_add_named_parameter(repulsion_angle_factor_t, repulsion_angle_factor, repulsion_angle_factor)
+
+// Options of the later stages (up-sampling, the driver) are added here with
 // the functions that read them, never ahead of them.
