@@ -77,8 +77,9 @@ constexpr std::size_t upsample_max_growth = 1000;
 /// `q* = V - (1/6) sum_i ((V - P_i) . N_i) N_i` with the PN normal (ALGORITHMS.md 5.2); triangles
 /// shared by several fans are inserted once; new points are centres in the next pass. A centre is
 /// refinable while its nearest neighbour is at least the target spacing away (thesis T-3.18); the
-/// run stops when none is. Fans span gaps up to about 3 spacings (holes are filled from their rim),
-/// but never a gap of more than 120 degrees at the centre (open boundaries do not grow).
+/// run stops when none is. A fan never spans more than 120 degrees between two consecutive ring
+/// points (open boundaries do not grow); a fan with such a gap is rebuilt from 8 * k neighbours,
+/// so that holes of a radius up to about 4 spacings are spanned from their rim and filled.
 ///
 /// \tparam ConcurrencyTag `CGAL::Sequential_tag`, `CGAL::Parallel_tag` or
 ///         `CGAL::Parallel_if_available_tag`; the output is bit-identical for all and for any
@@ -100,7 +101,8 @@ constexpr std::size_t upsample_max_growth = 1000;
 ///    points wanted, input included (as CGAL's `edge_aware_upsample_point_set`), larger than the
 ///    input size. The target spacing is then lowered in rounds until the count is reached; the last
 ///    pass is truncated, keeping its largest gaps first. Exclusive with `target_spacing`.
-///  - `number_of_neighbors` (default 16, ALGORITHMS.md 5.1): k of the one-ring candidates, in [3, 64].
+///  - `number_of_neighbors` (default 16, ALGORITHMS.md 5.1): k of the one-ring candidates, in [3, 64]
+///    (fans with a gap are rebuilt from 8 k).
 ///  - `point_is_static_map` (default: no static point): a readable property map whose key is the
 ///    range's value type and whose value converts to `bool`. Static points are never centres (no
 ///    refinement around them) but are neighbours of the others (adaptive up-sampling, thesis

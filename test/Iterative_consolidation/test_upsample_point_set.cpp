@@ -228,7 +228,8 @@ TEST_CASE("upsample: fills a circular hole of a few spacings in a plane and a sp
     const double cov_before = coverage(disk, points_of(in), 0.6 * s), cov_after = coverage(disk, all, 0.6 * s);
     std::cout << "[upsample] planar hole of radius " << hole_r / s << " spacings: largest gap " << before / s
               << " -> " << after / s << " spacings, covered within 0.6 spacing " << cov_before << " -> " << cov_after
-              << ", " << out.size() << " new points\n";
+              << ", within 1 spacing " << coverage(disk, points_of(in), s) << " -> " << coverage(disk, all, s) << ", "
+              << out.size() << " new points\n";
     CHECK(before > 1.8 * s);
     CHECK(after < 1.2 * s);
     CHECK(cov_before < 0.4);
@@ -253,6 +254,7 @@ TEST_CASE("upsample: fills a circular hole of a few spacings in a plane and a sp
     const double cov_before = coverage(cap, points_of(in), 0.6 * s), cov_after = coverage(cap, all, 0.6 * s);
     std::cout << "[upsample] spherical hole of radius " << 0.12 / s << " spacings: largest gap " << before / s
               << " -> " << after / s << " spacings, covered within 0.6 spacing " << cov_before << " -> " << cov_after
+              << ", within 1 spacing " << coverage(cap, points_of(in), s) << " -> " << coverage(cap, all, s)
               << ", new points within " << worst / s << " spacing of the sphere\n";
     CHECK(before > 1.5 * s);
     CHECK(after < 1.2 * s);

@@ -258,8 +258,10 @@ void sort_range(It begin, It end, Less less) {
   std::sort(begin, end, less);
 }
 
-/// The fan of centre c: writes up to `neighbors` canonical keys into out[0..), returns how many;
-/// sets `refinable` to false when c's nearest neighbour is closer than the target.
+/// The fan of centre c from the neighbours in buf.knn: candidates (normal and height tests),
+/// one-ring pruning, angular sort; writes the canonical keys of its triangles into out[0..) and
+/// returns how many; `has_gap` tells whether some angle between consecutive ring points exceeds
+/// max_fan_angle (or the ring has fewer than 2 points).
 inline std::size_t fan_from_knn(const Refinement_state& st, Index c, const Refinement_settings& s, Fan_buffer& buf,
                                 Key* out, bool& has_gap) {
   const Vec3& pc = st.points[c];
