@@ -22,6 +22,10 @@
 // WLOP and orientation-aware WLOP (doc/Iterative_consolidation/wlop.md)
 #include <Iterative_consolidation/wlop_simplify_and_regularize.h>
 
+// Up-sampling and selection of the up-sampled points (doc/Iterative_consolidation/upsampling.md)
+#include <Iterative_consolidation/upsample_point_set.h>
+#include <Iterative_consolidation/select_upsampled_points.h>
+
 // Point-set IO (doc/Iterative_consolidation/io.md)
 #include <Iterative_consolidation/IO/read_points.h>
 #include <Iterative_consolidation/IO/write_points.h>

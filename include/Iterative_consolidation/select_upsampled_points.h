@@ -12,6 +12,8 @@
 #include <Iterative_consolidation/exceptions.h>
 #include <Iterative_consolidation/named_parameters.h>
 #include <Iterative_consolidation/internal/neighbor_search.h>
+#include <Iterative_consolidation/internal/operator_input.h>
+#include <Iterative_consolidation/internal/options.h>
 #include <Iterative_consolidation/internal/point_range.h>
 #include <Iterative_consolidation/internal/refinement_engine.h>
 #include <Iterative_consolidation/internal/spacing.h>
@@ -34,9 +36,9 @@ namespace ICon {
 enum class Selection_mode {
   /// `selection_default_radius_over_spacing` (2) times the mean positive nearest-neighbour
   /// distance of the input (erratum E9; the factor was measured, see the manual).
-  input_spacing,
+  INPUT_SPACING,
   /// The thesis' literal h / 200 (section 3.4.2), h = 2 * `neighbor_radius` (which is then required).
-  thesis_literal
+  THESIS_LITERAL
 };
 
 /// Default selection radius over the input's mean nearest-neighbour spacing P_min (ALGORITHMS.md
@@ -58,10 +60,10 @@ constexpr double selection_thesis_divisor = 200.0;
 /// \param np_upsampled options of `upsampled`, all optional:
 ///  - `point_map`, `geom_traits`: as in CGAL.
 ///  - `selection_radius` (default: by `selection_mode`): the radius, positive and finite.
-///  - `selection_mode` (default `Selection_mode::input_spacing`: 2 times the mean positive
+///  - `selection_mode` (default `Selection_mode::INPUT_SPACING`: 2 times the mean positive
 ///    nearest-neighbour distance of `input`, thesis Eq. 3.18 with erratum E8):
-///    `Selection_mode::thesis_literal` is h / 200 with h = 2 * `neighbor_radius`.
-///  - `neighbor_radius` (no default; required by `thesis_literal` only): the WLOP radius R, h = 2R.
+///    `Selection_mode::THESIS_LITERAL` is h / 200 with h = 2 * `neighbor_radius`.
+///  - `neighbor_radius` (no default; required by `THESIS_LITERAL` only): the WLOP radius R, h = 2R.
 /// \param np_input options of `input`, all optional:
 ///  - `point_map`: as in CGAL.
 ///  - `point_is_constrained_map` (default: no anchor): a readable property map whose key is the
@@ -71,7 +73,7 @@ constexpr double selection_thesis_divisor = 200.0;
 /// \throws ICon::Invalid_input before anything is modified when: `input` is empty or has a
 /// non-finite coordinate or a zero nearest-neighbour spacing (the default radius cannot be
 /// derived), an up-sampled point is not finite, `selection_radius` is not positive and finite,
-/// `thesis_literal` is asked without a positive `neighbor_radius`, or both `selection_radius` and
+/// `THESIS_LITERAL` is asked without a positive `neighbor_radius`, or both `selection_radius` and
 /// `selection_mode` are given.
 template <typename ConcurrencyTag = CGAL::Parallel_if_available_tag, typename UpsampledRange, typename InputRange,
           typename NamedParameters1 = parameters::Default_named_parameters,
@@ -79,54 +81,48 @@ template <typename ConcurrencyTag = CGAL::Parallel_if_available_tag, typename Up
 typename boost::range_iterator<UpsampledRange>::type select_upsampled_points(
     UpsampledRange& upsampled, const InputRange& input, const NamedParameters1& np_upsampled = parameters::default_values(),
     const NamedParameters2& np_input = parameters::default_values()) {
-  using parameters::choose_parameter;
-  using parameters::get_parameter;
-  using parameters::is_default_parameter;
   using namespace internal;
   const char* fn = "select_upsampled_points";
+  constexpr bool radius_given = is_given<NamedParameters1, ICon::internal_np::selection_radius_t>();
+  constexpr bool mode_given = is_given<NamedParameters1, ICon::internal_np::selection_mode_t>();
+  constexpr bool has_anchors = is_given<NamedParameters2, CGAL::internal_np::point_is_constrained_t>();
 
-  constexpr bool radius_given = !is_default_parameter<NamedParameters1, ICon::internal_np::selection_radius_t>::value;
-  constexpr bool mode_given = !is_default_parameter<NamedParameters1, ICon::internal_np::selection_mode_t>::value;
-  constexpr bool has_anchors =
-      !is_default_parameter<NamedParameters2, CGAL::internal_np::point_is_constrained_t>::value;
-
-  Point_range_access<UpsampledRange, NamedParameters1> up_access(upsampled, np_upsampled);
-  Point_range_access<const InputRange, NamedParameters2> in_access(input, np_input);
+  // ---- options
+  const double given_radius =
+      real_option(fn, "selection_radius", np_upsampled, ICon::internal_np::selection_radius, 0.0, positive_reals());
+  const Selection_mode mode =
+      value_option(np_upsampled, ICon::internal_np::selection_mode, Selection_mode::INPUT_SPACING);
+  const double wlop_radius =
+      real_option(fn, "neighbor_radius", np_upsampled, CGAL::internal_np::neighbor_radius, 0.0, positive_reals());
+  require(!(radius_given && mode_given), fn, "give either selection_radius or selection_mode, not both");
+  require(radius_given || mode != Selection_mode::THESIS_LITERAL ||
+              is_given<NamedParameters1, CGAL::internal_np::neighbor_radius_t>(),
+          fn, "Selection_mode::THESIS_LITERAL needs neighbor_radius (h = 2 * neighbor_radius)");
 
   // ---- read and validate
-  Vec3_array up, in;
+  Point_range_access<UpsampledRange, NamedParameters1> up_access(upsampled, np_upsampled);
+  Point_range_access<const InputRange, NamedParameters2> in_access(input, np_input);
+  Vec3_array up;
   up_access.read_points(up);
-  in_access.read_points(in);
-  check_points(fn, in, Input_requirements{1, 1, false, false});
   check_finite(fn, up, "up-sampled point");
-  const double given_radius = double(choose_parameter(get_parameter(np_upsampled, ICon::internal_np::selection_radius), 0.0));
-  const Selection_mode mode =
-      choose_parameter(get_parameter(np_upsampled, ICon::internal_np::selection_mode), Selection_mode::input_spacing);
-  const double wlop_radius = double(choose_parameter(get_parameter(np_upsampled, CGAL::internal_np::neighbor_radius), 0.0));
-  require(!(radius_given && mode_given), fn, "give either selection_radius or selection_mode, not both");
-  require(!radius_given || (std::isfinite(given_radius) && given_radius > 0.0), fn,
-          "selection_radius must be positive and finite");
-  require(radius_given || mode != Selection_mode::thesis_literal || (std::isfinite(wlop_radius) && wlop_radius > 0.0),
-          fn, "Selection_mode::thesis_literal needs a positive neighbor_radius (h = 2 * neighbor_radius)");
+  Operator_input in = read_operator_input(fn, in_access, Input_requirements{1, 1, false, false}, Normal_use::NONE);
   std::vector<std::uint8_t> anchor;
   if constexpr (has_anchors) {
-    const auto amap = get_parameter(np_input, CGAL::internal_np::point_is_constrained);
-    anchor.reserve(in.size());
+    const auto amap = parameters::get_parameter(np_input, CGAL::internal_np::point_is_constrained);
+    anchor.reserve(in.points.size());
     for (auto it = std::begin(input); it != std::end(input); ++it) anchor.push_back(bool(get(amap, *it)) ? 1 : 0);
   }
+  to_local(in.frame, up);
 
-  // ---- local frame, radius
-  const Local_frame frame = make_local_frame(in);
-  to_local(frame, in);
-  to_local(frame, up);
+  // ---- radius
   Kd_tree tree;
-  tree.build<ConcurrencyTag>(in.data(), in.size());
+  tree.build<ConcurrencyTag>(in.points.data(), in.points.size());
   double radius = given_radius;
   if (!radius_given) {
-    if (mode == Selection_mode::thesis_literal) {
+    if (mode == Selection_mode::THESIS_LITERAL) {
       radius = 2.0 * wlop_radius / selection_thesis_divisor;
     } else {
-      const double p_min = nearest_neighbor_stats<ConcurrencyTag>(in, tree).mean;
+      const double p_min = nearest_neighbor_stats<ConcurrencyTag>(in.points, tree).mean;
       require(p_min > 0.0 && std::isfinite(p_min), fn,
               "the input's nearest-neighbour spacing is zero: give selection_radius");
       radius = selection_default_radius_over_spacing * p_min;

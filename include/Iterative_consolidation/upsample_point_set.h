@@ -12,12 +12,13 @@
 #include <Iterative_consolidation/named_parameters.h>
 #include <Iterative_consolidation/internal/callback.h>
 #include <Iterative_consolidation/internal/neighbor_search.h>
+#include <Iterative_consolidation/internal/operator_input.h>
+#include <Iterative_consolidation/internal/options.h>
 #include <Iterative_consolidation/internal/point_range.h>
 #include <Iterative_consolidation/internal/refinement_engine.h>
 #include <Iterative_consolidation/internal/spacing.h>
 #include <Iterative_consolidation/internal/validation.h>
 
-#include <CGAL/Point_set_3.h>
 #include <CGAL/tags.h>
 
 #include <algorithm>
@@ -29,30 +30,6 @@
 
 namespace ICon {
 namespace internal {
-
-template <typename T>
-struct Is_point_set_3 : std::false_type {};
-template <typename P, typename V>
-struct Is_point_set_3<CGAL::Point_set_3<P, V>> : std::true_type {};
-
-/// Refuses a CGAL::Point_set_3 that has no normal property (its normal map would be invalid).
-template <typename PointRange>
-void require_normal_property(const char* fn, const PointRange& range) {
-  if constexpr (Is_point_set_3<std::remove_const_t<PointRange>>::value)
-    require(range.has_normal_map(), fn, "the CGAL::Point_set_3 has no normal property: oriented normals are needed");
-  (void)range;
-  (void)fn;
-}
-
-/// Refuses zero and non-finite normals; normalises the others in place.
-inline void check_and_normalise_normals(const char* fn, Vec3_array& normals) {
-  check_finite(fn, normals, "normal");
-  for (std::size_t i = 0; i < normals.size(); ++i) {
-    const double l = normals[i].norm();
-    require(l > 0.0 && std::isfinite(l), fn, "normal " + std::to_string(i) + " is zero: oriented normals are needed");
-    normals[i] /= l;
-  }
-}
 
 /// Count mode: rounds of refinement with a shrinking target until the total count is reached.
 constexpr unsigned upsample_count_rounds = 16;
@@ -120,57 +97,45 @@ template <typename ConcurrencyTag = CGAL::Parallel_if_available_tag, typename Po
           typename NamedParameters = parameters::Default_named_parameters>
 OutputIterator upsample_point_set(const PointRange& points, OutputIterator output,
                                   const NamedParameters& np = parameters::default_values()) {
-  using parameters::choose_parameter;
-  using parameters::get_parameter;
-  using parameters::is_default_parameter;
   using namespace internal;
   const char* fn = "upsample_point_set";
-
   using Access = Point_range_access<const PointRange, NamedParameters>;
-  static_assert(Access::has_normal_map(), "upsample_point_set needs oriented normals: give a normal_map");
-  constexpr bool spacing_given = !is_default_parameter<NamedParameters, ICon::internal_np::target_spacing_t>::value;
-  constexpr bool count_given =
-      !is_default_parameter<NamedParameters, CGAL::internal_np::number_of_output_points_t>::value;
-  constexpr bool has_static = !is_default_parameter<NamedParameters, ICon::internal_np::point_is_static_t>::value;
+  constexpr bool spacing_given = is_given<NamedParameters, ICon::internal_np::target_spacing_t>();
+  constexpr bool count_given = is_given<NamedParameters, CGAL::internal_np::number_of_output_points_t>();
+  constexpr bool has_static = is_given<NamedParameters, ICon::internal_np::point_is_static_t>();
+
+  // ---- options
+  Refinement_settings s;
+  s.neighbors = count_option(fn, "number_of_neighbors", np, ICon::internal_np::number_of_neighbors,
+                             refinement_default_neighbors, refinement_min_neighbors, refinement_max_neighbors);
+  s.gap_neighbors = refinement_gap_neighbors_factor * s.neighbors;
+  const double given_spacing =
+      real_option(fn, "target_spacing", np, ICon::internal_np::target_spacing, 0.0, positive_reals());
+  const std::size_t requested = count_option(fn, "number_of_output_points", np, CGAL::internal_np::number_of_output_points,
+                                             std::size_t(0), std::size_t(1), std::size_t(1) << 40);
+  require(!(spacing_given && count_given), fn, "give either target_spacing or number_of_output_points, not both");
 
   // ---- read and validate everything before computing
-  require_normal_property(fn, points);
   Access access(points, np);
-  Refinement_state st;
-  access.read_points(st.points);
-  check_points(fn, st.points, Input_requirements{3, 3, true, false});
-  access.read_normals(st.normals);
-  check_and_normalise_normals(fn, st.normals);
-  const std::size_t N = st.points.size();
-
-  Refinement_settings s;
-  const long long k = (long long)(choose_parameter(get_parameter(np, ICon::internal_np::number_of_neighbors),
-                                                   (long long)(refinement_default_neighbors)));
-  require(k >= 3 && k <= 64, fn, "number_of_neighbors must be in [3, 64], got " + std::to_string(k));
-  s.neighbors = std::size_t(k);
-  s.gap_neighbors = refinement_gap_neighbors_factor * s.neighbors;
-  const double given_spacing = double(choose_parameter(get_parameter(np, ICon::internal_np::target_spacing), 0.0));
-  require(!spacing_given || (std::isfinite(given_spacing) && given_spacing > 0.0), fn,
-          "target_spacing must be positive and finite");
-  require(!(spacing_given && count_given), fn, "give either target_spacing or number_of_output_points, not both");
-  const long long requested = (long long)(choose_parameter(get_parameter(np, CGAL::internal_np::number_of_output_points),
-                                                           (long long)(0)));
-  require(!count_given || requested > (long long)(N), fn,
+  Operator_input in = read_operator_input(fn, access, Input_requirements{3, 3, true, false}, Normal_use::REQUIRED);
+  const std::size_t N = in.points.size();
+  require(!count_given || requested > N, fn,
           "number_of_output_points (" + std::to_string(requested) + ") must exceed the input size (" +
               std::to_string(N) + ")");
-
+  Refinement_state st;
+  st.points = std::move(in.points);
+  st.normals = std::move(in.normals);
   st.can_be_centre.assign(N, 1);
   if constexpr (has_static) {
-    const auto static_map = get_parameter(np, ICon::internal_np::point_is_static);
+    const auto static_map = parameters::get_parameter(np, ICon::internal_np::point_is_static);
     std::size_t i = 0;
     for (auto it = std::begin(points); it != std::end(points); ++it, ++i)
       st.can_be_centre[i] = bool(get(static_map, *it)) ? 0 : 1;
   }
   st.original_count = N;
+  const Local_frame& frame = in.frame;
 
-  // ---- local frame, default spacing
-  const Local_frame frame = make_local_frame(st.points);
-  to_local(frame, st.points);
+  // ---- default spacing
   Kd_tree tree;
   tree.build<ConcurrencyTag>(st.points.data(), N);
   const double p_min = nearest_neighbor_stats<ConcurrencyTag>(st.points, tree).mean;

@@ -229,7 +229,7 @@ TEST_CASE("select: thesis_literal mode, partition order, bad input, range types"
   // thesis_literal with neighbor_radius R = h / 2 equals selection_radius(h / 200).
   Point_with_normal_vector a = original, b = original;
   const auto ea = ICon::select_upsampled_points(
-      a, sc.scan, ICon::parameters::point_map(Pmap()).selection_mode(ICon::Selection_mode::thesis_literal).neighbor_radius(sc.h / 2),
+      a, sc.scan, ICon::parameters::point_map(Pmap()).selection_mode(ICon::Selection_mode::THESIS_LITERAL).neighbor_radius(sc.h / 2),
       ICon::parameters::point_map(Pmap()));
   const auto eb = ICon::select_upsampled_points(b, sc.scan, ICon::parameters::point_map(Pmap()).selection_radius(sc.h / 200),
                                                 ICon::parameters::point_map(Pmap()));
@@ -259,12 +259,12 @@ TEST_CASE("select: thesis_literal mode, partition order, bad input, range types"
                                                 ICon::parameters::point_map(Pmap())),
                   ICon::Invalid_input);
   CHECK_THROWS_AS(ICon::select_upsampled_points(
-                      d, sc.scan, ICon::parameters::point_map(Pmap()).selection_mode(ICon::Selection_mode::thesis_literal),
+                      d, sc.scan, ICon::parameters::point_map(Pmap()).selection_mode(ICon::Selection_mode::THESIS_LITERAL),
                       ICon::parameters::point_map(Pmap())),
                   ICon::Invalid_input);
   CHECK_THROWS_AS(ICon::select_upsampled_points(d, sc.scan,
                                                 ICon::parameters::point_map(Pmap()).selection_radius(0.1).selection_mode(
-                                                    ICon::Selection_mode::input_spacing),
+                                                    ICon::Selection_mode::INPUT_SPACING),
                                                 ICon::parameters::point_map(Pmap())),
                   ICon::Invalid_input);
   {

@@ -472,7 +472,7 @@ TEST_CASE("upsample: cancel throws Operation_cancelled and writes nothing", "[up
   CHECK(calls == 2);
 }
 
-TEST_CASE("upsample: the five range types give the same points", "[upsample]")
+TEST_CASE("upsample: the five range types give the same points (or a clear refusal without normals)", "[upsample]")
 {
   const Point_with_normal_vector pwn = sample_shape(Sphere(), 1000, 23);
   Point_with_normal_vector expected;
@@ -504,6 +504,12 @@ TEST_CASE("upsample: the five range types give the same points", "[upsample]")
   CHECK(from_mine.size() > expected.size() / 2);  // float normals: close, not the same bits
   CHECK(measure(Sphere(), pwn, from_mine).max_distance < 0.01);
 
-  // Points without normals: a compile-time error for a vector of Point_3 (static_assert); a
-  // Point_set_3 without normals is refused at run time (bad-input test).
+  // Points without normals (a vector of Point_3, a Point_set_3 without normal property) are refused.
+  std::vector<Point_3> bare = points_of(pwn);
+  Point_with_normal_vector none;
+  CHECK_THROWS_AS(ICon::upsample_point_set(bare, std::back_inserter(none)), ICon::Invalid_input);
+  CGAL::Point_set_3<Point_3, Vector_3> ps_bare;
+  for(const auto& p : pwn) ps_bare.insert(p.first);
+  CHECK_THROWS_AS(ICon::upsample_point_set(ps_bare, std::back_inserter(none)), ICon::Invalid_input);
+  CHECK(none.empty());
 }

@@ -42,10 +42,10 @@
 #include <Iterative_consolidation/internal/callback.h>
 #include <Iterative_consolidation/internal/neighbor_search.h>
 #include <Iterative_consolidation/internal/parallel.h>
+#include <Iterative_consolidation/internal/thread_buffers.h>
 #include <Iterative_consolidation/internal/types.h>
 
 #ifdef CGAL_LINKED_WITH_TBB
-#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_sort.h>
 #endif
 
@@ -76,6 +76,10 @@ constexpr double refinement_min_normal_cosine = 0.8660254037844386;
 /// Capacity of a centre's result slot: a pruned one-ring has 5-8 points on even samplings; a fan
 /// of more triangles (a very uneven ring) is truncated, in angular order.
 constexpr std::size_t refinement_max_fan_triangles = 24;
+/// Range of the `number_of_neighbors` option: a fan needs 2 ring points besides the centre; above
+/// 64 the one-ring pruning (quadratic in k) costs more than it changes.
+constexpr std::size_t refinement_min_neighbors = 3;
+constexpr std::size_t refinement_max_neighbors = 64;
 /// Largest fan angle at the centre that still makes a triangle (5.1 item 4: 120 degrees).
 constexpr double refinement_default_max_fan_angle_degrees = 120.0;
 /// Smallest distance of an inserted point to any other point, over the target spacing (5.1 item 5).
@@ -228,25 +232,6 @@ private:
   std::vector<Vec3> pts_;
 };
 
-template <typename T>
-class Thread_local_buffers {
-public:
-  T& local() {
-#ifdef CGAL_LINKED_WITH_TBB
-    return buffers_.local();
-#else
-    return buffer_;
-#endif
-  }
-
-private:
-#ifdef CGAL_LINKED_WITH_TBB
-  tbb::enumerable_thread_specific<T> buffers_;
-#else
-  T buffer_;
-#endif
-};
-
 template <typename ConcurrencyTag, typename It, typename Less>
 void sort_range(It begin, It end, Less less) {
 #ifdef CGAL_LINKED_WITH_TBB
@@ -354,8 +339,8 @@ Refinement_report refine_points(Refinement_state& st, const Refinement_settings&
   std::size_t already = st.points.size() - st.original_count;
 
   Kd_tree tree;
-  Thread_local_buffers<Fan_buffer> fan_buffers;
-  Thread_local_buffers<Knn_buffer> knn_buffers;
+  Per_thread<Fan_buffer> fan_buffers;
+  Per_thread<Knn_buffer> knn_buffers;
   std::vector<Index> centres;
   std::vector<Key> slots;
   std::vector<std::uint32_t> slot_count;
@@ -456,7 +441,7 @@ void select_far_from_input(const Vec3_array& upsampled, const Kd_tree& input_tre
                            const std::vector<std::uint8_t>& is_anchor, double radius,
                            std::vector<std::uint8_t>& keep) {
   keep.assign(upsampled.size(), 0);
-  refinement_detail::Thread_local_buffers<Knn_buffer> buffers;
+  Per_thread<Knn_buffer> buffers;
   const double r2 = radius * radius;
   for_each_index<ConcurrencyTag>(upsampled.size(), [&](std::size_t i) {
     Knn_buffer& b = buffers.local();
