@@ -8,7 +8,10 @@
 #include <Iterative_consolidation/upsample_point_set.h>
 #include <Iterative_consolidation/internal/spacing.h>
 
+#include <Iterative_consolidation/wlop_simplify_and_regularize.h>
+
 #include <support/metrics.h>
+#include <support/scanner.h>
 #include <support/shapes.h>
 
 #include <CGAL/Point_set_3.h>
@@ -299,4 +302,55 @@ TEST_CASE("select: thesis_literal mode, partition order, bad input, range types"
   for(const auto& p : original) tup.emplace_back(p.first, 1);
   const auto et = ICon::select_upsampled_points(tup, scan_points, ICon::parameters::point_map(CGAL::Nth_of_tuple_property_map<0, T>()));
   CHECK(std::size_t(et - tup.begin()) == std::size_t(ec - c.begin()));
+}
+
+// The measurement behind the default radius on simulated scans of CGAL's meshes (hidden: about 40 s
+// per mesh; run with `"[.selection_radius_scans]"`). Scan: 3 viewpoints, 200 x 200 jittered rays,
+// depth noise 0.05% of the diagonal; particles: OAWLOP, 5%; up-sampled to the scan's P_min; for each
+// radius, the completeness of scan + selected and the mean distances (% of the diagonal). The
+// figures are in doc/Iterative_consolidation/upsampling.md.
+TEST_CASE("select: radius measured on simulated scans of CGAL's meshes", "[.selection_radius_scans]")
+{
+  for(const char* name : {"cow", "elk"}) {
+    const auto mesh = load_development_mesh(name);
+    REQUIRE(mesh);
+    const Mesh_reference ref(*mesh);
+    Scanner_options o;
+    o.n_viewpoints = 3;
+    o.grid_resolution = 200;
+    o.depth_noise = 0.0005;
+    o.jitter = true;
+    o.seed = 3;
+    const Scan sc = scan(*mesh, o);
+    const Point_with_normal_vector P = sc.points_with_normals();
+    const double pmin = p_min(sc.points);
+    Point_with_normal_vector X, U;
+    ICon::wlop_simplify_and_regularize(P, std::back_inserter(X), pn);
+    ICon::internal::Vec3_array xv;
+    for(const auto& p : X) xv.emplace_back(p.first.x(), p.first.y(), p.first.z());
+    ICon::internal::Kd_tree tree;
+    tree.build(xv.data(), xv.size());
+    const double h = 2 * ICon::internal::mean_knn_spacing<CGAL::Sequential_tag>(xv, tree, 20);
+    ICon::upsample_point_set(X, std::back_inserter(U), pn.target_spacing(pmin));
+    const Completeness c0 = completeness(sc.points, ref);
+    std::cout << "[upsample] " << name << ": scan " << P.size() << ", particles " << X.size() << ", up-sampled "
+              << U.size() << "; scan completeness " << c0.at_half_percent << " / " << c0.at_one_percent
+              << ", mean distance " << 100 * accuracy(sc.points, ref).mean << "% diag\n";
+    for(double f : {h / 200 / pmin, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0}) {
+      Point_with_normal_vector u = U;
+      const auto e = ICon::select_upsampled_points(u, P, ICon::parameters::point_map(Pmap()).selection_radius(f * pmin),
+                                                   ICon::parameters::point_map(Pmap()));
+      std::vector<Point_3> merged = sc.points, sel;
+      for(auto it = u.begin(); it != e; ++it) {
+        merged.push_back(it->first);
+        sel.push_back(it->first);
+      }
+      const Completeness c = completeness(merged, ref);
+      std::cout << "  r = " << f << " P_min: selected " << sel.size() << " (" << 100.0 * double(sel.size()) / double(P.size())
+                << "% of the scan), completeness " << c.at_half_percent << " / " << c.at_one_percent
+                << ", mean distance of the selected " << 100 * accuracy(sel, ref).mean << "%, of the merged set "
+                << 100 * accuracy(merged, ref).mean << "% diag\n";
+    }
+    CHECK(c0.at_half_percent < 1.0);
+  }
 }
