@@ -30,5 +30,13 @@ ICON_add_named_parameter(outlier_map_t, outlier_map, outlier_map)
 ICON_add_named_parameter(projection_tolerance_t, projection_tolerance, projection_tolerance)
 ICON_add_named_parameter(repulsion_angle_factor_t, repulsion_angle_factor, repulsion_angle_factor)
 
-// Options of the later stages (up-sampling, the driver) are added here with
+// Up-sampling and selection of the up-sampled points (section 5)
+ICON_add_named_parameter(target_spacing_t, target_spacing, target_spacing)
+ICON_add_named_parameter(number_of_neighbors_t, number_of_neighbors, number_of_neighbors)
+ICON_add_named_parameter(point_is_static_t, point_is_static, point_is_static_map)
+ICON_add_named_parameter(selection_radius_t, selection_radius, selection_radius)
+ICON_add_named_parameter(selection_mode_t, selection_mode, selection_mode)
+
+
+// Options of the later stages (the driver) are added here with
 // the functions that read them, never ahead of them.
