@@ -22,5 +22,13 @@ ICON_add_named_parameter(orientation_policy_t, orientation_policy, orientation_p
 ICON_add_named_parameter(orientation_neighbors_t, orientation_neighbors, orientation_neighbors)
 ICON_add_named_parameter(flip_orientation_t, flip_orientation, flip_orientation)
 
+// Shape modelling (section 8): deform_points, compute_deformation_scale, the selections,
+// build_insertion_table
+ICON_add_named_parameter(shape_function_t, shape_function, shape_function)
+ICON_add_named_parameter(view_direction_t, view_direction, view_direction)
+ICON_add_named_parameter(normal_update_t, normal_update, normal_update)
+ICON_add_named_parameter(deformation_scale_t, deformation_scale, deformation_scale)
+ICON_add_named_parameter(number_of_neighbors_t, number_of_neighbors, number_of_neighbors)
+
 // Options of the later stages (mean-shift, APSS, up-sampling, the driver) are added here with
 // the functions that read them, never ahead of them.

@@ -1,0 +1,186 @@
+// Copyright (c) 2026 The Iterative Consolidation authors.
+// SPDX-License-Identifier: GPL-3.0-or-later
+//
+// Point-based deformation (thesis sections 4.1, 4.3, 4.4; ALGORITHMS.md section 8.2, decision 9,
+// erratum E13). Manual: doc/Iterative_consolidation/shape_modeling.md.
+#ifndef ICON_DEFORM_POINTS_H
+#define ICON_DEFORM_POINTS_H
+
+#include <Iterative_consolidation/Deformation.h>
+#include <Iterative_consolidation/exceptions.h>
+#include <Iterative_consolidation/internal/deformation_engine.h>
+#include <Iterative_consolidation/internal/point_range.h>
+#include <Iterative_consolidation/internal/validation.h>
+#include <Iterative_consolidation/named_parameters.h>
+
+#include <CGAL/tags.h>
+
+#include <cmath>
+#include <iterator>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+namespace ICon {
+
+/// Default `number_of_neighbors` of the PCA re-estimation of `Deformation_normals::reestimate`:
+/// k = 18, the setting at which the project's normals were measured
+/// (doc/Iterative_consolidation/normals.md).
+constexpr long long deform_default_pca_neighbors = 18;
+
+/// \ingroup PkgIconShapeModeling
+/// \brief Deforms `points` in place: every point p moves to
+/// `p' = c + Rot(a, alpha beta(t)) (p - c) + beta(t) v` (thesis section 4.1 with erratum E13),
+/// where `(v, c, a, alpha)` is `deformation` and t the scale field of Eq. 4.1
+/// (`compute_deformation_scale()`).
+///
+/// - The static region S (t = 0) is neither moved nor written: its points and normals stay bit
+///   for bit.
+/// - The handle H (t = 1) moves rigidly: `p' = c + Rot(a, alpha)(p - c) + v`, one matrix for all.
+/// - The deform region D moves by beta(t) of that motion.
+/// Normals (when the range has a normal map) of H and D are rotated with their points and
+/// renormalised; with `normal_update(Deformation_normals::reestimate)` those of D are then
+/// re-estimated by PCA among the deformed points, signed to agree with the rotated ones.
+/// The caller's points are never reordered; the result is bit-identical for every
+/// ConcurrencyTag and thread count. Everything is computed and checked before the first write.
+///
+/// \tparam RoleMap a readable property map, key `std::size_t` (position in `points`), value
+///   `Deformation_role` (see `make_deformation_roles()`).
+/// \param points the points to deform (written through `point_map`, and `normal_map` if any).
+/// \param roles the region of each point.
+/// \param deformation the translation and rotation of the handle (see `Deformation`).
+/// \param np named parameters (`ICon::parameters::...`), all optional:
+///  - `point_map`, `normal_map`, `geom_traits`: as in CGAL. Without a normal map only positions
+///    move.
+///  - `shape_function` (default `Shape_function::linear`, beta(t) = t): a `Shape_function` or any
+///    callable `double(double)` with beta(0) = 0 and beta(1) = 1 (within 1e-12); it is evaluated
+///    on D only.
+///  - `view_direction` (default: none): a `Vector_3` of the kernel pointing out of the screen (the
+///    thesis' v_v, section 4.3). When given, the translation is restricted to the screen plane:
+///    `v <- v - (v . u) u` with u = view_direction / |view_direction|.
+///  - `normal_update` (default `Deformation_normals::rotate`): see `Deformation_normals`; ignored
+///    without a normal map.
+///  - `number_of_neighbors` (default 18): k of the PCA re-estimation (k + 1 points with the point
+///    itself), read with `Deformation_normals::reestimate` only; at least 2.
+///  - `deformation_scale` (default: computed as `compute_deformation_scale()` does): a range of
+///    `double`, one per point in range order, the scale field t to use (e.g. computed once for an
+///    interactive session; pass `std::cref(vector)` to avoid a copy). Entries of D must be in
+///    [0, 1]; those of S and H are ignored (0 and 1 are used).
+/// \throws ICon::Invalid_input before anything is modified when: the range is empty, a coordinate
+///   or a normal is not finite or a normal is zero, a role is not a `Deformation_role`, H or S is
+///   empty, a member of `deformation` is not finite, `axis_direction` is zero while `angle` is
+///   not, `view_direction` is zero or not finite, beta(0) or beta(1) is wrong or beta(t) is not
+///   finite on D, `deformation_scale` has the wrong size or a D entry outside [0, 1], or
+///   `number_of_neighbors` is below 2 or not below the number of points (re-estimation only).
+template <typename ConcurrencyTag = CGAL::Parallel_if_available_tag, typename PointRange, typename RoleMap,
+          typename NamedParameters = parameters::Default_named_parameters>
+void deform_points(PointRange& points, const RoleMap& roles, const Deformation& deformation,
+                   const NamedParameters& np = parameters::default_values()) {
+  using parameters::choose_parameter;
+  using parameters::get_parameter;
+  using parameters::get_parameter_reference;
+  using parameters::is_default_parameter;
+  using namespace internal;
+  const char* fn = "deform_points";
+
+  using Access = Point_range_access<PointRange, NamedParameters>;
+  constexpr bool has_normal_map = Access::has_normal_map();
+  constexpr bool has_view = !is_default_parameter<NamedParameters, ICon::internal_np::view_direction_t>::value;
+  constexpr bool has_scale = !is_default_parameter<NamedParameters, ICon::internal_np::deformation_scale_t>::value;
+  Access access(points, np);
+  const bool has_normals = range_has_normals(access, points);
+
+  // ---- options
+  const auto beta_option = choose_parameter(get_parameter(np, ICon::internal_np::shape_function), Shape_function::linear);
+  const Shape_function_eval<std::decay_t<decltype(beta_option)>> beta{beta_option};
+  const Deformation_normals normal_update =
+      choose_parameter(get_parameter(np, ICon::internal_np::normal_update), Deformation_normals::rotate);
+  const long long k = static_cast<long long>(
+      choose_parameter(get_parameter(np, ICon::internal_np::number_of_neighbors), deform_default_pca_neighbors));
+
+  // ---- read and validate everything before modifying anything
+  Vec3_array world;
+  access.read_points(world);
+  check_points(fn, world, Input_requirements{1, 1, false, false});
+  const std::size_t n = world.size();
+  Vec3_array normals;
+  if constexpr (has_normal_map) {
+    if (has_normals) access.read_normals(normals);
+    check_finite(fn, normals, "normal");
+    for (std::size_t i = 0; i < normals.size(); ++i)
+      require(normals[i] != Vec3::Zero(), fn, "normal " + std::to_string(i) + " is zero");
+  }
+  Role_array role;
+  const Region_counts counts = read_roles(fn, roles, n, role);
+  require_regions(fn, counts);
+
+  const Vec3 v_in(deformation.translation[0], deformation.translation[1], deformation.translation[2]);
+  const Vec3 c_in(deformation.axis_point[0], deformation.axis_point[1], deformation.axis_point[2]);
+  const Vec3 a_in(deformation.axis_direction[0], deformation.axis_direction[1], deformation.axis_direction[2]);
+  require(v_in.allFinite(), fn, "the translation is not finite");
+  require(c_in.allFinite(), fn, "the axis point is not finite");
+  require(a_in.allFinite(), fn, "the axis direction is not finite");
+  require(std::isfinite(deformation.angle), fn, "the angle is not finite");
+  require(deformation.angle == 0.0 || a_in != Vec3::Zero(), fn, "the axis direction is zero but the angle is not");
+  Vec3 v = v_in;
+  if constexpr (has_view) {
+    const auto& vd = get_parameter(np, ICon::internal_np::view_direction);
+    const Vec3 u(CGAL::to_double(vd.x()), CGAL::to_double(vd.y()), CGAL::to_double(vd.z()));
+    require(u.allFinite() && u != Vec3::Zero(), fn, "view_direction must be finite and non-zero");
+    const Vec3 un = safe_normalized(u);
+    v = v - v.dot(un) * un;  // thesis section 4.3: movement perpendicular to the view vector
+  }
+  require(std::abs(beta(0.0)) <= shape_function_end_tolerance, fn, "the shape function must give beta(0) = 0");
+  require(std::abs(beta(1.0) - 1.0) <= shape_function_end_tolerance, fn, "the shape function must give beta(1) = 1");
+  const bool reestimate = has_normals && normal_update == Deformation_normals::reestimate;
+  if (reestimate)
+    require(k >= 2 && static_cast<unsigned long long>(k) < n, fn,
+            "number_of_neighbors must be in [2, number of points), got " + std::to_string(k));
+
+  const Local_frame frame = make_local_frame(world);
+  Vec3_array pts = world;
+  to_local(frame, pts);
+  std::vector<double> t;
+  if constexpr (has_scale) {
+    const auto& given = get_parameter_reference(np, ICon::internal_np::deformation_scale);
+    t.assign(std::begin(given), std::end(given));
+    require(t.size() == n, fn, "deformation_scale has " + std::to_string(t.size()) + " values for " +
+                                   std::to_string(n) + " points");
+    for (std::size_t i = 0; i < n; ++i) {
+      if (role[i] == role_deform)
+        require(t[i] >= 0.0 && t[i] <= 1.0, fn, "deformation_scale " + std::to_string(i) + " is not in [0, 1]");
+      else
+        t[i] = role[i] == role_handle ? 1.0 : 0.0;
+    }
+  } else {
+    deformation_scale_field<ConcurrencyTag>(pts, role, t);
+  }
+  // beta(t) on D, evaluated on the calling thread (a user callable need not be thread-safe).
+  for (std::size_t i = 0; i < n; ++i) {
+    if (role[i] != role_deform) continue;
+    t[i] = beta(t[i]);
+    require(std::isfinite(t[i]), fn, "the shape function is not finite on point " + std::to_string(i));
+  }
+
+  // ---- compute
+  Deformation_setup d;
+  d.v = v;
+  d.angle = deformation.angle;
+  d.c = frame.to_local(c_in);
+  d.a = deformation.angle != 0.0 ? safe_normalized(a_in) : Vec3::Zero();
+  apply_deformation<ConcurrencyTag>(pts, has_normals ? &normals : nullptr, role, t, d);  // t now holds beta(t)
+  if (reestimate) reestimate_deform_normals<ConcurrencyTag>(pts, normals, role, std::size_t(k));
+
+  // ---- write back H and D only
+  std::size_t i = 0;
+  for (auto it = std::begin(points); it != std::end(points); ++it, ++i) {
+    if (role[i] == role_static) continue;
+    put(access.point_map, *it, Access::to_point(frame.to_world(pts[i])));
+    if constexpr (has_normal_map)
+      if (has_normals) put(access.normal_map, *it, Access::to_vector(normals[i]));
+  }
+}
+
+} // namespace ICon
+
+#endif // ICON_DEFORM_POINTS_H
