@@ -69,6 +69,26 @@ inline Point_3 expected_position(const ICon::Deformation& d, double b, const Poi
   return c + quaternion_rotate(a, d.angle * b, p - c) + b * v;
 }
 
+/// A uniformly sampled strip in the plane z = 0: a jittered grid of spacing `h` (jitter 0.1 h,
+/// seeded) over [0, nx h) x [0, ny h), normals +z. S = {x < s_end}, H = {x > h_start}.
+inline Region_cloud strip_cloud(std::size_t nx, std::size_t ny, double h, double s_end, double h_start,
+                                std::uint64_t seed = 3) {
+  Random rng(seed);
+  Region_cloud c;
+  for (std::size_t j = 0; j < ny; ++j)
+    for (std::size_t i = 0; i < nx; ++i)
+      c.pwn.emplace_back(Point_3((double(i) + 0.5 + rng.uniform(-0.1, 0.1)) * h,
+                                 (double(j) + 0.5 + rng.uniform(-0.1, 0.1)) * h, 0.0),
+                         Vector_3(0, 0, 1));
+  c.roles.resize(c.pwn.size());
+  for (std::size_t i = 0; i < c.pwn.size(); ++i) {
+    const double x = c.pwn[i].first.x();
+    c.roles[i] = x < s_end ? ICon::Deformation_role::static_region
+                           : (x > h_start ? ICon::Deformation_role::handle_region : ICon::Deformation_role::deform_region);
+  }
+  return c;
+}
+
 // ---- the five range types
 struct User_point {
   double xyz[3];
