@@ -89,6 +89,44 @@ inline Region_cloud strip_cloud(std::size_t nx, std::size_t ny, double h, double
   return c;
 }
 
+/// An evenly sampled open cylinder (radius r, axis z, from z = 0 to `length`): a grid of about
+/// `spacing` in (arc length, z), each point jittered by 0.15 spacing (seeded), radial normals.
+inline Point_with_normal_vector jittered_cylinder(double r, double length, double spacing, std::uint64_t seed = 5) {
+  Random rng(seed);
+  const std::size_t nu = std::size_t(std::ceil(2 * pi * r / spacing)), nz = std::size_t(std::ceil(length / spacing));
+  const double du = 2 * pi / double(nu), dz = length / double(nz);
+  Point_with_normal_vector out;
+  for (std::size_t k = 0; k < nz; ++k)
+    for (std::size_t i = 0; i < nu; ++i) {
+      const double phi = (double(i) + 0.5 * double(k % 2) + rng.uniform(-0.15, 0.15)) * du;
+      const double z = (double(k) + 0.5 + rng.uniform(-0.15, 0.15)) * dz;
+      out.emplace_back(Point_3(r * std::cos(phi), r * std::sin(phi), z), Vector_3(std::cos(phi), std::sin(phi), 0));
+    }
+  return out;
+}
+
+/// An evenly sampled square bar (side `side`, axis z, from z = 0 to `length`, open ends): the four
+/// faces sampled on a grid of about `spacing`, jittered by 0.15 spacing, face normals.
+inline Point_with_normal_vector jittered_bar(double side, double length, double spacing, std::uint64_t seed = 6) {
+  Random rng(seed);
+  const std::size_t nu = std::size_t(std::ceil(side / spacing)), nz = std::size_t(std::ceil(length / spacing));
+  const double du = side / double(nu), dz = length / double(nz), h = 0.5 * side;
+  Point_with_normal_vector out;
+  for (int face = 0; face < 4; ++face)
+    for (std::size_t k = 0; k < nz; ++k)
+      for (std::size_t i = 0; i < nu; ++i) {
+        const double u = -h + (double(i) + 0.5 + rng.uniform(-0.15, 0.15)) * du;
+        const double z = (double(k) + 0.5 + rng.uniform(-0.15, 0.15)) * dz;
+        switch (face) {
+          case 0: out.emplace_back(Point_3(h, u, z), Vector_3(1, 0, 0)); break;
+          case 1: out.emplace_back(Point_3(-u, h, z), Vector_3(0, 1, 0)); break;
+          case 2: out.emplace_back(Point_3(-h, -u, z), Vector_3(-1, 0, 0)); break;
+          default: out.emplace_back(Point_3(u, -h, z), Vector_3(0, -1, 0)); break;
+        }
+      }
+  return out;
+}
+
 // ---- the five range types
 struct User_point {
   double xyz[3];
