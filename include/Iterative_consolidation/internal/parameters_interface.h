@@ -37,6 +37,12 @@ ICON_add_named_parameter(point_is_static_t, point_is_static, point_is_static_map
 ICON_add_named_parameter(selection_radius_t, selection_radius, selection_radius)
 ICON_add_named_parameter(selection_mode_t, selection_mode, selection_mode)
 
+// Shape modelling (section 8): deform_points, compute_deformation_scale, the selections,
+// build_insertion_table (number_of_neighbors: above)
+ICON_add_named_parameter(shape_function_t, shape_function, shape_function)
+ICON_add_named_parameter(view_direction_t, view_direction, view_direction)
+ICON_add_named_parameter(normal_update_t, normal_update, normal_update)
+ICON_add_named_parameter(deformation_scale_t, deformation_scale, deformation_scale)
 
 // Options of the later stages (the driver) are added here with
 // the functions that read them, never ahead of them.
