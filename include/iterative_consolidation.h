@@ -34,6 +34,9 @@
 #include <Iterative_consolidation/upsample_point_set.h>
 #include <Iterative_consolidation/select_upsampled_points.h>
 
+// The iterative consolidation driver, Algorithm 1 (doc/Iterative_consolidation/consolidation.md)
+#include <Iterative_consolidation/iterative_consolidation.h>
+
 // Point-set IO (doc/Iterative_consolidation/io.md)
 #include <Iterative_consolidation/IO/read_points.h>
 #include <Iterative_consolidation/IO/write_points.h>

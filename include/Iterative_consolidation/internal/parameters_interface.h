@@ -44,5 +44,10 @@ ICON_add_named_parameter(view_direction_t, view_direction, view_direction)
 ICON_add_named_parameter(normal_update_t, normal_update, normal_update)
 ICON_add_named_parameter(deformation_scale_t, deformation_scale, deformation_scale)
 
-// Options of the later stages (the driver) are added here with
-// the functions that read them, never ahead of them.
+// The iterative consolidation driver (section 6): iterative_consolidation
+ICON_add_named_parameter(remove_particle_outliers_t, remove_particle_outliers, remove_particle_outliers)
+ICON_add_named_parameter(remove_sample_noise_t, remove_sample_noise, remove_sample_noise)
+ICON_add_named_parameter(number_of_repulsion_passes_t, number_of_repulsion_passes, number_of_repulsion_passes)
+ICON_add_named_parameter(maximum_number_of_iterations_t, maximum_number_of_iterations, maximum_number_of_iterations)
+ICON_add_named_parameter(termination_drop_ratio_t, termination_drop_ratio, termination_drop_ratio)
+ICON_add_named_parameter(termination_min_new_fraction_t, termination_min_new_fraction, termination_min_new_fraction)

@@ -1,0 +1,381 @@
+// Copyright (c) 2026 The Iterative Consolidation authors.
+// SPDX-License-Identifier: GPL-3.0-or-later
+//
+// The iterative consolidation driver on local arrays (thesis Algorithm 1, sections 3.1 and 3.5;
+// ALGORITHMS.md section 6, decisions 6-8). It owns only the loop and its bookkeeping and composes
+// the operators' engines:
+//   Wlop_reference + wlop_relax          (wlop_engine.h)            OAWLOP / WLOP relaxation
+//   mean_shift_outliers                  (mean_shift_engine.h)      particle outliers, i = 0
+//   apss_repulse_particles               (apss_repulsion_engine.h)  APSS repulsion of alive particles
+//   refine_points                        (refinement_engine.h)      up-sampling, statics as neighbours
+//   points_far_from                      (far_point_engine.h)       sample-noise removal, i = 0
+//   select_far_from_input                (refinement_engine.h)      selection of up-sampled points
+//
+// Loop (ALGORITHMS.md 6.1):
+//   m = floor(rho |P0|); X = seeded random subset of P (alive, with P's normals); i = 0
+//   loop: R = L_avg(X) (or the fixed radius), h = 2R; relax the alive particles of X against P;
+//         i = 0: mean-shift removal of particle outliers, anchors = particles whose nearest point
+//         of P is an anchor (permanently static);
+//         APSS repulsion of the alive particles; Y = refine(X) to the spacing of P0 (statics are
+//         neighbours, never centres); i = 0: remove the (non-anchor) input points farther than
+//         2 L_avg(Y) from Y; P^{i+1} = the points of Y farther than the selection radius from P
+//         whose nearest point of P is not an anchor; P = P u P^{i+1};
+//         stop (section 6.3) when i + 1 >= max_iterations, |P^{i+1}| <= max(1, tau |P0|), or
+//         (|P^i| - |P^{i+1}|) / |P^i| < drop (|P^0| = |P0|, so iteration 0 always goes on);
+//         else every particle becomes static and m_i = round(2 m |P^{i+1}| / |P0|) new alive
+//         particles (at least consolidation_min_new_particles, at most |P^{i+1}|) are drawn from
+//         P^{i+1} with their normals.
+// Everything works on copies: a cancel returns false and the caller's data are untouched.
+// Deterministic: every engine is bit-identical for any ConcurrencyTag and thread count, and the
+// random subsets come from one seeded generator.
+#ifndef ICON_INTERNAL_CONSOLIDATION_ENGINE_H
+#define ICON_INTERNAL_CONSOLIDATION_ENGINE_H
+
+#include <Iterative_consolidation/internal/apss_repulsion_engine.h>
+#include <Iterative_consolidation/internal/callback.h>
+#include <Iterative_consolidation/internal/far_point_engine.h>
+#include <Iterative_consolidation/internal/mean_shift_engine.h>
+#include <Iterative_consolidation/internal/neighbor_search.h>
+#include <Iterative_consolidation/internal/random.h>
+#include <Iterative_consolidation/internal/refinement_engine.h>
+#include <Iterative_consolidation/internal/spacing.h>
+#include <Iterative_consolidation/internal/spatial_order.h>
+#include <Iterative_consolidation/internal/types.h>
+#include <Iterative_consolidation/internal/wlop_engine.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+namespace ICon {
+
+/// \ingroup PkgIconRef
+/// Why iterative_consolidation() stopped (ALGORITHMS.md 6.3).
+enum class Consolidation_termination {
+  MAXIMUM_ITERATIONS,  ///< the iteration cap was reached
+  FEW_NEW_POINTS,      ///< the last iteration added at most max(1, tau |P0|) points
+  SLOW_DECREASE        ///< the number of new points dropped by less than the drop ratio (40%)
+};
+
+/// \ingroup PkgIconRef
+/// What one iteration of iterative_consolidation() did; times in seconds (wall clock).
+struct Consolidation_iteration {
+  std::size_t alive_particles = 0;       ///< particles that moved (after outlier removal)
+  std::size_t static_particles = 0;      ///< particles that only took part in the sums (incl. anchors)
+  std::size_t removed_particles = 0;     ///< particle outliers removed by mean shift (iteration 0)
+  std::size_t upsampled_points = 0;      ///< points inserted by the up-sampling
+  std::size_t selected_points = 0;       ///< up-sampled points added to P (|P^{i+1}|)
+  std::size_t removed_input_points = 0;  ///< input points removed as sample noise (iteration 0)
+  double h = 0.0;                        ///< WLOP support h = 2 * neighbor_radius of this iteration
+  double time_wlop = 0.0, time_particle_outliers = 0.0, time_repulsion = 0.0, time_upsampling = 0.0,
+         time_sample_noise = 0.0, time_selection = 0.0, time_total = 0.0;
+};
+
+/// \ingroup PkgIconRef
+/// The report of iterative_consolidation().
+struct Consolidation_report {
+  std::vector<Consolidation_iteration> iterations;
+  std::size_t input_points = 0;          ///< |P0|
+  std::size_t removed_input_points = 0;  ///< input points removed (sample noise)
+  std::size_t added_points = 0;          ///< up-sampled points appended
+  std::size_t output_points = 0;         ///< the container's size afterwards
+  double noise_threshold = 0.0;          ///< distance of the sample-noise removal
+  double spacing = 0.0;                  ///< target spacing of the up-sampling (P0's mean NN distance)
+  double selection_radius = 0.0;         ///< radius of the selection of up-sampled points
+  bool input_normals_used = false;       ///< false: normals were estimated (PCA) and oriented (MST)
+  Consolidation_termination termination = Consolidation_termination::MAXIMUM_ITERATIONS;
+  double time_normals = 0.0;             ///< normal estimation and orientation (0 when given)
+  double time_total = 0.0;
+};
+
+namespace internal {
+
+/// Default percentage of the input drawn as initial particles: rho = 5% (ALGORITHMS.md 6.1, Table 5.1,
+/// CGAL's WLOP default).
+constexpr double consolidation_default_select_percentage = 5.0;
+/// Default iteration cap (the thesis reports 6 iterations on its 205k-point scan, section 5).
+constexpr std::size_t consolidation_default_max_iterations = 6;
+/// Termination (ALGORITHMS.md 6.3): stop when the number of new points drops by less than this
+/// fraction from one iteration to the next (the thesis' 40%).
+constexpr double consolidation_default_drop_ratio = 0.4;
+/// Termination: stop when an iteration adds at most this fraction of |P0| (tau_abs, ALGORITHMS.md 6.3).
+constexpr double consolidation_default_min_new_fraction = 1e-3;
+/// m_i is at least this many particles (ALGORITHMS.md 6.2 guard m_min).
+constexpr std::size_t consolidation_min_new_particles = 10;
+/// Fewest initial particles: L_avg is a mean over 20 neighbours (thesis section 6.2), and the
+/// mean-shift kNN uses k = 20.
+constexpr std::size_t consolidation_min_particles = 24;
+/// k of the PCA normals and of the MST orientation when the input has no normals (the demo's
+/// and CGAL's examples' 18).
+constexpr std::size_t consolidation_normal_neighbors = 18;
+/// Cap on the points one up-sampling may insert, as a multiple of |P0| (memory guard only).
+constexpr std::size_t consolidation_max_growth = 64;
+
+struct Consolidation_settings {
+  double select_percentage = consolidation_default_select_percentage;
+  unsigned wlop_iterations = wlop_default_iterations;
+  bool orientation_aware = true;
+  bool remove_particle_outliers = true;
+  double mean_shift_factor = mean_shift_default_factor;
+  bool remove_sample_noise = true;
+  unsigned repulsion_passes = apss_default_repulsion_passes;
+  std::size_t max_iterations = consolidation_default_max_iterations;
+  double drop_ratio = consolidation_default_drop_ratio;
+  double min_new_fraction = consolidation_default_min_new_fraction;
+  double radius = 0.0;            ///< fixed WLOP ball radius R (h = 2R); 0: L_avg of the particles, per iteration
+  double spacing = 0.0;           ///< fixed target spacing of the up-sampling; 0: P0's mean NN distance
+  double selection_radius = 0.0;  ///< 0: selection_default_radius_over_spacing * spacing
+  double noise_threshold = 0.0;   ///< sample-noise removal distance; 0: h of iteration 0 (thesis 3.4.3)
+  std::uint64_t seed = 0;
+};
+
+/// The driver's data in local coordinates. In: points, unit oriented normals, anchor flags (empty:
+/// none). Out: `removed` (per input point), the appended points and their normals, the report.
+struct Consolidation_data {
+  Vec3_array points, normals;
+  std::vector<std::uint8_t> anchor;
+  std::vector<std::uint8_t> removed;
+  Vec3_array added_points, added_normals;
+};
+
+inline double seconds_between(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+/// Runs the loop; false when the progress cancels (then `d`'s outputs are to be discarded).
+template <typename ConcurrencyTag>
+bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, Consolidation_report& rep,
+                        Progress& progress) {
+  using Clock = std::chrono::steady_clock;
+  const std::size_t N0 = d.points.size();
+  rep.input_points = N0;
+  rep.iterations.clear();
+
+  // P: the current point set; src[k] = input index of P's point k, or npos for added points.
+  constexpr std::size_t npos = std::numeric_limits<std::size_t>::max();
+  Vec3_array P = d.points, PN = d.normals;
+  std::vector<std::uint8_t> PA = d.anchor.empty() ? std::vector<std::uint8_t>(N0, 0) : d.anchor;
+  std::vector<std::size_t> src(N0);
+  for (std::size_t i = 0; i < N0; ++i) src[i] = i;
+
+  Kd_tree tree;
+  tree.build<ConcurrencyTag>(P.data(), P.size());
+  const double spacing = s.spacing > 0.0 ? s.spacing : nearest_neighbor_stats<ConcurrencyTag>(P, tree).mean;
+  const double selection_radius = s.selection_radius > 0.0 ? s.selection_radius
+                                                           : selection_default_radius_over_spacing * spacing;
+  rep.spacing = spacing;
+  rep.selection_radius = selection_radius;
+
+  Random rng(s.seed);
+  const std::size_t m = static_cast<std::size_t>(double(N0) * (s.select_percentage / 100.0));
+  Vec3_array X, XN;
+  std::vector<std::uint8_t> XS;  // 1: static (an earlier iteration's particle, or an anchor)
+  for (std::size_t i : random_subset(N0, m, rng)) {
+    X.push_back(P[i]);
+    XN.push_back(PN[i]);
+  }
+  XS.assign(X.size(), 0);
+
+  std::size_t prev_new = N0;
+  const bool any_anchor = std::any_of(PA.begin(), PA.end(), [](std::uint8_t a) { return a != 0; });
+  for (std::size_t it = 0;; ++it) {
+    const auto t_start = Clock::now();
+    Consolidation_iteration ir;
+    // Overall progress: iteration i covers [1 - 2^-i, 1 - 2^-(i+1)] of the loop, or the rest at the cap.
+    const double lo = 1.0 - std::ldexp(1.0, -int(it));
+    const double hi = it + 1 >= s.max_iterations ? 1.0 : 1.0 - std::ldexp(1.0, -int(it + 1));
+    auto stage = [&](double a, double b) { return Progress(progress, lo + (hi - lo) * a, lo + (hi - lo) * b); };
+
+    // ---- WLOP / OAWLOP relaxation of the alive particles against P
+    Kd_tree xtree;
+    xtree.build<ConcurrencyTag>(X.data(), X.size());
+    const double l_avg = mean_knn_spacing<ConcurrencyTag>(X, xtree, l_avg_neighbors);
+    Wlop_settings ws;
+    ws.radius = s.radius > 0.0 ? s.radius : l_avg;
+    ws.iterations = s.wlop_iterations;
+    ws.orientation_aware = s.orientation_aware;
+    ir.h = ws.support();
+    {
+      Wlop_reference ref;
+      ref.build<ConcurrencyTag>(P, &PN, ws);
+      Progress sub = stage(0.0, 0.5);
+      if (!wlop_relax<ConcurrencyTag>(ref, X, XN, XS, ws, true, sub)) return false;
+    }
+    const auto t_wlop = Clock::now();
+    ir.time_wlop = seconds_between(t_start, t_wlop);
+
+    // ---- iteration 0: mean-shift particle outliers; anchors
+    if (it == 0 && s.remove_particle_outliers && X.size() > mean_shift_default_neighbors) {
+      xtree.build<ConcurrencyTag>(X.data(), X.size());
+      Mean_shift_settings ms;
+      ms.factor = s.mean_shift_factor;
+      Mean_shift_result res;
+      Progress sub = stage(0.5, 0.55);
+      if (!mean_shift_outliers<ConcurrencyTag>(X, xtree, nullptr, ms, res, sub)) return false;
+      std::size_t w = 0;
+      for (std::size_t i = 0; i < X.size(); ++i) {
+        if (res.outlier[i]) continue;
+        X[w] = X[i];
+        XN[w] = XN[i];
+        XS[w] = XS[i];
+        ++w;
+      }
+      ir.removed_particles = X.size() - w;
+      X.resize(w);
+      XN.resize(w);
+      XS.resize(w);
+    }
+    if (it == 0 && any_anchor) {
+      Per_thread<Knn_buffer> bufs;
+      for_each_index<ConcurrencyTag>(X.size(), [&](std::size_t i) {
+        Knn_buffer& b = bufs.local();
+        tree.knn(X[i], 1, b);
+        if (!b.empty() && PA[b[0].index]) XS[i] = 1;
+      });
+    }
+    const auto t_ms = Clock::now();
+    ir.time_particle_outliers = seconds_between(t_wlop, t_ms);
+    for (std::uint8_t f : XS) (f ? ir.static_particles : ir.alive_particles)++;
+    if (X.size() < 3) break;  // nothing left to work with (guarded by the caller's checks)
+
+    // ---- APSS repulsion of the alive particles (normals re-estimated, signs from P)
+    {
+      xtree.build<ConcurrencyTag>(X.data(), X.size());
+      Apss_repulsion_settings rs;
+      rs.h = ir.h;
+      rs.l_avg = mean_knn_spacing<ConcurrencyTag>(X, xtree, l_avg_neighbors);
+      rs.passes = s.repulsion_passes;
+      if (rs.passes > 0 && rs.l_avg > 0.0) {
+        Apss_orientation_reference oref;
+        oref.normals = &PN;
+        oref.tree = &tree;
+        Progress sub = stage(0.55, 0.7);
+        if (!apss_repulse_particles<ConcurrencyTag>(X, XN, XS, rs, oref, sub)) return false;
+      }
+    }
+    const auto t_rep = Clock::now();
+    ir.time_repulsion = seconds_between(t_ms, t_rep);
+
+    // ---- up-sampling of the alive particles (statics as neighbours)
+    Refinement_state st;
+    st.points = X;
+    st.normals = XN;
+    st.can_be_centre.resize(X.size());
+    for (std::size_t i = 0; i < X.size(); ++i) st.can_be_centre[i] = XS[i] ? 0 : 1;
+    st.original_count = X.size();
+    {
+      Refinement_settings rf;
+      rf.target_spacing = spacing;
+      rf.max_new_points = consolidation_max_growth * std::max<std::size_t>(N0, 1);
+      Progress sub = stage(0.7, 0.9);
+      const Refinement_report rr = refine_points<ConcurrencyTag>(st, rf, sub);
+      if (rr.cancelled) return false;
+    }
+    ir.upsampled_points = st.points.size() - st.original_count;
+    const auto t_up = Clock::now();
+    ir.time_upsampling = seconds_between(t_rep, t_up);
+
+    // ---- iteration 0: sample-noise removal (input points far from the up-sampled set; anchors exempt)
+    if (it == 0 && s.remove_sample_noise) {
+      const double threshold = s.noise_threshold > 0.0 ? s.noise_threshold : ir.h;
+      rep.noise_threshold = threshold;
+      if (std::isfinite(threshold) && threshold > 0.0) {
+        const Uniform_grid grid(st.points.data(), st.points.size(), threshold);
+        std::vector<std::uint8_t> test(P.size());
+        for (std::size_t k = 0; k < P.size(); ++k) test[k] = PA[k] ? 0 : 1;
+        const std::vector<Index> order = spatial_order<ConcurrencyTag>(P);
+        std::vector<std::uint8_t> far;
+        Progress sub = stage(0.9, 0.95);
+        if (!points_far_from<ConcurrencyTag>(P, grid, threshold, test.data(), order.data(), far, sub)) return false;
+        std::size_t w = 0;
+        for (std::size_t k = 0; k < P.size(); ++k) {
+          if (far[k]) continue;
+          P[w] = P[k];
+          PN[w] = PN[k];
+          PA[w] = PA[k];
+          src[w] = src[k];
+          ++w;
+        }
+        ir.removed_input_points = P.size() - w;
+        P.resize(w);
+        PN.resize(w);
+        PA.resize(w);
+        src.resize(w);
+        tree.build<ConcurrencyTag>(P.data(), P.size());
+      }
+    }
+    const auto t_noise = Clock::now();
+    ir.time_sample_noise = seconds_between(t_up, t_noise);
+
+    // ---- selection of the up-sampled points where P lacks samples; P grows
+    Vec3_array up(st.points.begin() + std::ptrdiff_t(st.original_count), st.points.end());
+    std::vector<std::uint8_t> keep;
+    select_far_from_input<ConcurrencyTag>(up, tree, PA, selection_radius, keep);
+    const std::size_t first_new = P.size();
+    for (std::size_t k = 0; k < up.size(); ++k) {
+      if (!keep[k]) continue;
+      P.push_back(up[k]);
+      PN.push_back(st.normals[st.original_count + k]);
+      PA.push_back(0);
+      src.push_back(npos);
+    }
+    const std::size_t added = P.size() - first_new;
+    ir.selected_points = added;
+    if (added > 0) tree.build<ConcurrencyTag>(P.data(), P.size());
+    const auto t_sel = Clock::now();
+    ir.time_selection = seconds_between(t_noise, t_sel);
+    ir.time_total = seconds_between(t_start, t_sel);
+    rep.iterations.push_back(ir);
+    if (!progress.report(hi)) return false;
+
+    // ---- termination (ALGORITHMS.md 6.3)
+    if (it + 1 >= s.max_iterations) {
+      rep.termination = Consolidation_termination::MAXIMUM_ITERATIONS;
+      break;
+    }
+    if (double(added) <= std::max(1.0, s.min_new_fraction * double(N0))) {
+      rep.termination = Consolidation_termination::FEW_NEW_POINTS;
+      break;
+    }
+    if (prev_new > 0 && (double(prev_new) - double(added)) / double(prev_new) < s.drop_ratio) {
+      rep.termination = Consolidation_termination::SLOW_DECREASE;
+      break;
+    }
+    prev_new = added;
+
+    // ---- next particles: m_i = round(2 m |P^{i+1}| / |P0|) drawn from the new points, earlier ones static
+    std::fill(XS.begin(), XS.end(), std::uint8_t(1));
+    const double mi = std::round(2.0 * double(m) * double(added) / double(N0));
+    const std::size_t count = std::min(added, std::max(consolidation_min_new_particles, std::size_t(mi)));
+    for (std::size_t k : random_subset(added, count, rng)) {
+      X.push_back(P[first_new + k]);
+      XN.push_back(PN[first_new + k]);
+      XS.push_back(0);
+    }
+  }
+
+  // ---- hand back
+  d.removed.assign(N0, 1);
+  d.added_points.clear();
+  d.added_normals.clear();
+  for (std::size_t k = 0; k < P.size(); ++k) {
+    if (src[k] != npos) {
+      d.removed[src[k]] = 0;
+    } else {
+      d.added_points.push_back(P[k]);
+      d.added_normals.push_back(PN[k]);
+    }
+  }
+  for (const auto& ir : rep.iterations) rep.removed_input_points += ir.removed_input_points;
+  rep.added_points = d.added_points.size();
+  return true;
+}
+
+} // namespace internal
+} // namespace ICon
+
+#endif // ICON_INTERNAL_CONSOLIDATION_ENGINE_H

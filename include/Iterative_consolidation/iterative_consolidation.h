@@ -1,0 +1,227 @@
+// Copyright (c) 2026 The Iterative Consolidation authors.
+// SPDX-License-Identifier: GPL-3.0-or-later
+//
+// The iterative consolidation driver (thesis Algorithm 1, sections 3.1 and 3.5; ALGORITHMS.md
+// section 6). Engine: internal/consolidation_engine.h. Manual: doc/Iterative_consolidation/consolidation.md.
+#ifndef ICON_ITERATIVE_CONSOLIDATION_DRIVER_H
+#define ICON_ITERATIVE_CONSOLIDATION_DRIVER_H
+
+#include <Iterative_consolidation/config.h>
+#include <Iterative_consolidation/exceptions.h>
+#include <Iterative_consolidation/named_parameters.h>
+#include <Iterative_consolidation/select_upsampled_points.h>
+#include <Iterative_consolidation/internal/callback.h>
+#include <Iterative_consolidation/internal/consolidation_engine.h>
+#include <Iterative_consolidation/internal/normal_estimation.h>
+#include <Iterative_consolidation/internal/operator_input.h>
+#include <Iterative_consolidation/internal/options.h>
+#include <Iterative_consolidation/internal/orient_normals_engine.h>
+#include <Iterative_consolidation/internal/point_range.h>
+#include <Iterative_consolidation/internal/point_removal.h>
+#include <Iterative_consolidation/internal/random.h>
+#include <Iterative_consolidation/internal/validation.h>
+
+#include <CGAL/tags.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+namespace ICon {
+
+/// \ingroup PkgIconRef
+/// \brief Consolidates `points` in place (thesis Algorithm 1): input outliers are removed,
+/// up-sampled points that fill the holes are appended, and an oriented unit normal is written for
+/// every point. Returns the per-iteration report.
+///
+/// Stages (ALGORITHMS.md 6.1; each composes an operator's engine): normals (the input's, when
+/// every one is finite and non-zero, else PCA over 18 neighbours and MST orientation, as
+/// estimate_pca_normals() + orient_normals()); X0 = a seeded random subset of the points; per
+/// iteration: OAWLOP (or WLOP) relaxation of the alive particles against the current points P, at
+/// iteration 0 mean-shift removal of particle outliers, APSS repulsion of the alive particles,
+/// up-sampling of the alive particles to the input's spacing (earlier particles as neighbours
+/// only), at iteration 0 removal of the input points far from the up-sampled set (sample noise),
+/// selection of the up-sampled points where P lacks samples, which join P. The next iteration
+/// draws `m_i = 2 m |P^i| / |P^0|` alive particles from the points just added; the earlier
+/// particles become static. Termination: ALGORITHMS.md 6.3.
+///
+/// \tparam ConcurrencyTag `CGAL::Sequential_tag`, `CGAL::Parallel_tag` or
+///         `CGAL::Parallel_if_available_tag`; the result is bit-identical for all of them and for
+///         any number of threads.
+/// \tparam PointRange a `CGAL::Point_set_3` (its own point and normal properties; a normal property
+///         is added when missing), or a container with `erase(iterator, end())` and
+///         `push_back(value)` (e.g. `std::vector`) whose value type is default-constructible and
+///         has a `point_map` and a `normal_map` that can be `put` on a value not (yet) in the
+///         container (the maps of pairs, tuples and user structs are). New elements are
+///         value-initialised, then their point and normal are written through the maps; other
+///         members keep their value-initialised state.
+///
+/// \param points the point set; modified only when the function returns normally: the kept input
+///        points first, in their order (removed ones erased), then the appended points.
+/// \param np named parameters, all optional:
+///  - `point_map`, `normal_map`, `geom_traits`: as in CGAL (a `normal_map` is required for
+///    containers other than `CGAL::Point_set_3`).
+///  - `select_percentage` (default 5): percentage of the input drawn as initial particles, in (0, 100].
+///  - `number_of_iterations` (default 35, CGAL's): WLOP iterations per outer iteration, in [1, 1e6].
+///  - `orientation_aware` (default `true`): OAWLOP (Eq. 3.4) or plain WLOP relaxation.
+///  - `remove_particle_outliers` (default `true`): mean-shift removal at iteration 0 (factor
+///    `mean_shift_factor`, default 3).
+///  - `remove_sample_noise` (default `true`): removal, at iteration 0, of the input points farther
+///    than `threshold_distance` from the up-sampled set (anchors exempt).
+///  - `threshold_distance` (default: h of iteration 0, the thesis' value): the distance of the
+///    sample-noise removal.
+///  - `number_of_repulsion_passes` (default 2): APSS repulsion passes per iteration, in [0, 1000].
+///  - `maximum_number_of_iterations` (default 6): the iteration cap, in [1, 1000].
+///  - `termination_drop_ratio` (default 0.4): stop when the number of new points drops by less
+///    than this fraction, in [0, 1] (0: never by this rule).
+///  - `termination_min_new_fraction` (default 1e-3): stop when an iteration adds at most
+///    max(1, this * |P0|) points, in [0, 1].
+///  - `selection_radius` (default 2 times the target spacing): an up-sampled point joins P when no
+///    point of P is closer than this.
+///  - `target_spacing` (default: the input's mean positive nearest-neighbour distance): spacing of
+///    the up-sampling; fixed from outside for a tiled run.
+///  - `neighbor_radius` (default: L_avg of the particles, recomputed each iteration): WLOP ball
+///    radius R, h = 2R; fixed from outside for a tiled run.
+///  - `point_is_constrained_map` (default: none): anchors (section 3.5): never removed, no point
+///    is inserted next to them, and the particles nearest to them stay static.
+///  - `random_seed` (default a fixed seed): seed of the particle subsets.
+///  - `callback` (default none): `std::function<bool(double)>` called from the calling thread with
+///    the overall progress in [0, 1]; returning `false` cancels.
+///
+/// \throws ICon::Invalid_input before anything is modified: fewer than 32 points, a non-finite
+///   coordinate, all points coincident, an option outside its range, too few particles
+///   (select_percentage of the points below 24).
+/// \throws ICon::Operation_cancelled when the callback cancels; `points` is then unchanged.
+template <typename ConcurrencyTag = CGAL::Parallel_if_available_tag, typename PointRange,
+          typename NamedParameters = parameters::Default_named_parameters>
+Consolidation_report iterative_consolidation(PointRange& points,
+                                             const NamedParameters& np = parameters::default_values()) {
+  using namespace internal;
+  using Clock = std::chrono::steady_clock;
+  const char* fn = "iterative_consolidation";
+  const auto t0 = Clock::now();
+  using Access = Point_range_access<PointRange, NamedParameters>;
+  constexpr bool is_ps3 = is_point_set_3<std::remove_const_t<PointRange>>::value;
+  static_assert(is_ps3 || normal_map_given<NamedParameters>(),
+                "iterative_consolidation writes normals: give a normal_map (or use CGAL::Point_set_3)");
+  constexpr bool has_anchors = is_given<NamedParameters, CGAL::internal_np::point_is_constrained_t>();
+
+  // ---- options
+  Consolidation_settings s;
+  s.select_percentage = real_option(fn, "select_percentage", np, CGAL::internal_np::select_percentage,
+                                    consolidation_default_select_percentage, Real_range{0.0, 100.0, true, false});
+  s.wlop_iterations = unsigned(count_option(fn, "number_of_iterations", np, CGAL::internal_np::number_of_iterations,
+                                            wlop_default_iterations, 1, max_iterations));
+  s.orientation_aware = value_option(np, ICon::internal_np::orientation_aware, true);
+  s.remove_particle_outliers = value_option(np, ICon::internal_np::remove_particle_outliers, true);
+  s.mean_shift_factor = real_option(fn, "mean_shift_factor", np, ICon::internal_np::mean_shift_factor,
+                                    mean_shift_default_factor, positive_reals());
+  s.remove_sample_noise = value_option(np, ICon::internal_np::remove_sample_noise, true);
+  s.repulsion_passes = unsigned(count_option(fn, "number_of_repulsion_passes", np,
+                                             ICon::internal_np::number_of_repulsion_passes,
+                                             apss_default_repulsion_passes, 0, 1000));
+  s.max_iterations = count_option(fn, "maximum_number_of_iterations", np,
+                                  ICon::internal_np::maximum_number_of_iterations,
+                                  consolidation_default_max_iterations, 1, 1000);
+  s.drop_ratio = real_option(fn, "termination_drop_ratio", np, ICon::internal_np::termination_drop_ratio,
+                             consolidation_default_drop_ratio, Real_range{0.0, 1.0});
+  s.min_new_fraction = real_option(fn, "termination_min_new_fraction", np,
+                                   ICon::internal_np::termination_min_new_fraction,
+                                   consolidation_default_min_new_fraction, Real_range{0.0, 1.0});
+  s.selection_radius = real_option(fn, "selection_radius", np, ICon::internal_np::selection_radius, 0.0,
+                                   positive_reals());
+  s.spacing = real_option(fn, "target_spacing", np, ICon::internal_np::target_spacing, 0.0, positive_reals());
+  s.radius = real_option(fn, "neighbor_radius", np, CGAL::internal_np::neighbor_radius, 0.0, positive_reals());
+  s.noise_threshold = real_option(fn, "threshold_distance", np, CGAL::internal_np::threshold_distance, 0.0,
+                                  positive_reals());
+  s.seed = random_seed(np);
+
+  // ---- read and validate everything before computing
+  Access access(points, np);
+  Operator_input in = read_operator_input(fn, access, Input_requirements{32, 1, true, false}, Normal_use::NONE);
+  const std::size_t N = in.points.size();
+  const std::size_t m = static_cast<std::size_t>(double(N) * (s.select_percentage / 100.0));
+  require(m >= consolidation_min_particles, fn,
+          "select_percentage " + std::to_string(s.select_percentage) + " of " + std::to_string(N) + " points gives " +
+              std::to_string(m) + " particles, fewer than " + std::to_string(consolidation_min_particles));
+  Consolidation_data d;
+  d.points = in.points;
+  // Input normals: used when there are normals and every one is finite and non-zero.
+  bool use_input_normals = false;
+  if (access.has_normals()) {
+    Vec3_array normals;
+    access.read_normals(normals);
+    bool valid = true;
+    for (const Vec3& n : normals) valid = valid && n.allFinite() && n.squaredNorm() > 0.0;
+    if (valid) {
+      validate_and_normalize_normals(fn, normals);
+      d.normals = std::move(normals);
+      use_input_normals = true;
+    }
+  }
+  if constexpr (has_anchors) {
+    const auto amap = parameters::get_parameter(np, CGAL::internal_np::point_is_constrained);
+    d.anchor.reserve(N);
+    for (auto it = std::begin(points); it != std::end(points); ++it) d.anchor.push_back(bool(get(amap, *it)) ? 1 : 0);
+  }
+
+  Progress progress(np);
+  report_or_throw(progress, 0.0, fn);
+  Consolidation_report rep;
+  rep.input_normals_used = use_input_normals;
+
+  // ---- normals (PCA + MST orientation) when the input has none
+  if (!use_input_normals) {
+    const auto tn = Clock::now();
+    const Sorted_input sorted(in, ConcurrencyTag());
+    Vec3_array normals;
+    pca_normals<ConcurrencyTag>(sorted.points, sorted.tree, consolidation_normal_neighbors, normals);
+    orient_normals_mst<ConcurrencyTag>(sorted.points, sorted.tree, consolidation_normal_neighbors, normals);
+    d.normals = sorted.permutation.scatter(normals);
+    rep.time_normals = seconds_between(tn, Clock::now());
+  }
+  report_or_throw(progress, 0.1, fn);
+
+  // ---- the loop (on copies: a cancel leaves the caller's data unchanged)
+  Progress sub(progress, 0.1, 0.97);
+  if (!consolidate_points<ConcurrencyTag>(d, s, rep, sub)) throw_cancelled(fn);
+  report_or_throw(progress, 0.97, fn);
+
+  // ---- write back: remove, write the kept points' normals, append
+  auto first_removed = stable_partition_by_flags(points, d.removed);
+  Vec3_array kept_normals;
+  for (std::size_t i = 0; i < N; ++i)
+    if (!d.removed[i]) kept_normals.push_back(d.normals[i]);
+  if constexpr (is_ps3) {
+    points.remove(first_removed, points.end());
+    points.collect_garbage();
+    if (!points.has_normal_map()) points.add_normal_map();
+    std::size_t i = 0;
+    for (auto it = points.begin(); it != points.end(); ++it, ++i)
+      points.normal(*it) = Access::to_vector(kept_normals[i]);
+    for (std::size_t k = 0; k < d.added_points.size(); ++k)
+      points.insert(Access::to_point(in.frame.to_world(d.added_points[k])), Access::to_vector(d.added_normals[k]));
+  } else {
+    points.erase(first_removed, points.end());
+    Access out(points, np);
+    out.write_normals(kept_normals);
+    using Value = typename std::iterator_traits<decltype(std::begin(points))>::value_type;
+    for (std::size_t k = 0; k < d.added_points.size(); ++k) {
+      Value v{};
+      put(out.point_map, v, Access::to_point(in.frame.to_world(d.added_points[k])));
+      put(out.normal_map, v, Access::to_vector(d.added_normals[k]));
+      points.push_back(v);
+    }
+  }
+  rep.output_points = static_cast<std::size_t>(std::distance(std::begin(points), std::end(points)));
+  rep.time_total = seconds_between(t0, Clock::now());
+  progress.report(1.0);
+  return rep;
+}
+
+} // namespace ICon
+
+#endif // ICON_ITERATIVE_CONSOLIDATION_DRIVER_H
