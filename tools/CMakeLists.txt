@@ -2,3 +2,15 @@
 find_package(ZLIB REQUIRED)
 add_executable(render_points render_points.cpp)
 target_link_libraries(render_points PRIVATE IterativeConsolidation::IterativeConsolidation ZLIB::ZLIB)
+
+# consolidate: the command-line front end of ICon::iterative_consolidation (installed).
+add_executable(consolidate consolidate.cpp)
+target_link_libraries(consolidate PRIVATE IterativeConsolidation::IterativeConsolidation)
+install(TARGETS consolidate RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+if(ICON_BUILD_TESTS)
+  # Runs it on a small generated file and on bad inputs: exit codes, and no output left on failure.
+  add_test(NAME consolidate_cli
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_consolidate_cli.sh $<TARGET_FILE:consolidate>
+      ${CMAKE_CURRENT_BINARY_DIR}/consolidate_cli_check)
+  set_tests_properties(consolidate_cli PROPERTIES TIMEOUT 600)
+endif()

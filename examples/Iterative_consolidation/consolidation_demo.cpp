@@ -11,7 +11,7 @@
 #include <Iterative_consolidation/IO/write_points.h>
 #include <Iterative_consolidation/estimate_pca_normals.h>
 #include <Iterative_consolidation/orient_normals.h>
-#include <Iterative_consolidation/wlop_simplify_and_regularize.h>
+#include <Iterative_consolidation/iterative_consolidation.h>
 
 #include <support/metrics.h>
 #include <support/scanner.h>
@@ -44,7 +44,7 @@ struct Options {
   int views = 4;
   double noise = 0.0025;     // depth noise, fraction of the bounding-box diagonal
   double outliers = 0.02;    // uniform outliers, fraction of the scanned points
-  double particles = 20.0;   // percentage of the scan kept as particles
+  double particles = 5.0;    // percentage of the scan drawn as initial particles (the driver's default)
   unsigned seed = 1;
   std::string output_dir = ".";
 };
@@ -134,12 +134,14 @@ int main(int argc, char** argv) {
   // the scan's own normals, for the "before" column
   const ICon_test::Cloud_report before = ICon_test::evaluate(points, reference);
 
-  // ---- orientation-aware WLOP: denoised, evenly spread particles with normals
+  // ---- the iterative consolidation (Algorithm 1): OAWLOP, mean-shift outlier removal, APSS
+  // repulsion, up-sampling, sample-noise removal, selection, iterated on the newly filled regions
   t0 = Clock::now();
-  std::vector<Point_with_normal> particles;
-  ICon::wlop_simplify_and_regularize(points, std::back_inserter(particles),
-                                     maps.select_percentage(opt.particles).random_seed(opt.seed));
-  const double t_wlop = seconds_since(t0);
+  std::vector<Point_with_normal> consolidated = points;
+  const ICon::Consolidation_report report = ICon::iterative_consolidation(
+      consolidated, maps.select_percentage(opt.particles).random_seed(opt.seed));
+  const double t_consolidation = seconds_since(t0);
+  const std::vector<Point_with_normal>& particles = consolidated;
   const ICon_test::Cloud_report after = ICon_test::evaluate(particles, reference);
   const std::string out = opt.output_dir + "/" + mesh_name + "_consolidated.ply";
   ICon::IO::write_points(out, particles, maps);
@@ -164,12 +166,17 @@ int main(int argc, char** argv) {
   print_row("normals oriented outward", 100 * before.normals.orientation_consistency,
             100 * after.normals.orientation_consistency, "%.2f %%");
   std::printf("  (*) on the points within 1%% of the diagonal from the mesh\n");
-  std::printf("\n  time: normals %.2f s, orientation-aware WLOP %.2f s (%u threads max)\n", t_normals, t_wlop,
-              std::thread::hardware_concurrency());
+  std::printf("\n  time: normals %.2f s, iterative consolidation %.2f s (%u threads max)\n", t_normals,
+              t_consolidation, std::thread::hardware_concurrency());
+  std::printf("  %zu iterations: %zu input points removed as noise, %zu points added\n", report.iterations.size(),
+              report.removed_input_points, report.added_points);
+  for (std::size_t i = 0; i < report.iterations.size(); ++i) {
+    const ICon::Consolidation_iteration& it = report.iterations[i];
+    std::printf("    iteration %zu: %zu alive + %zu static particles (%zu outliers removed), %zu up-sampled, "
+                "%zu selected, %.2f s\n",
+                i, it.alive_particles, it.static_particles, it.removed_particles, it.upsampled_points,
+                it.selected_points, it.time_total);
+  }
   std::printf("  wrote %s\n", out.c_str());
-  std::printf("\n  Pipeline stages run: PCA normals, MST orientation, orientation-aware WLOP.\n"
-              "  Down-sampling to %.0f%% widens the gaps measured at 0.5%% of the diagonal; closing them is the\n"
-              "  job of the up-sampling stage, which with mean-shift outlier removal, APSS repulsion and the\n"
-              "  iterative driver is not implemented yet (open issues).\n", opt.particles);
   return 0;
 }

@@ -44,7 +44,8 @@ namespace ICon {
 /// iteration 0 mean-shift removal of particle outliers, APSS repulsion of the alive particles,
 /// up-sampling of the alive particles to the input's spacing (earlier particles as neighbours
 /// only), at iteration 0 removal of the input points far from the up-sampled set (sample noise),
-/// selection of the up-sampled points where P lacks samples, which join P. The next iteration
+/// selection of the up-sampled points where P lacks samples and that lie near P's tangent plane
+/// there, which join P. The next iteration
 /// draws `m_i = 2 m |P^i| / |P^0|` alive particles from the points just added; the earlier
 /// particles become static. Termination: ALGORITHMS.md 6.3.
 ///
@@ -71,8 +72,8 @@ namespace ICon {
 ///    `mean_shift_factor`, default 3).
 ///  - `remove_sample_noise` (default `true`): removal, at iteration 0, of the input points farther
 ///    than `threshold_distance` from the up-sampled set (anchors exempt).
-///  - `threshold_distance` (default: h of iteration 0, the thesis' value): the distance of the
-///    sample-noise removal.
+///  - `threshold_distance` (default: h / 2 of iteration 0, measured; the thesis uses h): the
+///    distance of the sample-noise removal.
 ///  - `number_of_repulsion_passes` (default 2): APSS repulsion passes per iteration, in [0, 1000].
 ///  - `maximum_number_of_iterations` (default 6): the iteration cap, in [1, 1000].
 ///  - `termination_drop_ratio` (default 0.4): stop when the number of new points drops by less
@@ -141,7 +142,7 @@ Consolidation_report iterative_consolidation(PointRange& points,
 
   // ---- read and validate everything before computing
   Access access(points, np);
-  Operator_input in = read_operator_input(fn, access, Input_requirements{32, 1, true, false}, Normal_use::NONE);
+  Operator_input in = read_operator_input(fn, access, Input_requirements{32, 32, true, true}, Normal_use::NONE);
   const std::size_t N = in.points.size();
   const std::size_t m = static_cast<std::size_t>(double(N) * (s.select_percentage / 100.0));
   require(m >= consolidation_min_particles, fn,

@@ -18,8 +18,9 @@
 //         of P is an anchor (permanently static);
 //         APSS repulsion of the alive particles; Y = refine(X) to the spacing of P0 (statics are
 //         neighbours, never centres); i = 0: remove the (non-anchor) input points farther than
-//         2 L_avg(Y) from Y; P^{i+1} = the points of Y farther than the selection radius from P
-//         whose nearest point of P is not an anchor; P = P u P^{i+1};
+//         h / 2 from Y; P^{i+1} = the points of Y farther than the selection radius from P
+//         whose nearest point of P is not an anchor and which lies within 30 degrees of the
+//         tangent plane of P there (elevation guard); P = P u P^{i+1};
 //         stop (section 6.3) when i + 1 >= max_iterations, |P^{i+1}| <= max(1, tau |P0|), or
 //         (|P^i| - |P^{i+1}|) / |P^i| < drop (|P^0| = |P0|, so iteration 0 always goes on);
 //         else every particle becomes static and m_i = round(2 m |P^{i+1}| / |P0|) new alive
@@ -112,6 +113,22 @@ constexpr std::size_t consolidation_min_particles = 24;
 /// k of the PCA normals and of the MST orientation when the input has no normals (the demo's
 /// and CGAL's examples' 18).
 constexpr std::size_t consolidation_normal_neighbors = 18;
+/// Default sample-noise removal distance over h of iteration 0: the WLOP ball radius R = h / 2.
+/// The thesis' h (section 3.4.3) keeps 173 of the 684 outliers of the cow scan (0.6% of the output
+/// farther than 1% of the diagonal from the mesh); h / 2 keeps 77 (0.28%) and every inlier; h / 4
+/// keeps 34 but removes 561 inliers where the up-sampled set does not reach (thin parts), and
+/// completeness falls below the raw scan's (measured, doc/Iterative_consolidation/consolidation.md).
+constexpr double consolidation_noise_threshold_over_h = 0.5;
+/// Selection guard (ours, not in the thesis): an up-sampled point q far from P (selection radius)
+/// fills a hole only when it lies near the tangent plane of P around the hole's border: with c
+/// the centroid and nbar the mean normal of its consolidation_elevation_neighbors nearest points of
+/// P, q is rejected when |(q - c) . nbar| > consolidation_max_elevation_sine * |q - c| (more than
+/// 30 degrees out of that plane). Without it, the points of the up-sampled particle surface that
+/// lie above or below P by more than the selection radius (where WLOP smooths a curved part) are
+/// selected too: measured on the cow scan (doc/Iterative_consolidation/consolidation.md), 46% of the
+/// selected points were then farther than 1% of the diagonal from the mesh.
+constexpr double consolidation_max_elevation_sine = 0.5;
+constexpr std::size_t consolidation_elevation_neighbors = 6;
 /// Cap on the points one up-sampling may insert, as a multiple of |P0| (memory guard only).
 constexpr std::size_t consolidation_max_growth = 64;
 
@@ -129,7 +146,8 @@ struct Consolidation_settings {
   double radius = 0.0;            ///< fixed WLOP ball radius R (h = 2R); 0: L_avg of the particles, per iteration
   double spacing = 0.0;           ///< fixed target spacing of the up-sampling; 0: P0's mean NN distance
   double selection_radius = 0.0;  ///< 0: selection_default_radius_over_spacing * spacing
-  double noise_threshold = 0.0;   ///< sample-noise removal distance; 0: h of iteration 0 (thesis 3.4.3)
+  double noise_threshold = 0.0;   ///< sample-noise removal distance; 0: h / 2 of iteration 0
+  double max_elevation_sine = consolidation_max_elevation_sine;  ///< >= 1: no elevation guard
   std::uint64_t seed = 0;
 };
 
@@ -281,7 +299,7 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
 
     // ---- iteration 0: sample-noise removal (input points far from the up-sampled set; anchors exempt)
     if (it == 0 && s.remove_sample_noise) {
-      const double threshold = s.noise_threshold > 0.0 ? s.noise_threshold : ir.h;
+      const double threshold = s.noise_threshold > 0.0 ? s.noise_threshold : consolidation_noise_threshold_over_h * ir.h;
       rep.noise_threshold = threshold;
       if (std::isfinite(threshold) && threshold > 0.0) {
         const Uniform_grid grid(st.points.data(), st.points.size(), threshold);
@@ -315,6 +333,25 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
     Vec3_array up(st.points.begin() + std::ptrdiff_t(st.original_count), st.points.end());
     std::vector<std::uint8_t> keep;
     select_far_from_input<ConcurrencyTag>(up, tree, PA, selection_radius, keep);
+    if (s.max_elevation_sine < 1.0) {
+      Per_thread<Knn_buffer> bufs;
+      for_each_index<ConcurrencyTag>(up.size(), [&](std::size_t k) {
+        if (!keep[k]) return;
+        Knn_buffer& b = bufs.local();
+        tree.knn(up[k], consolidation_elevation_neighbors, b);
+        if (b.empty()) return;
+        Vec3 c = Vec3::Zero(), nbar = Vec3::Zero();
+        for (std::size_t j = 0; j < b.size(); ++j) {
+          c += P[b[j].index];
+          nbar += PN[b[j].index];
+        }
+        c /= double(b.size());
+        const double len = nbar.norm();
+        if (!(len > 0.0)) return;
+        const Vec3 d = up[k] - c;
+        if (std::abs(d.dot(nbar)) > s.max_elevation_sine * len * d.norm()) keep[k] = 0;
+      });
+    }
     const std::size_t first_new = P.size();
     for (std::size_t k = 0; k < up.size(); ++k) {
       if (!keep[k]) continue;

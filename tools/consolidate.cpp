@@ -1,0 +1,332 @@
+// Copyright (c) 2026 The Iterative Consolidation authors.
+// SPDX-License-Identifier: GPL-3.0-or-later
+//
+// consolidate INPUT OUTPUT [options]: runs ICon::iterative_consolidation on a point file.
+// Reads XYZ / PWN / OFF / PLY (ICon::IO::read_points), writes PLY / XYZ / PWN with oriented normals
+// (ICon::IO::write_points: a temporary file and a rename, so a failure never leaves a partial or
+// empty output). Exit status: 0 on success, 1 on bad input or a failed run, 2 on bad arguments;
+// every failure prints one line "consolidate: <reason>" on stderr.
+#include <iterative_consolidation.h>
+
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/property_map.h>
+
+#ifdef CGAL_LINKED_WITH_TBB
+#include <tbb/global_control.h>
+#endif
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <iterator>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <unistd.h>
+
+namespace {
+
+using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
+using Point_3 = Kernel::Point_3;
+using Vector_3 = Kernel::Vector_3;
+using Point_with_normal = std::pair<Point_3, Vector_3>;
+
+const char* usage_text =
+    "Usage: consolidate INPUT OUTPUT [options]\n"
+    "Consolidates a scanned point set (thesis Algorithm 1): removes outliers, fills holes with\n"
+    "up-sampled points, and writes oriented normals for every point.\n"
+    "  INPUT   .xyz, .pwn, .off or .ply (normals in the file are used when every one is valid)\n"
+    "  OUTPUT  .ply (binary), .xyz or .pwn; written atomically (never partial)\n"
+    "Options (defaults are derived from the data; none is needed on a typical scan):\n"
+    "  --particles PERCENT      initial particles, percent of the input (default 5)\n"
+    "  --iterations N           maximum outer iterations (default 6)\n"
+    "  --wlop-iterations N      WLOP iterations per outer iteration (default 35)\n"
+    "  --plain-wlop             plain WLOP instead of orientation-aware WLOP\n"
+    "  --no-particle-outliers   skip the mean-shift removal of particle outliers\n"
+    "  --no-noise-removal       skip the removal of input points far from the up-sampled set\n"
+    "  --noise-distance D       distance of that removal (default h of the first iteration)\n"
+    "  --repulsion-passes N     APSS repulsion passes per iteration (default 2)\n"
+    "  --selection-radius R     up-sampled points closer than R to a point are dropped\n"
+    "                           (default 2 x the input's mean nearest-neighbour spacing)\n"
+    "  --spacing S              target spacing of the up-sampling (default the input's spacing)\n"
+    "  --radius R               WLOP ball radius, h = 2R (default L_avg of the particles)\n"
+    "  --drop-ratio F           stop when new points drop by less than F per iteration (default 0.4)\n"
+    "  --min-new-fraction F     stop when an iteration adds at most F x input points (default 0.001)\n"
+    "  --anchors FILE           indices (0-based, whitespace separated) of points kept as they are\n"
+    "  --seed N                 random seed (default fixed: runs are reproducible)\n"
+    "  --threads N              worker threads (default all)\n"
+    "  --report FILE.json       write the per-iteration report, the settings and the timings\n"
+    "  --ascii                  ascii PLY output\n"
+    "  --quiet                  no progress or summary\n"
+    "  --help                   this text\n";
+
+struct Bad_arguments : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+struct Options {
+  std::string input, output, report, anchors;
+  std::optional<double> particles, noise_distance, selection_radius, spacing, radius, drop_ratio, min_new_fraction;
+  std::optional<long long> iterations, wlop_iterations, repulsion_passes, threads;
+  std::optional<unsigned long long> seed;
+  bool plain_wlop = false, no_particle_outliers = false, no_noise_removal = false, quiet = false, ascii = false;
+};
+
+double parse_real(const std::string& opt, const std::string& v) {
+  char* end = nullptr;
+  errno = 0;
+  const double x = std::strtod(v.c_str(), &end);
+  if (v.empty() || *end != '\0' || errno != 0 || !std::isfinite(x))
+    throw Bad_arguments(opt + " needs a finite number, got '" + v + "'");
+  return x;
+}
+
+long long parse_integer(const std::string& opt, const std::string& v) {
+  char* end = nullptr;
+  errno = 0;
+  const long long x = std::strtoll(v.c_str(), &end, 10);
+  if (v.empty() || *end != '\0' || errno != 0) throw Bad_arguments(opt + " needs an integer, got '" + v + "'");
+  return x;
+}
+
+Options parse(int argc, char** argv, bool& help) {
+  Options o;
+  std::vector<std::string> positional;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) throw Bad_arguments(a + " needs a value");
+      return argv[++i];
+    };
+    if (a == "--help" || a == "-h") { help = true; return o; }
+    else if (a == "--particles") o.particles = parse_real(a, value());
+    else if (a == "--iterations") o.iterations = parse_integer(a, value());
+    else if (a == "--wlop-iterations") o.wlop_iterations = parse_integer(a, value());
+    else if (a == "--plain-wlop") o.plain_wlop = true;
+    else if (a == "--no-particle-outliers") o.no_particle_outliers = true;
+    else if (a == "--no-noise-removal") o.no_noise_removal = true;
+    else if (a == "--noise-distance") o.noise_distance = parse_real(a, value());
+    else if (a == "--repulsion-passes") o.repulsion_passes = parse_integer(a, value());
+    else if (a == "--selection-radius") o.selection_radius = parse_real(a, value());
+    else if (a == "--spacing") o.spacing = parse_real(a, value());
+    else if (a == "--radius") o.radius = parse_real(a, value());
+    else if (a == "--drop-ratio") o.drop_ratio = parse_real(a, value());
+    else if (a == "--min-new-fraction") o.min_new_fraction = parse_real(a, value());
+    else if (a == "--anchors") o.anchors = value();
+    else if (a == "--seed") {
+      const long long s = parse_integer(a, value());
+      if (s < 0) throw Bad_arguments("--seed must be non-negative");
+      o.seed = static_cast<unsigned long long>(s);
+    }
+    else if (a == "--threads") o.threads = parse_integer(a, value());
+    else if (a == "--report") o.report = value();
+    else if (a == "--ascii") o.ascii = true;
+    else if (a == "--quiet" || a == "-q") o.quiet = true;
+    else if (a.size() > 1 && a[0] == '-') throw Bad_arguments("unknown option " + a + " (see --help)");
+    else positional.push_back(a);
+  }
+  if (positional.size() != 2)
+    throw Bad_arguments("expected INPUT and OUTPUT, got " + std::to_string(positional.size()) +
+                        " file names (see --help)");
+  o.input = positional[0];
+  o.output = positional[1];
+  if (o.threads && (*o.threads < 1 || *o.threads > 4096)) throw Bad_arguments("--threads must be in [1, 4096]");
+  return o;
+}
+
+std::string extension_of(const std::string& path) {
+  const auto dot = path.find_last_of('.');
+  const auto slash = path.find_last_of('/');
+  if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return "";
+  std::string e = path.substr(dot + 1);
+  for (char& c : e) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return e;
+}
+
+std::vector<std::uint8_t> read_anchors(const std::string& path, std::size_t n) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot read the anchor file '" + path + "'");
+  std::vector<std::uint8_t> flags(n, 0);
+  std::string token;
+  while (in >> token) {
+    char* end = nullptr;
+    errno = 0;
+    const long long i = std::strtoll(token.c_str(), &end, 10);
+    if (*end != '\0' || errno != 0 || i < 0 || std::size_t(i) >= n)
+      throw std::runtime_error("anchor file '" + path + "': '" + token + "' is not a point index in [0, " +
+                               std::to_string(n) + ")");
+    flags[std::size_t(i)] = 1;
+  }
+  return flags;
+}
+
+const char* termination_name(ICon::Consolidation_termination t) {
+  switch (t) {
+    case ICon::Consolidation_termination::MAXIMUM_ITERATIONS: return "maximum_iterations";
+    case ICon::Consolidation_termination::FEW_NEW_POINTS: return "few_new_points";
+    case ICon::Consolidation_termination::SLOW_DECREASE: return "slow_decrease";
+  }
+  return "unknown";
+}
+
+std::string json_report(const Options& o, const ICon::Consolidation_report& r) {
+  std::ostringstream s;
+  s.precision(17);
+  s << "{\n  \"input\": \"" << o.input << "\",\n  \"output\": \"" << o.output << "\",\n";
+  s << "  \"settings\": {\"select_percentage\": " << o.particles.value_or(5.0)
+    << ", \"maximum_iterations\": " << o.iterations.value_or(6)
+    << ", \"wlop_iterations\": " << o.wlop_iterations.value_or(35)
+    << ", \"orientation_aware\": " << (o.plain_wlop ? "false" : "true")
+    << ", \"remove_particle_outliers\": " << (o.no_particle_outliers ? "false" : "true")
+    << ", \"remove_sample_noise\": " << (o.no_noise_removal ? "false" : "true")
+    << ", \"noise_distance\": " << r.noise_threshold << ", \"repulsion_passes\": " << o.repulsion_passes.value_or(2)
+    << ", \"selection_radius\": " << r.selection_radius << ", \"spacing\": " << r.spacing
+    << ", \"drop_ratio\": " << o.drop_ratio.value_or(0.4)
+    << ", \"min_new_fraction\": " << o.min_new_fraction.value_or(1e-3) << ", \"seed\": ";
+  if (o.seed) s << *o.seed; else s << "null";
+  s << "},\n";
+  s << "  \"input_points\": " << r.input_points << ", \"removed_input_points\": " << r.removed_input_points
+    << ", \"added_points\": " << r.added_points << ", \"output_points\": " << r.output_points
+    << ",\n  \"input_normals_used\": " << (r.input_normals_used ? "true" : "false") << ", \"termination\": \""
+    << termination_name(r.termination) << "\", \"time_normals\": " << r.time_normals
+    << ", \"time_total\": " << r.time_total << ",\n  \"iterations\": [";
+  for (std::size_t i = 0; i < r.iterations.size(); ++i) {
+    const auto& it = r.iterations[i];
+    s << (i ? ",\n" : "\n") << "    {\"alive_particles\": " << it.alive_particles
+      << ", \"static_particles\": " << it.static_particles << ", \"removed_particles\": " << it.removed_particles
+      << ", \"upsampled_points\": " << it.upsampled_points << ", \"selected_points\": " << it.selected_points
+      << ", \"removed_input_points\": " << it.removed_input_points << ", \"h\": " << it.h
+      << ", \"time_wlop\": " << it.time_wlop << ", \"time_particle_outliers\": " << it.time_particle_outliers
+      << ", \"time_repulsion\": " << it.time_repulsion << ", \"time_upsampling\": " << it.time_upsampling
+      << ", \"time_sample_noise\": " << it.time_sample_noise << ", \"time_selection\": " << it.time_selection
+      << ", \"time_total\": " << it.time_total << "}";
+  }
+  s << "\n  ]\n}\n";
+  return s.str();
+}
+
+/// Writes `text` to `path` through a temporary file and a rename (never a partial file).
+void write_text_atomically(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp-" + std::to_string(::getpid());
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw std::runtime_error("cannot write the report '" + path + "'");
+    out << text;
+    out.flush();
+    if (!out) {
+      out.close();
+      std::remove(tmp.c_str());
+      throw std::runtime_error("cannot write the report '" + path + "'");
+    }
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error("cannot write the report '" + path + "'");
+  }
+}
+
+template <typename NP>
+ICon::Consolidation_report run(std::vector<Point_with_normal>& points, const Options& o, const NP& base,
+                               const std::vector<std::uint8_t>& anchors) {
+  // Optional numbers become named parameters only when given (the driver then uses its defaults).
+  auto np = base.select_percentage(o.particles.value_or(5.0))
+                .maximum_number_of_iterations(o.iterations.value_or(6))
+                .number_of_iterations(o.wlop_iterations.value_or(35))
+                .orientation_aware(!o.plain_wlop)
+                .remove_particle_outliers(!o.no_particle_outliers)
+                .remove_sample_noise(!o.no_noise_removal)
+                .number_of_repulsion_passes(o.repulsion_passes.value_or(2))
+                .termination_drop_ratio(o.drop_ratio.value_or(0.4))
+                .termination_min_new_fraction(o.min_new_fraction.value_or(1e-3))
+                .random_seed(static_cast<unsigned int>(o.seed.value_or(20120901ull)));
+  auto with_radius = [&](const auto& p1) {
+    auto with_spacing = [&](const auto& p2) {
+      auto with_selection = [&](const auto& p3) {
+        auto with_noise = [&](const auto& p4) {
+          if (!anchors.empty()) {
+            // The anchor flags are indexed by position: the map reads the flag of a point through its address.
+            const Point_with_normal* base_ptr = points.data();
+            auto flag = [base_ptr, &anchors](const Point_with_normal& p) {
+              return anchors[std::size_t(&p - base_ptr)] != 0;
+            };
+            return ICon::iterative_consolidation(
+                points, p4.point_is_constrained_map(CGAL::make_function_property_map<Point_with_normal>(flag)));
+          }
+          return ICon::iterative_consolidation(points, p4);
+        };
+        return o.noise_distance ? with_noise(p3.threshold_distance(*o.noise_distance)) : with_noise(p3);
+      };
+      return o.selection_radius ? with_selection(p2.selection_radius(*o.selection_radius)) : with_selection(p2);
+    };
+    return o.spacing ? with_spacing(p1.target_spacing(*o.spacing)) : with_spacing(p1);
+  };
+  return o.radius ? with_radius(np.neighbor_radius(*o.radius)) : with_radius(np);
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  try {
+    bool help = false;
+    o = parse(argc, argv, help);
+    if (help) {
+      std::cout << usage_text;
+      return 0;
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "consolidate: " << e.what() << "\n";
+    return 2;
+  }
+  try {
+    const std::string out_ext = extension_of(o.output);
+    if (out_ext != "ply" && out_ext != "xyz" && out_ext != "pwn")
+      throw Bad_arguments("OUTPUT must end in .ply, .xyz or .pwn, got '" + o.output + "'");
+#ifdef CGAL_LINKED_WITH_TBB
+    std::unique_ptr<tbb::global_control> threads;
+    if (o.threads)
+      threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                      std::size_t(*o.threads));
+#endif
+    std::vector<Point_with_normal> points;
+    const auto maps = ICon::parameters::point_map(CGAL::First_of_pair_property_map<Point_with_normal>())
+                          .normal_map(CGAL::Second_of_pair_property_map<Point_with_normal>());
+    ICon::IO::read_points(o.input, std::back_inserter(points), maps);
+    const std::vector<std::uint8_t> anchors =
+        o.anchors.empty() ? std::vector<std::uint8_t>() : read_anchors(o.anchors, points.size());
+    const bool progress_bar = !o.quiet && ::isatty(2);
+    int last = -1;
+    auto callback = [&](double f) {
+      const int pct = int(f * 100.0);
+      if (progress_bar && pct != last) {
+        last = pct;
+        std::fprintf(stderr, "\rconsolidating %3d%%", pct);
+        if (pct >= 100) std::fprintf(stderr, "\n");
+      }
+      return true;
+    };
+    const ICon::Consolidation_report r =
+        run(points, o, maps.callback(std::function<bool(double)>(callback)), anchors);
+    ICon::IO::write_points(o.output, points, maps.use_binary_mode(!o.ascii));
+    if (!o.report.empty()) write_text_atomically(o.report, json_report(o, r));
+    if (!o.quiet)
+      std::cout << "consolidate: " << r.input_points << " points in, " << r.removed_input_points << " removed, "
+                << r.added_points << " added, " << r.output_points << " written to " << o.output << " ("
+                << r.iterations.size() << " iterations, " << r.time_total << " s)\n";
+    return 0;
+  } catch (const Bad_arguments& e) {
+    std::cerr << "consolidate: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "consolidate: " << e.what() << "\n";
+    return 1;
+  }
+}
