@@ -233,6 +233,17 @@ void write_text_atomically(const std::string& path, const std::string& text) {
   }
 }
 
+/// Anchor flags by position in the vector (the driver reads them on the elements in place).
+struct Anchor_map {
+  using key_type = Point_with_normal;
+  using value_type = bool;
+  using reference = bool;
+  using category = boost::readable_property_map_tag;
+  const Point_with_normal* base;
+  const std::vector<std::uint8_t>* flags;
+  friend bool get(const Anchor_map& m, const Point_with_normal& p) { return (*m.flags)[std::size_t(&p - m.base)] != 0; }
+};
+
 template <typename NP>
 ICon::Consolidation_report run(std::vector<Point_with_normal>& points, const Options& o, const NP& base,
                                const std::vector<std::uint8_t>& anchors) {
@@ -253,12 +264,8 @@ ICon::Consolidation_report run(std::vector<Point_with_normal>& points, const Opt
         auto with_noise = [&](const auto& p4) {
           if (!anchors.empty()) {
             // The anchor flags are indexed by position: the map reads the flag of a point through its address.
-            const Point_with_normal* base_ptr = points.data();
-            auto flag = [base_ptr, &anchors](const Point_with_normal& p) {
-              return anchors[std::size_t(&p - base_ptr)] != 0;
-            };
-            return ICon::iterative_consolidation(
-                points, p4.point_is_constrained_map(CGAL::make_function_property_map<Point_with_normal>(flag)));
+            return ICon::iterative_consolidation(points,
+                                                 p4.point_is_constrained_map(Anchor_map{points.data(), &anchors}));
           }
           return ICon::iterative_consolidation(points, p4);
         };
