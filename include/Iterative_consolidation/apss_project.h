@@ -11,9 +11,10 @@
 #include <Iterative_consolidation/exceptions.h>
 #include <Iterative_consolidation/named_parameters.h>
 #include <Iterative_consolidation/internal/apss_engine.h>
-#include <Iterative_consolidation/internal/apss_input.h>
 #include <Iterative_consolidation/internal/callback.h>
 #include <Iterative_consolidation/internal/neighbor_search.h>
+#include <Iterative_consolidation/internal/operator_input.h>
+#include <Iterative_consolidation/internal/options.h>
 #include <Iterative_consolidation/internal/point_range.h>
 #include <Iterative_consolidation/internal/spacing.h>
 #include <Iterative_consolidation/internal/validation.h>
@@ -36,33 +37,27 @@ struct Apss_project_options {
   Apss_projection_settings projection;
 };
 
-/// Reads and validates neighbor_radius (h > 0; default 2 L_avg of `local_points`),
-/// number_of_iterations and projection_tolerance.
-template <typename ConcurrencyTag, typename NamedParameters>
-Apss_project_options read_apss_project_options(const char* fn, const Vec3_array& local_points,
-                                               const NamedParameters& np) {
-  using parameters::choose_parameter;
-  using parameters::get_parameter;
-  using parameters::is_default_parameter;
+/// Reads and validates number_of_iterations, projection_tolerance and a given neighbor_radius
+/// (before the set-up; the default h needs the points: derive_apss_support()).
+template <typename NamedParameters>
+Apss_project_options read_apss_project_options(const char* fn, const NamedParameters& np) {
   Apss_project_options o;
-  const long long steps = static_cast<long long>(choose_parameter(
-      get_parameter(np, CGAL::internal_np::number_of_iterations), apss_default_max_projection_steps));
-  require(steps >= 1 && steps <= 1000000, fn,
-          "number_of_iterations (maximum projection steps) must be in [1, 1e6], got " + std::to_string(steps));
-  o.projection.max_steps = static_cast<unsigned>(steps);
-  o.projection.tolerance = double(choose_parameter(get_parameter(np, ICon::internal_np::projection_tolerance),
-                                                   apss_default_projection_tolerance));
-  require(std::isfinite(o.projection.tolerance) && o.projection.tolerance >= 0.0, fn,
-          "projection_tolerance must be finite and >= 0");
-  if constexpr (!is_default_parameter<NamedParameters, CGAL::internal_np::neighbor_radius_t>::value) {
-    o.h = double(choose_parameter(get_parameter(np, CGAL::internal_np::neighbor_radius), 0.0));
-    require(std::isfinite(o.h) && o.h > 0.0, fn, "neighbor_radius must be positive and finite");
-  } else {
-    o.h = support_over_l_avg * order_independent_mean_knn_spacing<ConcurrencyTag>(local_points, l_avg_neighbors);
-    require(std::isfinite(o.h) && o.h > 0.0, fn,
-            "cannot derive neighbor_radius (the points have no distinct neighbours): give neighbor_radius");
-  }
+  o.projection.max_steps = static_cast<unsigned>(count_option(fn, "number_of_iterations", np,
+                                                              CGAL::internal_np::number_of_iterations,
+                                                              apss_default_max_projection_steps, 1, max_iterations));
+  o.projection.tolerance = real_option(fn, "projection_tolerance", np, ICon::internal_np::projection_tolerance,
+                                       apss_default_projection_tolerance, Real_range{0.0, HUGE_VAL, false, true});
+  o.h = real_option(fn, "neighbor_radius", np, CGAL::internal_np::neighbor_radius, 0.0, positive_reals());
   return o;
+}
+
+/// The default support h = 2 L_avg of `local_points` (order-independent estimate).
+template <typename ConcurrencyTag>
+double derive_apss_support(const char* fn, const Vec3_array& local_points) {
+  const double h = support_over_l_avg * order_independent_mean_knn_spacing<ConcurrencyTag>(local_points, l_avg_neighbors);
+  require(std::isfinite(h) && h > 0.0, fn,
+          "cannot derive neighbor_radius (the points have no distinct neighbours): give neighbor_radius");
+  return h;
 }
 
 } // namespace internal
@@ -90,7 +85,7 @@ Apss_project_options read_apss_project_options(const char* fn, const Vec3_array&
 ///  - `number_of_iterations` (default 16): maximum number of fits per point, >= 1.
 ///  - `projection_tolerance` (default 1e-3): the iteration stops when a move is below this times h.
 ///  - `callback` (default none): progress in [0, 1] from the calling thread; returning false
-///    stops and leaves the points unchanged.
+///    cancels: the points are left unchanged and ICon::Operation_cancelled is thrown.
 /// \returns the number of points that had fewer than 3 points within h (left unchanged).
 /// \throws ICon::Invalid_input before anything is modified when: fewer than 3 points, a
 ///   coordinate or normal is not finite, a normal is zero, the range has no normals, the points
@@ -101,37 +96,38 @@ std::size_t apss_project(PointRange& points, const NamedParameters& np = paramet
   using namespace internal;
   const char* fn = "apss_project";
   using Access = Point_range_access<PointRange, NamedParameters>;
-  static_assert(Access::has_normal_map(), "apss_project needs oriented normals: give a normal_map");
+  static_assert(Access::may_have_normals(), "apss_project needs oriented normals: give a normal_map");
+  Apss_project_options o = read_apss_project_options(fn, np);
   Access access(points, np);
-  Vec3_array pts, normals;
-  access.read_points(pts);
-  check_points(fn, pts, Input_requirements{apss_min_fit_points, 1, true, false});
-  read_apss_normals(fn, access, np, normals);
-  const Local_frame frame = make_local_frame(pts);
-  to_local(frame, pts);
-  const Apss_project_options o = read_apss_project_options<ConcurrencyTag>(fn, pts, np);
+  const Operator_input in =
+      read_operator_input(fn, access, Input_requirements{apss_min_fit_points, 1, true, false}, Normal_use::REQUIRED);
+  if constexpr (!is_given<NamedParameters, CGAL::internal_np::neighbor_radius_t>())
+    o.h = derive_apss_support<ConcurrencyTag>(fn, in.points);
 
   Progress progress(np);
-  if (!progress.report(0.0)) return 0;
+  report_or_throw(progress, 0.0, fn);
   Apss_surface surface;
-  surface.build<ConcurrencyTag>(pts, normals, o.h);
+  surface.build<ConcurrencyTag>(in.points, in.normals, o.h);
   Vec3_array out_points, out_normals;
   std::vector<std::uint8_t> defined;
-  if (!apss_project_all<ConcurrencyTag>(surface, pts, o.projection, out_points, out_normals, defined,
+  if (!apss_project_all<ConcurrencyTag>(surface, in.points, o.projection, out_points, out_normals, defined,
                                         [&](double f) { return progress.report(f); }))
-    return 0;
+    throw_cancelled(fn);
+  // Unprojected points keep the caller's position and normal (read back unchanged).
+  Vec3_array world_points, world_normals;
+  access.read_points(world_points);
+  access.read_normals(world_normals);
   std::size_t undefined = 0;
-  for (std::size_t i = 0; i < pts.size(); ++i) {
+  for (std::size_t i = 0; i < out_points.size(); ++i) {
     if (defined[i]) {
-      out_points[i] = frame.to_world(out_points[i]);
+      world_points[i] = in.frame.to_world(out_points[i]);
+      world_normals[i] = out_normals[i];
     } else {
       ++undefined;
-      out_points[i] = frame.to_world(pts[i]);
-      out_normals[i] = normals[i];
     }
   }
-  access.write_points(out_points);
-  access.write_normals(out_normals);
+  access.write_points(world_points);
+  access.write_normals(world_normals);
   return undefined;
 }
 
@@ -147,7 +143,7 @@ std::size_t apss_project(PointRange& points, const NamedParameters& np = paramet
 /// \tparam OutputIterator accepts `std::pair<Point_3, Vector_3>`.
 /// \param np named parameters of `points`: as the in-place overload (`point_map`, `normal_map`,
 ///   `geom_traits`, `neighbor_radius`, `number_of_iterations`, `projection_tolerance`, `callback`:
-///   on cancel nothing is written).
+///   on cancel nothing is written and ICon::Operation_cancelled is thrown).
 /// \returns the output iterator past the last pair written.
 /// \throws ICon::Invalid_input before anything is written: as the in-place overload, or a query
 ///   coordinate is not finite.
@@ -158,31 +154,30 @@ OutputIterator apss_project(const PointRange& points, const QueryRange& queries,
   using namespace internal;
   const char* fn = "apss_project";
   using Access = Point_range_access<const PointRange, NamedParameters>;
-  static_assert(Access::has_normal_map(), "apss_project needs oriented normals: give a normal_map");
+  static_assert(Access::may_have_normals(), "apss_project needs oriented normals: give a normal_map");
+  Apss_project_options o = read_apss_project_options(fn, np);
   Access access(points, np);
-  Vec3_array pts, normals, qs;
-  access.read_points(pts);
-  check_points(fn, pts, Input_requirements{apss_min_fit_points, 1, true, false});
-  read_apss_normals(fn, access, np, normals);
+  const Operator_input in =
+      read_operator_input(fn, access, Input_requirements{apss_min_fit_points, 1, true, false}, Normal_use::REQUIRED);
+  Vec3_array qs;
   for (const auto& q : queries)
     qs.emplace_back(CGAL::to_double(q.x()), CGAL::to_double(q.y()), CGAL::to_double(q.z()));
   check_finite(fn, qs, "query");
-  const Local_frame frame = make_local_frame(pts);
-  to_local(frame, pts);
-  to_local(frame, qs);
-  const Apss_project_options o = read_apss_project_options<ConcurrencyTag>(fn, pts, np);
+  to_local(in.frame, qs);
+  if constexpr (!is_given<NamedParameters, CGAL::internal_np::neighbor_radius_t>())
+    o.h = derive_apss_support<ConcurrencyTag>(fn, in.points);
 
   Progress progress(np);
-  if (!progress.report(0.0)) return output;
+  report_or_throw(progress, 0.0, fn);
   Apss_surface surface;
-  surface.build<ConcurrencyTag>(pts, normals, o.h);
+  surface.build<ConcurrencyTag>(in.points, in.normals, o.h);
   Vec3_array out_points, out_normals;
   std::vector<std::uint8_t> defined;
   if (!apss_project_all<ConcurrencyTag>(surface, qs, o.projection, out_points, out_normals, defined,
                                         [&](double f) { return progress.report(f); }))
-    return output;
+    throw_cancelled(fn);
   for (std::size_t i = 0; i < qs.size(); ++i)
-    *output++ = std::make_pair(Access::to_point(frame.to_world(out_points[i])), Access::to_vector(out_normals[i]));
+    *output++ = std::make_pair(Access::to_point(in.frame.to_world(out_points[i])), Access::to_vector(out_normals[i]));
   return output;
 }
 

@@ -11,9 +11,10 @@
 #include <Iterative_consolidation/exceptions.h>
 #include <Iterative_consolidation/named_parameters.h>
 #include <Iterative_consolidation/internal/apss_engine.h>
-#include <Iterative_consolidation/internal/apss_input.h>
 #include <Iterative_consolidation/internal/apss_repulsion_engine.h>
 #include <Iterative_consolidation/internal/callback.h>
+#include <Iterative_consolidation/internal/operator_input.h>
+#include <Iterative_consolidation/internal/options.h>
 #include <Iterative_consolidation/internal/point_range.h>
 #include <Iterative_consolidation/internal/spacing.h>
 #include <Iterative_consolidation/internal/validation.h>
@@ -58,82 +59,67 @@ namespace ICon {
 ///    range's elements to bool; constrained (static) particles take part in every fit and sum but
 ///    keep their position and normal bit for bit.
 ///  - `callback` (default none): progress in [0, 1] from the calling thread after each pass;
-///    returning false stops and leaves the particles unchanged.
+///    returning false cancels: the particles are left unchanged and ICon::Operation_cancelled is
+///    thrown.
 /// \throws ICon::Invalid_input before anything is modified when: fewer than 3 particles, a
 ///   coordinate or normal is not finite, a normal is zero, the range has no normals, the particles
 ///   coincide or have no distinct neighbours (L_avg = 0), or an option is out of range.
 template <typename ConcurrencyTag = CGAL::Parallel_if_available_tag, typename PointRange,
           typename NamedParameters = parameters::Default_named_parameters>
 void apss_repulse(PointRange& points, const NamedParameters& np = parameters::default_values()) {
-  using parameters::choose_parameter;
   using parameters::get_parameter;
-  using parameters::is_default_parameter;
   using namespace internal;
   const char* fn = "apss_repulse";
   using Access = Point_range_access<PointRange, NamedParameters>;
-  static_assert(Access::has_normal_map(), "apss_repulse needs oriented normals: give a normal_map");
-  Access access(points, np);
+  static_assert(Access::may_have_normals(), "apss_repulse needs oriented normals: give a normal_map");
 
-  // ---- read and validate everything before computing
-  Vec3_array pts, normals;
-  access.read_points(pts);
-  check_points(fn, pts, Input_requirements{apss_min_fit_points, 1, true, false});
-  read_apss_normals(fn, access, np, normals);
-
+  // ---- options
   Apss_repulsion_settings s;
-  s.repulsion_weight = double(choose_parameter(get_parameter(np, ICon::internal_np::repulsion_weight),
-                                               wlop_default_repulsion_weight));
-  require(s.repulsion_weight >= 0.0 && s.repulsion_weight < 0.5, fn,
-          "repulsion_weight must be in [0, 0.5), got " + std::to_string(s.repulsion_weight));
-  s.angle_factor = double(choose_parameter(get_parameter(np, ICon::internal_np::repulsion_angle_factor),
-                                           apss_default_angle_factor));
-  require(s.angle_factor >= 0.0 && s.angle_factor <= 1.0, fn,
-          "repulsion_angle_factor must be in [0, 1], got " + std::to_string(s.angle_factor));
-  const long long passes = static_cast<long long>(choose_parameter(
-      get_parameter(np, CGAL::internal_np::number_of_iterations), apss_default_repulsion_passes));
-  require(passes >= 0 && passes <= 1000000, fn,
-          "number_of_iterations (passes) must be in [0, 1e6], got " + std::to_string(passes));
-  s.passes = static_cast<unsigned>(passes);
-  constexpr bool radius_given = !is_default_parameter<NamedParameters, CGAL::internal_np::neighbor_radius_t>::value;
-  if constexpr (radius_given) {
-    s.h = double(choose_parameter(get_parameter(np, CGAL::internal_np::neighbor_radius), 0.0));
-    require(std::isfinite(s.h) && s.h > 0.0, fn, "neighbor_radius must be positive and finite");
-  }
+  s.repulsion_weight = real_option(fn, "repulsion_weight", np, ICon::internal_np::repulsion_weight,
+                                   wlop_default_repulsion_weight, Real_range{0.0, 0.5, false, true});
+  s.angle_factor = real_option(fn, "repulsion_angle_factor", np, ICon::internal_np::repulsion_angle_factor,
+                               apss_default_angle_factor, Real_range{0.0, 1.0});
+  s.passes = static_cast<unsigned>(count_option(fn, "number_of_iterations", np, CGAL::internal_np::number_of_iterations,
+                                                apss_default_repulsion_passes, 0, max_iterations));
+  constexpr bool radius_given = is_given<NamedParameters, CGAL::internal_np::neighbor_radius_t>();
+  s.h = real_option(fn, "neighbor_radius", np, CGAL::internal_np::neighbor_radius, 0.0, positive_reals());
+
+  // ---- set-up (validates everything before computing)
+  Access access(points, np);
+  Operator_input in =
+      read_operator_input(fn, access, Input_requirements{apss_min_fit_points, 1, true, false}, Normal_use::REQUIRED);
   std::vector<std::uint8_t> is_static;
-  constexpr bool has_static = !is_default_parameter<NamedParameters, CGAL::internal_np::point_is_constrained_t>::value;
-  if constexpr (has_static) {
+  if constexpr (is_given<NamedParameters, CGAL::internal_np::point_is_constrained_t>()) {
     const auto static_map = get_parameter(np, CGAL::internal_np::point_is_constrained);
-    is_static.reserve(pts.size());
+    is_static.reserve(in.points.size());
     for (auto it = std::begin(points); it != std::end(points); ++it)
       is_static.push_back(bool(get(static_map, *it)) ? 1 : 0);
   }
-
-  const Local_frame frame = make_local_frame(pts);
-  Vec3_array local = pts;
-  to_local(frame, local);
-  s.l_avg = order_independent_mean_knn_spacing<ConcurrencyTag>(local, l_avg_neighbors);
+  s.l_avg = order_independent_mean_knn_spacing<ConcurrencyTag>(in.points, l_avg_neighbors);
   require(std::isfinite(s.l_avg) && s.l_avg > 0.0, fn,
           "the particles have no distinct neighbours (L_avg = 0): nothing to repel");
   if constexpr (!radius_given) s.h = support_over_l_avg * s.l_avg;
 
   // ---- compute
   Progress progress(np);
-  if (!progress.report(0.0)) return;
-  Vec3_array new_normals = normals;
-  if (!apss_repulse_particles<ConcurrencyTag>(local, new_normals, is_static, s, Apss_orientation_reference{},
+  report_or_throw(progress, 0.0, fn);
+  Vec3_array positions = in.points, normals = in.normals;
+  if (!apss_repulse_particles<ConcurrencyTag>(positions, normals, is_static, s, Apss_orientation_reference{},
                                               progress))
-    return;
+    throw_cancelled(fn);
+  if (s.passes == 0) return;
 
   // ---- write back (statics: the caller's values, bit for bit)
-  for (std::size_t i = 0; i < local.size(); ++i) {
-    if (!is_static.empty() && is_static[i]) {
-      local[i] = pts[i];
-    } else {
-      local[i] = frame.to_world(local[i]);
-    }
+  Vec3_array world_points, world_normals;
+  access.read_points(world_points);
+  access.read_normals(world_normals);
+  for (std::size_t i = 0; i < positions.size(); ++i) {
+    if (!is_static.empty() && is_static[i]) continue;
+    world_points[i] = in.frame.to_world(positions[i]);
+    world_normals[i] = normals[i];
   }
-  access.write_points(local);
-  access.write_normals(new_normals);
+  access.write_points(world_points);
+  access.write_normals(world_normals);
 }
 
 } // namespace ICon

@@ -11,7 +11,8 @@
 #include <Iterative_consolidation/exceptions.h>
 #include <Iterative_consolidation/named_parameters.h>
 #include <Iterative_consolidation/internal/apss_engine.h>
-#include <Iterative_consolidation/internal/apss_input.h>
+#include <Iterative_consolidation/internal/operator_input.h>
+#include <Iterative_consolidation/internal/options.h>
 #include <Iterative_consolidation/internal/point_range.h>
 #include <Iterative_consolidation/internal/validation.h>
 
@@ -51,32 +52,30 @@ template <typename PointRange, typename NamedParameters = parameters::Default_na
 Algebraic_sphere<typename internal::Point_range_access<const PointRange, NamedParameters>::Geom_traits>
 fit_algebraic_sphere(const typename internal::Point_range_access<const PointRange, NamedParameters>::Point_3& query,
                      const PointRange& points, const NamedParameters& np = parameters::default_values()) {
-  using parameters::choose_parameter;
-  using parameters::get_parameter;
-  using parameters::is_default_parameter;
   using namespace internal;
   const char* fn = "fit_algebraic_sphere";
   using Access = Point_range_access<const PointRange, NamedParameters>;
-  static_assert(Access::has_normal_map(), "fit_algebraic_sphere needs oriented normals: give a normal_map");
+  static_assert(Access::may_have_normals(), "fit_algebraic_sphere needs oriented normals: give a normal_map");
+  constexpr bool radius_given = is_given<NamedParameters, CGAL::internal_np::neighbor_radius_t>();
+  const double given_h = real_option(fn, "neighbor_radius", np, CGAL::internal_np::neighbor_radius, 0.0,
+                                     positive_reals());
   Access access(points, np);
-  Vec3_array pts, normals;
-  access.read_points(pts);
-  check_points(fn, pts, Input_requirements{1, 1, false, false});
-  read_apss_normals(fn, access, np, normals);
-  for (Vec3& n : normals) n.normalize();
-  const Vec3 q(CGAL::to_double(query.x()), CGAL::to_double(query.y()), CGAL::to_double(query.z()));
-  require(q.allFinite(), fn, "the query has a non-finite coordinate");
-  constexpr bool radius_given = !is_default_parameter<NamedParameters, CGAL::internal_np::neighbor_radius_t>::value;
-  double h = 0.0;
-  if (radius_given) {
-    h = double(choose_parameter(get_parameter(np, CGAL::internal_np::neighbor_radius), 0.0));
-  } else {
-    for (const Vec3& p : pts) h = std::max(h, (p - q).norm());
+  const Operator_input in =
+      read_operator_input(fn, access, Input_requirements{1, 1, false, false}, Normal_use::REQUIRED);
+  const Vec3 qw(CGAL::to_double(query.x()), CGAL::to_double(query.y()), CGAL::to_double(query.z()));
+  require(qw.allFinite(), fn, "the query has a non-finite coordinate");
+  const Vec3 q = in.frame.to_local(qw);
+  double h = given_h;
+  if (!radius_given) {
+    for (const Vec3& p : in.points) h = std::max(h, (p - q).norm());
     h *= fit_default_support_over_max_distance;
+    require(std::isfinite(h) && h > 0.0, fn, "cannot derive neighbor_radius: every point is at the query");
   }
-  require(std::isfinite(h) && h > 0.0, fn, "neighbor_radius must be positive and finite");
-  // The frame centred at the query: the sums see p - q only.
-  return Algebraic_sphere<typename Access::Geom_traits>(fit_sphere_on_points(q, pts.data(), normals.data(), pts.size(), h));
+  // The sums see p - q only (the frame centred at the query); the result is expressed at the
+  // caller's query point.
+  Sphere_fit f = fit_sphere_on_points(q, in.points.data(), in.normals.data(), in.points.size(), h);
+  f.basis = qw;
+  return Algebraic_sphere<typename Access::Geom_traits>(f);
 }
 
 } // namespace ICon

@@ -423,13 +423,21 @@ TEST_CASE("apss_project: bad input throws before anything is modified", "[apss]"
   // Point_set_3 without normals: a clear Invalid_input.
   CGAL::Point_set_3<Point_3, Vector_3> ps;
   for(const auto& p : pts) ps.insert(p.first);
-  CHECK_THROWS_WITH(ICon::apss_project(ps), Catch::Contains("no normal property"));
+  CHECK_THROWS_WITH(ICon::apss_project(ps), Catch::Contains("no normal map"));
   // Cancel: nothing changes.
   auto c = pts;
   add_gaussian_noise(c, 0.01, 3);
   const auto c0 = c;
-  ICon::apss_project(c, pwn_np().callback(std::function<bool(double)>([](double f) { return f < 0.5; })));
+  CHECK_THROWS_AS(
+      ICon::apss_project(c, pwn_np().callback(std::function<bool(double)>([](double f) { return f < 0.5; }))),
+      ICon::Operation_cancelled);
   CHECK(bits_equal(c, c0));
+  std::vector<Point_with_normal> none;
+  const std::vector<Point_3> one_query = {Point_3(0, 0, 1)};
+  CHECK_THROWS_AS(ICon::apss_project(c, one_query, std::back_inserter(none),
+                                     pwn_np().callback(std::function<bool(double)>([](double) { return false; }))),
+                  ICon::Operation_cancelled);
+  CHECK(none.empty());
 }
 
 namespace {

@@ -248,12 +248,14 @@ TEST_CASE("apss_repulse: bad input throws before anything is modified; cancel le
   CHECK_THROWS_AS(ICon::apss_repulse(same, pwn_np()), ICon::Invalid_input);
   CGAL::Point_set_3<Point_3, Vector_3> ps;
   for(const auto& x : p) ps.insert(x.first);
-  CHECK_THROWS_WITH(ICon::apss_repulse(ps), Catch::Contains("no normal property"));
+  CHECK_THROWS_WITH(ICon::apss_repulse(ps), Catch::Contains("no normal map"));
 
   // 0 passes: unchanged. Cancel: unchanged.
   ICon::apss_repulse(p, pwn_np().number_of_iterations(0));
   CHECK(bits_equal(p, p0));
-  ICon::apss_repulse(p, pwn_np().callback(std::function<bool(double)>([](double f) { return f < 0.4; })));
+  CHECK_THROWS_AS(
+      ICon::apss_repulse(p, pwn_np().callback(std::function<bool(double)>([](double f) { return f < 0.4; }))),
+      ICon::Operation_cancelled);
   CHECK(bits_equal(p, p0));
 }
 

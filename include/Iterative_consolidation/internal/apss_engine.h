@@ -36,12 +36,12 @@
 #include <Iterative_consolidation/internal/neighbor_search.h>
 #include <Iterative_consolidation/internal/parallel.h>
 #include <Iterative_consolidation/internal/spacing.h>
+#include <Iterative_consolidation/internal/thread_buffers.h>
 #include <Iterative_consolidation/internal/types.h>
 
 #include <CGAL/tags.h>
 
 #ifdef CGAL_LINKED_WITH_TBB
-#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_sort.h>
 #endif
 
@@ -254,43 +254,9 @@ struct Apss_projection_settings {
   unsigned max_steps = apss_default_max_projection_steps; ///< >= 1
 };
 
-/// Per-thread gather buffers (one per TBB worker, owned by the caller's scope).
-class Apss_thread_buffers {
-public:
-  Ball_buffer& local() {
-#ifdef CGAL_LINKED_WITH_TBB
-    return buffers_.local();
-#else
-    return buffer_;
-#endif
-  }
-
-private:
-#ifdef CGAL_LINKED_WITH_TBB
-  tbb::enumerable_thread_specific<Ball_buffer> buffers_;
-#else
-  Ball_buffer buffer_;
-#endif
-};
-
-/// Per-thread kNN buffers.
-class Apss_knn_buffers {
-public:
-  Knn_buffer& local() {
-#ifdef CGAL_LINKED_WITH_TBB
-    return buffers_.local();
-#else
-    return buffer_;
-#endif
-  }
-
-private:
-#ifdef CGAL_LINKED_WITH_TBB
-  tbb::enumerable_thread_specific<Knn_buffer> buffers_;
-#else
-  Knn_buffer buffer_;
-#endif
-};
+/// Per-thread gather and kNN buffers (internal/thread_buffers.h).
+using Apss_thread_buffers = Per_thread<Ball_buffer>;
+using Apss_knn_buffers = Per_thread<Knn_buffer>;
 
 /// \brief The oriented point set that defines an APSS, indexed for fits of support h.
 ///

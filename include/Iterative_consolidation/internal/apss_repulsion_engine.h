@@ -35,9 +35,11 @@
 
 #include <Iterative_consolidation/internal/apss_engine.h>
 #include <Iterative_consolidation/internal/callback.h>
+#include <Iterative_consolidation/internal/kernels.h>
 #include <Iterative_consolidation/internal/neighbor_search.h>
 #include <Iterative_consolidation/internal/normal_estimation.h>
 #include <Iterative_consolidation/internal/parallel.h>
+#include <Iterative_consolidation/internal/spatial_order.h>
 #include <Iterative_consolidation/internal/types.h>
 #include <Iterative_consolidation/internal/wlop_engine.h>
 
@@ -96,7 +98,7 @@ inline Vec3 apss_repulsion_move(const Apss_surface& surface, const std::vector<d
   const double h = s.h;
   const Sphere_fit f = surface.fit_gathered(x, buf);
   // l: WLOP repulsion over the snapshot (ball h: theta(h) = e^-16, every term the thesis sums).
-  const double c_theta = -16.0 / (h * h);
+  const double c_theta = theta_coefficient(h);
   const double r_min = wlop_repulsion_min_distance_ratio * h;
   const double skip2 = (wlop_coincident_ratio * h) * (wlop_coincident_ratio * h);
   const Vec3_array& P = surface.points();
@@ -190,7 +192,7 @@ bool apss_repulse_particles(Vec3_array& particles, Vec3_array& normals, const st
   std::vector<double> density(m);
   Apss_thread_buffers buffers;
   const double ball = wlop_support_cutoff * s.h;  // WLOP's density ball (decision 1)
-  const double c_theta = -16.0 / (s.h * s.h);
+  const double c_theta = theta_coefficient(s.h);
   const double total = double(s.passes) + 1.0;
   for (unsigned pass = 0; pass < s.passes; ++pass) {
     surface.build<ConcurrencyTag>(cur, cur_normals, s.h);
