@@ -526,3 +526,22 @@ TEST_CASE("apss_project: every range type gives the pairs' result", "[apss]")
     same = same && user[k].xyz[0] == float(as_float[k].first.x()) && user[k].n[2] == as_float[k].second.z();
   CHECK(same);
 }
+
+TEST_CASE("apss_project: the documented defaults are the code's", "[apss]")
+{
+  auto pts = sample_shape(Torus(Point_3(0, 0, 0), Vector_3(0, 0, 1), 1.0, 0.3), 3000, 21);
+  add_gaussian_noise(pts, 0.01, 22);
+  auto a = pts, b = pts;
+  ICon::apss_project(a, pwn_np());
+  ICon::apss_project(b, pwn_np().number_of_iterations(16).projection_tolerance(1e-3));
+  CHECK(bits_equal(a, b));
+  // Default h = 2 L_avg (20 nearest points): the same bits as giving it.
+  ICon::internal::Vec3_array local;
+  for(const auto& p : pts) local.emplace_back(p.first.x(), p.first.y(), p.first.z());
+  const auto frame = ICon::internal::make_local_frame(local);
+  ICon::internal::to_local(frame, local);
+  const double h = 2.0 * ICon::internal::order_independent_mean_knn_spacing<CGAL::Sequential_tag>(local, 20);
+  auto c = pts;
+  ICon::apss_project(c, pwn_np().neighbor_radius(h));
+  CHECK(bits_equal(a, c));
+}

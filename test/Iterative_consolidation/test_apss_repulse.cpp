@@ -389,3 +389,12 @@ TEST_CASE("apss_repulse: a user struct with float normals and its own constraine
   CHECK(same);
   for(std::size_t i = 0; i < user.size(); i += 3) CHECK(Point_3(user[i].p[0], user[i].p[1], user[i].p[2]) == input[i].first);
 }
+
+TEST_CASE("apss_repulse: the documented defaults are the code's", "[apss]")
+{
+  const auto input = dense_cap_sphere(400, 300, 11);
+  auto a = input, b = input;
+  ICon::apss_repulse(a, pwn_np());
+  ICon::apss_repulse(b, pwn_np().number_of_iterations(2).repulsion_weight(0.45).repulsion_angle_factor(1.0 / (2.0 * pi)));
+  CHECK(bits_equal(a, b));
+}
