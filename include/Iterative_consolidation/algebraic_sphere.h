@@ -18,8 +18,8 @@ namespace ICon {
 /// point b (the basis centre), Pratt-normalised (|u_l|^2 - 4 u_c u_q = 1), so that near the
 /// surface s is a signed distance, positive on the side the fitted normals point to.
 ///
-/// `status()` says what it is: `Algebraic_sphere_status::sphere`, `plane` (the plane limit of a
-/// very large sphere, or the fallback plane of a degenerate fit) or `undefined` (fewer than 3
+/// `status()` says what it is: `Algebraic_sphere_status::SPHERE`, `PLANE` (the plane limit of a
+/// very large sphere, or the fallback plane of a degenerate fit) or `UNDEFINED` (fewer than 3
 /// points within h, or normals that cancel). It never holds a NaN: an undefined sphere has zero
 /// coefficients, projects points onto themselves and has a zero normal.
 ///

@@ -149,11 +149,11 @@ std::size_t apss_project(PointRange& points, const NamedParameters& np = paramet
 ///   coordinate is not finite.
 template <typename ConcurrencyTag = CGAL::Parallel_if_available_tag, typename PointRange, typename QueryRange,
           typename OutputIterator, typename NamedParameters = parameters::Default_named_parameters>
-OutputIterator apss_project(const PointRange& points, const QueryRange& queries, OutputIterator output,
+OutputIterator apss_project(PointRange& points, const QueryRange& queries, OutputIterator output,
                             const NamedParameters& np = parameters::default_values()) {
   using namespace internal;
   const char* fn = "apss_project";
-  using Access = Point_range_access<const PointRange, NamedParameters>;
+  using Access = Point_range_access<PointRange, NamedParameters>;
   static_assert(Access::may_have_normals(), "apss_project needs oriented normals: give a normal_map");
   Apss_project_options o = read_apss_project_options(fn, np);
   Access access(points, np);

@@ -49,12 +49,12 @@ constexpr double fit_default_support_over_max_distance = 2.0;
 ///   normal is zero or missing, or `neighbor_radius` is not positive and finite (also when it
 ///   cannot be derived: every point at the query).
 template <typename PointRange, typename NamedParameters = parameters::Default_named_parameters>
-Algebraic_sphere<typename internal::Point_range_access<const PointRange, NamedParameters>::Geom_traits>
-fit_algebraic_sphere(const typename internal::Point_range_access<const PointRange, NamedParameters>::Point_3& query,
-                     const PointRange& points, const NamedParameters& np = parameters::default_values()) {
+Algebraic_sphere<typename internal::Point_range_access<PointRange, NamedParameters>::Geom_traits>
+fit_algebraic_sphere(const typename internal::Point_range_access<PointRange, NamedParameters>::Point_3& query,
+                     PointRange& points, const NamedParameters& np = parameters::default_values()) {
   using namespace internal;
   const char* fn = "fit_algebraic_sphere";
-  using Access = Point_range_access<const PointRange, NamedParameters>;
+  using Access = Point_range_access<PointRange, NamedParameters>;
   static_assert(Access::may_have_normals(), "fit_algebraic_sphere needs oriented normals: give a normal_map");
   constexpr bool radius_given = is_given<NamedParameters, CGAL::internal_np::neighbor_radius_t>();
   const double given_h = real_option(fn, "neighbor_radius", np, CGAL::internal_np::neighbor_radius, 0.0,

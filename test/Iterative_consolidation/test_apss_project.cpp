@@ -146,7 +146,7 @@ TEST_CASE("apss fit: degenerate cases are flagged and never NaN", "[apss]")
   // Two points: undefined.
   Point_with_normal_vector two = {{Point_3(0, 0, 0), z}, {Point_3(0.1, 0, 0), z}};
   auto f = ICon::fit_algebraic_sphere(Point_3(0, 0, 0.1), two, pwn_np().neighbor_radius(1.0));
-  CHECK(f.status() == ICon::Algebraic_sphere_status::undefined);
+  CHECK(f.status() == ICon::Algebraic_sphere_status::UNDEFINED);
   CHECK(finite_fit(f.fit()));
   CHECK(f.project(Point_3(1, 2, 3)) == Point_3(1, 2, 3));
   CHECK(f.normal(Point_3(1, 2, 3)) == Vector_3(0, 0, 0));
@@ -343,7 +343,8 @@ TEST_CASE("apss_project: queries off a clean sphere land on it; order of the poi
   auto reversed = pts;
   std::reverse(reversed.begin(), reversed.end());
   std::vector<Point_with_normal> out2;
-  ICon::apss_project(reversed, queries, std::back_inserter(out2), pwn_np());
+  const auto& const_reversed = reversed;  // read-only functions take const ranges too
+  ICon::apss_project(const_reversed, queries, std::back_inserter(out2), pwn_np());
   CHECK(bits_equal(out, out2));
 
   // In place: permuting the input permutes the output, bit for bit.

@@ -59,12 +59,12 @@ namespace ICon {
 enum class Algebraic_sphere_status {
   /// No surface: fewer than 3 points of positive weight within h, or a vanishing mean normal where
   /// the plane fallback was needed. Projections leave points where they are.
-  undefined,
+  UNDEFINED,
   /// A plane: the plane limit of a sphere of radius above 5e5 h, or the fallback plane (weighted
   /// centroid, weighted mean normal) of coincident points or of an imaginary sphere.
-  plane,
+  PLANE,
   /// A proper sphere: centre and radius are defined.
-  sphere
+  SPHERE
 };
 
 namespace internal {
@@ -113,16 +113,16 @@ inline double apss_weight(double squared_distance, double inv_h2) {
 /// Never holds a NaN: `undefined` has all coefficients 0 and projects nothing; `plane` has u_q = 0
 /// and |u_l| = 1. All operations are exact for a sphere up to rounding, in the frame of `basis`.
 struct Sphere_fit {
-  Algebraic_sphere_status status = Algebraic_sphere_status::undefined;
+  Algebraic_sphere_status status = Algebraic_sphere_status::UNDEFINED;
   Vec3 basis = Vec3::Zero();   ///< the evaluation point the coefficients are relative to
   double uc = 0.0;
   Vec3 ul = Vec3::Zero();
   double uq = 0.0;
   std::size_t neighbors = 0;   ///< points of positive weight in the fit
 
-  bool is_defined() const { return status != Algebraic_sphere_status::undefined; }
-  bool is_sphere() const { return status == Algebraic_sphere_status::sphere; }
-  bool is_plane() const { return status == Algebraic_sphere_status::plane; }
+  bool is_defined() const { return status != Algebraic_sphere_status::UNDEFINED; }
+  bool is_sphere() const { return status == Algebraic_sphere_status::SPHERE; }
+  bool is_plane() const { return status == Algebraic_sphere_status::PLANE; }
 
   /// s(p), a first-order signed distance near the surface (positive on the normals' side).
   double value(const Vec3& p) const {
@@ -184,7 +184,7 @@ inline Sphere_fit fallback_plane(const Sphere_sums& S, const Vec3& basis) {
   const Vec3 sn(S.nx, S.ny, S.nz);
   const double l = sn.norm();
   if (!(l > apss_vanishing_normal_ratio * S.w)) return f;  // undefined
-  f.status = Algebraic_sphere_status::plane;
+  f.status = Algebraic_sphere_status::PLANE;
   f.ul = sn / l;
   f.uc = -f.ul.dot(Vec3(S.px, S.py, S.pz)) / S.w;
   f.uq = 0.0;
@@ -219,9 +219,9 @@ inline Sphere_fit solve_sphere(const Sphere_sums& S, const Vec3& basis, double h
     f.uq = 0.0;
     f.uc /= l;
     f.ul /= l;
-    f.status = Algebraic_sphere_status::plane;
+    f.status = Algebraic_sphere_status::PLANE;
   } else {
-    f.status = Algebraic_sphere_status::sphere;
+    f.status = Algebraic_sphere_status::SPHERE;
   }
   return f;
 }
