@@ -28,9 +28,8 @@
 #include <Iterative_consolidation/internal/callback.h>
 #include <Iterative_consolidation/internal/neighbor_search.h>
 #include <Iterative_consolidation/internal/parallel.h>
-#include <Iterative_consolidation/internal/types.h>
-
 #include <Iterative_consolidation/internal/thread_buffers.h>
+#include <Iterative_consolidation/internal/types.h>
 
 #include <algorithm>
 #include <cmath>
@@ -49,9 +48,10 @@ constexpr unsigned mean_shift_default_iterations = 3;
 constexpr double mean_shift_default_factor = 3.0;
 /// k: neighbours of each mean-shift step (unspecified in the thesis, E11; ALGORITHMS.md decision 3).
 constexpr std::size_t mean_shift_default_neighbors = 20;
-/// Candidates gathered around x_i by its one kd-tree query: this many times k. Measured on WLOP
-/// particles and scans (doc/Iterative_consolidation/outliers.md, "Speed"): with 2k the later queries
-/// of surface points are answered from the candidates in most cases.
+/// Candidates gathered around x_i by its one kd-tree query, in percent of k. Measured on a 200k
+/// noisy sphere with 1% outliers (doc/Iterative_consolidation/benchmarks.md, "Outlier removal"):
+/// with 2k, 93% of the later queries are answered from the candidates; 1.25k, 1.5k, 1.75k and 2.5k
+/// were not faster.
 constexpr std::size_t mean_shift_candidate_factor_percent = 200;
 /// Relative rounding margin of the candidate test (distances are within a few ulps of exact; 1e-9
 /// as knn_bound_from() in neighbor_search.h). A sufficient test: a larger margin only sends more
@@ -178,7 +178,7 @@ inline Mean_shift_knn_summary mean_shift_knn(const Kd_tree& tree, const Vec3_arr
 
 /// Runs Algorithm 3 on `points` (local coordinates) with `tree` built on them. `test` (null: all)
 /// flags the points to test; every point is a neighbour. Results in `result` (sized to the points).
-/// Progress is reported from the calling thread between blocks of points; returns false when the
+/// Progress is reported from the calling thread between chunks of points; returns false when the
 /// callback cancelled (the result is then incomplete and must be discarded).
 /// Preconditions (validated by the callers): finite points, 1 <= k < points.size(), T >= 1.
 template <typename ConcurrencyTag>
