@@ -95,7 +95,7 @@ int main(int argc, char** argv) {
               t_count, ours.size(), double(ours.size()) / t_count, dm, dx, spacing);
 
   std::vector<Pwn> ours_s;
-  const double target = 0.245 * spacing;  // about the same count in spacing mode
+  const double target = 0.28 * spacing;  // about the same count in spacing mode
   const double t_spacing = median_time(runs, [&] {
     ours_s.clear();
     ICon::upsample_point_set<CGAL::Parallel_tag>(
