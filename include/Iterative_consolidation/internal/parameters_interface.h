@@ -26,5 +26,23 @@ ICON_add_named_parameter(flip_orientation_t, flip_orientation, flip_orientation)
 ICON_add_named_parameter(mean_shift_factor_t, mean_shift_factor, mean_shift_factor)
 ICON_add_named_parameter(outlier_map_t, outlier_map, outlier_map)
 
-// Options of the later stages (mean-shift, APSS, up-sampling, the driver) are added here with
+// APSS projection and APSS-based repulsion (section 4)
+ICON_add_named_parameter(projection_tolerance_t, projection_tolerance, projection_tolerance)
+ICON_add_named_parameter(repulsion_angle_factor_t, repulsion_angle_factor, repulsion_angle_factor)
+
+// Up-sampling and selection of the up-sampled points (section 5)
+ICON_add_named_parameter(target_spacing_t, target_spacing, target_spacing)
+ICON_add_named_parameter(number_of_neighbors_t, number_of_neighbors, number_of_neighbors)
+ICON_add_named_parameter(point_is_static_t, point_is_static, point_is_static_map)
+ICON_add_named_parameter(selection_radius_t, selection_radius, selection_radius)
+ICON_add_named_parameter(selection_mode_t, selection_mode, selection_mode)
+
+// Shape modelling (section 8): deform_points, compute_deformation_scale, the selections,
+// build_insertion_table (number_of_neighbors: above)
+ICON_add_named_parameter(shape_function_t, shape_function, shape_function)
+ICON_add_named_parameter(view_direction_t, view_direction, view_direction)
+ICON_add_named_parameter(normal_update_t, normal_update, normal_update)
+ICON_add_named_parameter(deformation_scale_t, deformation_scale, deformation_scale)
+
+// Options of the later stages (the driver) are added here with
 // the functions that read them, never ahead of them.
