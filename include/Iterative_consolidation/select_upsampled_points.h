@@ -79,7 +79,7 @@ template <typename ConcurrencyTag = CGAL::Parallel_if_available_tag, typename Up
           typename NamedParameters1 = parameters::Default_named_parameters,
           typename NamedParameters2 = parameters::Default_named_parameters>
 typename boost::range_iterator<UpsampledRange>::type select_upsampled_points(
-    UpsampledRange& upsampled, const InputRange& input, const NamedParameters1& np_upsampled = parameters::default_values(),
+    UpsampledRange& upsampled, InputRange& input, const NamedParameters1& np_upsampled = parameters::default_values(),
     const NamedParameters2& np_input = parameters::default_values()) {
   using namespace internal;
   const char* fn = "select_upsampled_points";
@@ -101,7 +101,7 @@ typename boost::range_iterator<UpsampledRange>::type select_upsampled_points(
 
   // ---- read and validate
   Point_range_access<UpsampledRange, NamedParameters1> up_access(upsampled, np_upsampled);
-  Point_range_access<const InputRange, NamedParameters2> in_access(input, np_input);
+  Point_range_access<InputRange, NamedParameters2> in_access(input, np_input);
   Vec3_array up;
   up_access.read_points(up);
   check_finite(fn, up, "up-sampled point");

@@ -80,8 +80,8 @@ constexpr std::size_t upsample_max_growth = 1000;
 ///    pass is truncated, keeping its largest gaps first. Exclusive with `target_spacing`.
 ///  - `number_of_neighbors` (default 16, ALGORITHMS.md 5.1): k of the one-ring candidates, in [3, 64]
 ///    (fans with a gap are rebuilt from 8 k).
-///  - `point_is_static_map` (default: no static point): a readable property map whose key is the
-///    range's value type and whose value converts to `bool`. Static points are never centres (no
+///  - `particle_is_static_map` (default: no static point): a readable property map whose key is the
+///    range's value type (as for WLOP) and whose value converts to `bool`. Static points are never centres (no
 ///    refinement around them) but are neighbours of the others (adaptive up-sampling, thesis
 ///    3.4.1: only the alive particles and the points inserted from them are centres).
 ///  - `callback` (default none): `std::function<bool(double)>` called from the calling thread after
@@ -95,14 +95,14 @@ constexpr std::size_t upsample_max_growth = 1000;
 /// not above the input size (or given with `target_spacing`), `number_of_neighbors` outside [3, 64].
 template <typename ConcurrencyTag = CGAL::Parallel_if_available_tag, typename PointRange, typename OutputIterator,
           typename NamedParameters = parameters::Default_named_parameters>
-OutputIterator upsample_point_set(const PointRange& points, OutputIterator output,
+OutputIterator upsample_point_set(PointRange& points, OutputIterator output,
                                   const NamedParameters& np = parameters::default_values()) {
   using namespace internal;
   const char* fn = "upsample_point_set";
-  using Access = Point_range_access<const PointRange, NamedParameters>;
+  using Access = Point_range_access<PointRange, NamedParameters>;
   constexpr bool spacing_given = is_given<NamedParameters, ICon::internal_np::target_spacing_t>();
   constexpr bool count_given = is_given<NamedParameters, CGAL::internal_np::number_of_output_points_t>();
-  constexpr bool has_static = is_given<NamedParameters, ICon::internal_np::point_is_static_t>();
+  constexpr bool has_static = is_given<NamedParameters, ICon::internal_np::particle_is_static_map_t>();
 
   // ---- options
   Refinement_settings s;
@@ -127,7 +127,7 @@ OutputIterator upsample_point_set(const PointRange& points, OutputIterator outpu
   st.normals = std::move(in.normals);
   st.can_be_centre.assign(N, 1);
   if constexpr (has_static) {
-    const auto static_map = parameters::get_parameter(np, ICon::internal_np::point_is_static);
+    const auto static_map = parameters::get_parameter(np, ICon::internal_np::particle_is_static_map);
     std::size_t i = 0;
     for (auto it = std::begin(points); it != std::end(points); ++it, ++i)
       st.can_be_centre[i] = bool(get(static_map, *it)) ? 0 : 1;

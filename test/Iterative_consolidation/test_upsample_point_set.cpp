@@ -313,6 +313,7 @@ TEST_CASE("upsample: versus CGAL::edge_aware_upsample_point_set on the same inpu
   const Row none = row("input", Point_with_normal_vector());
   CHECK(a.n > 2 * in.size());
   CHECK(b.n + 50 >= a.n);
+  CHECK(none.cov < 0.2);               // the holes are there
   CHECK(a.cov > 0.995);                // ours covers the holes at the target density
   CHECK(b.cov < 0.97);                 // EAR leaves part of them open
   CHECK(a.gap < 0.65 * s);
@@ -343,7 +344,7 @@ TEST_CASE("upsample: adaptive mode, static points are neighbours but never centr
   using T = std::tuple<Point_3, Vector_3, bool>;
   const auto np = ICon::parameters::point_map(CGAL::Nth_of_tuple_property_map<0, T>())
                       .normal_map(CGAL::Nth_of_tuple_property_map<1, T>())
-                      .point_is_static_map(CGAL::Nth_of_tuple_property_map<2, T>());
+                      .particle_is_static_map(CGAL::Nth_of_tuple_property_map<2, T>());
   Point_with_normal_vector out, all_alive;
   const double target = 0.03;
   ICon::upsample_point_set(tup, std::back_inserter(out), np.target_spacing(target));

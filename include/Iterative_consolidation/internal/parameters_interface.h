@@ -25,7 +25,6 @@ ICON_add_named_parameter(flip_orientation_t, flip_orientation, flip_orientation)
 // Up-sampling and selection of the up-sampled points (section 5)
 ICON_add_named_parameter(target_spacing_t, target_spacing, target_spacing)
 ICON_add_named_parameter(number_of_neighbors_t, number_of_neighbors, number_of_neighbors)
-ICON_add_named_parameter(point_is_static_t, point_is_static, point_is_static_map)
 ICON_add_named_parameter(selection_radius_t, selection_radius, selection_radius)
 ICON_add_named_parameter(selection_mode_t, selection_mode, selection_mode)
 
