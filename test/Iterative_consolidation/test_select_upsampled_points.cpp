@@ -50,6 +50,14 @@ double p_min(const std::vector<Point_3>& pts)
   return n ? s / double(n) : 0.0;
 }
 
+/// A user type with its own point map (the fifth range type).
+struct Sample { double xyz[3]; int tag; };
+struct Sample_map {
+  using key_type = Sample; using value_type = Point_3; using reference = Point_3;
+  using category = boost::readable_property_map_tag;
+  friend Point_3 get(Sample_map, const Sample& s) { return Point_3(s.xyz[0], s.xyz[1], s.xyz[2]); }
+};
+
 /// Near-uniform points on the unit sphere (Fibonacci spiral).
 Point_with_normal_vector sphere_spiral(std::size_t n)
 {
@@ -302,6 +310,15 @@ TEST_CASE("select: thesis_literal mode, partition order, bad input, range types"
   for(const auto& p : original) tup.emplace_back(p.first, 1);
   const auto et = ICon::select_upsampled_points(tup, scan_points, ICon::parameters::point_map(CGAL::Nth_of_tuple_property_map<0, T>()));
   CHECK(std::size_t(et - tup.begin()) == std::size_t(ec - c.begin()));
+  std::vector<Sample> mine;
+  for(const auto& p : original) mine.push_back({{p.first.x(), p.first.y(), p.first.z()}, 7});
+  const auto em = ICon::select_upsampled_points(mine, sc.scan, ICon::parameters::point_map(Sample_map()),
+                                                ICon::parameters::point_map(Pmap()));
+  CHECK(std::size_t(em - mine.begin()) == std::size_t(ec - c.begin()));
+  bool same_order = true;
+  for(std::size_t i = 0; i < std::size_t(em - mine.begin()); ++i)
+    same_order = same_order && get(Sample_map(), mine[i]) == c[i].first && mine[i].tag == 7;
+  CHECK(same_order);
 }
 
 // The measurement behind the default radius on simulated scans of CGAL's meshes (hidden: about 40 s
