@@ -21,8 +21,8 @@ if [ ! -f "$prefix/usr/include/CGAL/version.h" ]; then
   rm -rf "$apt_dir"
   mkdir -p "$apt_dir/lists/partial" "$apt_dir/cache/archives/partial" "$apt_dir/sources" "$apt_dir/debs"
   # This machine's Debian archive (the first non-security URI of its sources).
-  uri=$( (grep -hs '^URIs:' /etc/apt/sources.list.d/*.sources | awk '{print $2}';
-          grep -hs '^deb ' /etc/apt/sources.list | awk '{print $2}') | grep -v security | head -n 1)
+  uri=$( { grep -hs '^URIs:' /etc/apt/sources.list.d/*.sources 2>/dev/null | awk '{print $2}';
+           grep -hs '^deb ' /etc/apt/sources.list 2>/dev/null | awk '{print $2}'; } | grep -v security | head -n 1 || true)
   [ -n "$uri" ] || { echo "[cgal6] no Debian archive in this machine's apt sources" >&2; exit 1; }
   printf 'Types: deb\nURIs: %s\nSuites: trixie\nComponents: main\nSigned-By: /usr/share/keyrings/debian-archive-keyring.gpg\n' \
     "$uri" >"$apt_dir/sources/trixie.sources"

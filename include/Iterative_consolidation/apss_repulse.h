@@ -55,8 +55,8 @@ namespace ICon {
 ///  - `repulsion_weight` (default 0.45, WLOP's mu): in [0, 0.5).
 ///  - `repulsion_angle_factor` (default 1/(2 pi), the thesis' kappa, erratum E5): in [0, 1].
 ///  - `number_of_iterations` (default 2, thesis Fig. 3.5): passes, >= 0 (0 changes nothing).
-///  - `point_is_constrained_map` (default: none constrained): a readable property map from the
-///    range's elements to bool; constrained (static) particles take part in every fit and sum but
+///  - `particle_is_static_map` (default: no static particle): a readable property map from the
+///    range's elements to bool; static particles take part in every fit and sum but
 ///    keep their position and normal bit for bit.
 ///  - `callback` (default none): progress in [0, 1] from the calling thread after each pass;
 ///    returning false cancels: the particles are left unchanged and ICon::Operation_cancelled is
@@ -89,8 +89,8 @@ void apss_repulse(PointRange& points, const NamedParameters& np = parameters::de
   Operator_input in =
       read_operator_input(fn, access, Input_requirements{apss_min_fit_points, 1, true, false}, Normal_use::REQUIRED);
   std::vector<std::uint8_t> is_static;
-  if constexpr (is_given<NamedParameters, CGAL::internal_np::point_is_constrained_t>()) {
-    const auto static_map = get_parameter(np, CGAL::internal_np::point_is_constrained);
+  if constexpr (is_given<NamedParameters, ICon::internal_np::particle_is_static_map_t>()) {
+    const auto static_map = get_parameter(np, ICon::internal_np::particle_is_static_map);
     is_static.reserve(in.points.size());
     for (auto it = std::begin(points); it != std::end(points); ++it)
       is_static.push_back(bool(get(static_map, *it)) ? 1 : 0);

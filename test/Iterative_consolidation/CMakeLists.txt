@@ -4,6 +4,21 @@ find_package(Catch2 2.13 REQUIRED)
 include(Catch)
 
 file(GLOB ICON_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+# A build for a second CGAL version (scripts/test-cgal6.sh) compiles a subset: the tests of the
+# CGAL-facing code (named parameters, property maps, IO, the simulated scanner's AABB tree, CGAL
+# oracles) and test_conventions.cpp, which instantiates every public function. Names without the
+# test_ prefix, e.g. -DICON_TEST_SUBSET="io;conventions". Empty: every test.
+set(ICON_TEST_SUBSET "" CACHE STRING "Build only these test files (names without test_ and .cpp); empty: all")
+if(ICON_TEST_SUBSET)
+  set(_subset "")
+  foreach(name ${ICON_TEST_SUBSET})
+    if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_${name}.cpp)
+      message(FATAL_ERROR "ICON_TEST_SUBSET: no test_${name}.cpp")
+    endif()
+    list(APPEND _subset ${CMAKE_CURRENT_SOURCE_DIR}/test_${name}.cpp)
+  endforeach()
+  set(ICON_TEST_SOURCES ${_subset})
+endif()
 add_executable(icon_tests catch_main.cpp ${ICON_TEST_SOURCES})
 target_link_libraries(icon_tests PRIVATE IterativeConsolidation::IterativeConsolidation Catch2::Catch2)
 target_include_directories(icon_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

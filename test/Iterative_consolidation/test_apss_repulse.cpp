@@ -166,7 +166,7 @@ TEST_CASE("apss_repulse: static particles do not move but push", "[apss]")
   for(const auto& p : input) t.emplace_back(p.first, p.second, p.first.x() > 0.0);
   ICon::apss_repulse(t, ICon::parameters::point_map(CGAL::Nth_of_tuple_property_map<0, decltype(t)::value_type>())
                             .normal_map(CGAL::Nth_of_tuple_property_map<1, decltype(t)::value_type>())
-                            .point_is_constrained_map(CGAL::Nth_of_tuple_property_map<2, decltype(t)::value_type>())
+                            .particle_is_static_map(CGAL::Nth_of_tuple_property_map<2, decltype(t)::value_type>())
                             .number_of_iterations(3));
   std::size_t moved = 0, statics_moved = 0;
   for(std::size_t i = 0; i < t.size(); ++i) {
@@ -183,7 +183,7 @@ TEST_CASE("apss_repulse: static particles do not move but push", "[apss]")
   const auto all0 = all;
   ICon::apss_repulse(all, ICon::parameters::point_map(CGAL::Nth_of_tuple_property_map<0, decltype(t)::value_type>())
                               .normal_map(CGAL::Nth_of_tuple_property_map<1, decltype(t)::value_type>())
-                              .point_is_constrained_map(CGAL::Nth_of_tuple_property_map<2, decltype(t)::value_type>()));
+                              .particle_is_static_map(CGAL::Nth_of_tuple_property_map<2, decltype(t)::value_type>()));
   CHECK(all == all0);
 }
 
@@ -374,14 +374,14 @@ TEST_CASE("apss_repulse: a user struct with float normals and its own constraine
   }
   ICon::apss_repulse(user, ICon::parameters::point_map(Particle_point_map())
                                .normal_map(Particle_normal_map())
-                               .point_is_constrained_map(Particle_pinned_map()));
+                               .particle_is_static_map(Particle_pinned_map()));
   // The pairs with the same (float) normals and a constrained map keyed by the pair (its index).
   std::vector<std::tuple<Point_3, Vector_3, bool>> t;
   for(std::size_t i = 0; i < pairs.size(); ++i) t.emplace_back(pairs[i].first, pairs[i].second, pinned[i] != 0);
   using T = std::tuple<Point_3, Vector_3, bool>;
   ICon::apss_repulse(t, ICon::parameters::point_map(CGAL::Nth_of_tuple_property_map<0, T>())
                             .normal_map(CGAL::Nth_of_tuple_property_map<1, T>())
-                            .point_is_constrained_map(CGAL::Nth_of_tuple_property_map<2, T>()));
+                            .particle_is_static_map(CGAL::Nth_of_tuple_property_map<2, T>()));
   bool same = true;
   for(std::size_t i = 0; i < user.size(); ++i)
     same = same && Point_3(user[i].p[0], user[i].p[1], user[i].p[2]) == std::get<0>(t[i]) &&
