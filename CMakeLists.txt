@@ -71,6 +71,14 @@ if(ICON_IS_TOP_LEVEL AND EXISTS "${ICON_CGAL_DATA_ARCHIVE}" AND NOT EXISTS "${IC
   endif()
 endif()
 
+# Evaluation support (evaluation/support: seeded analytic shapes, the simulated scanner, metrics
+# against ground truth), shared by the tests, the examples and the benchmarks; not installed.
+if(ICON_BUILD_TESTS OR ICON_BUILD_EXAMPLES OR ICON_BUILD_BENCHMARKS)
+  add_library(icon_evaluation INTERFACE)
+  target_include_directories(icon_evaluation INTERFACE ${PROJECT_SOURCE_DIR}/evaluation)
+  target_link_libraries(icon_evaluation INTERFACE IterativeConsolidation::IterativeConsolidation)
+endif()
+
 if(ICON_BUILD_TESTS)
   enable_testing()
   add_subdirectory(test/Iterative_consolidation)

@@ -5,7 +5,7 @@ file(GLOB ICON_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench
 foreach(src ${ICON_BENCH_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE IterativeConsolidation::IterativeConsolidation)
+  target_link_libraries(${name} PRIVATE IterativeConsolidation::IterativeConsolidation icon_evaluation)
   # Release flags whatever CMAKE_BUILD_TYPE is.
   target_compile_options(${name} PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang,AppleClang>:-O3>)
   target_compile_definitions(${name} PRIVATE NDEBUG)

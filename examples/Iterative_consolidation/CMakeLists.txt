@@ -6,8 +6,8 @@ foreach(source ${ICON_EXAMPLE_SOURCES})
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE IterativeConsolidation::IterativeConsolidation)
-  # The demo measures its result against the mesh with the test suite's scanner and metrics.
-  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/test/Iterative_consolidation)
+  # The demo and the shape-modelling examples use the evaluation support (scanner, shapes, metrics).
+  target_link_libraries(${name} PRIVATE icon_evaluation)
   target_compile_definitions(${name} PRIVATE ICON_DATA_DIR="${ICON_DATA_DIR}/data")
   # readme_example takes the scan as its argument (the README's code must compile in a user's
   # project, where ICON_DATA_DIR does not exist): the suite gives it CGAL's kitten scan.

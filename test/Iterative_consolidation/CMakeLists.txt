@@ -20,7 +20,7 @@ if(ICON_TEST_SUBSET)
   set(ICON_TEST_SOURCES ${_subset})
 endif()
 add_executable(icon_tests catch_main.cpp ${ICON_TEST_SOURCES})
-target_link_libraries(icon_tests PRIVATE IterativeConsolidation::IterativeConsolidation Catch2::Catch2)
+target_link_libraries(icon_tests PRIVATE IterativeConsolidation::IterativeConsolidation icon_evaluation Catch2::Catch2)
 target_include_directories(icon_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(icon_tests PRIVATE ICON_DATA_DIR="${ICON_DATA_DIR}/data"
   ICON_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")

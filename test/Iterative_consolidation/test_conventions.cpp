@@ -11,6 +11,11 @@
 #include <Iterative_consolidation/orient_normals.h>
 #include <Iterative_consolidation/orient_normals_from_reference.h>
 #include <Iterative_consolidation/wlop_simplify_and_regularize.h>
+#include <Iterative_consolidation/remove_outliers_by_mean_shift.h>
+#include <Iterative_consolidation/remove_points_far_from_reference.h>
+#include <Iterative_consolidation/apss_project.h>
+#include <Iterative_consolidation/apss_repulse.h>
+#include <Iterative_consolidation/upsample_point_set.h>
 #include <Iterative_consolidation/internal/random.h>
 
 #include <support/metrics.h>
@@ -285,4 +290,25 @@ TEST_CASE("conventions: a hand-written lvalue property map with a non-const key 
   std::vector<Point_3> out;
   ICon::wlop_simplify_and_regularize(samples, std::back_inserter(out), ICon::parameters::point_map(Sample_map()));
   CHECK(out.size() == 100);
+}
+
+TEST_CASE("conventions: the later operators report a cancel the same way and change nothing", "[conventions]") {
+  Point_with_normal_vector pwn = sample_shape(Sphere(), 3000, 12);
+  const Point_with_normal_vector before = pwn;
+  const std::function<bool(double)> stop = [](double) { return false; };
+  std::vector<Point_with_normal> out;
+  CHECK_THROWS_AS(ICon::remove_outliers_by_mean_shift(pwn, 20, pn().callback(stop)), ICon::Operation_cancelled);
+  Point_with_normal_vector reference(pwn.begin(), pwn.begin() + 1500);
+  CHECK_THROWS_AS(ICon::remove_points_far_from_reference(pwn, reference, pn().callback(stop), pn()),
+                  ICon::Operation_cancelled);
+  CHECK_THROWS_AS(ICon::apss_project(pwn, pn().callback(stop)), ICon::Operation_cancelled);
+  CHECK_THROWS_AS(ICon::apss_repulse(pwn, pn().callback(stop)), ICon::Operation_cancelled);
+  CHECK_THROWS_AS(ICon::upsample_point_set(pwn, std::back_inserter(out), pn().callback(stop)), ICon::Operation_cancelled);
+  CHECK(out.empty());
+  CHECK(pwn == before);
+  // And a count given as -1 is refused, never converted.
+  CHECK_THROWS_AS(ICon::apss_project(pwn, pn().number_of_iterations(-1)), ICon::Invalid_input);
+  CHECK_THROWS_AS(ICon::apss_repulse(pwn, pn().number_of_iterations(-1)), ICon::Invalid_input);
+  CHECK_THROWS_AS(ICon::remove_outliers_by_mean_shift(pwn, 20, pn().number_of_iterations(-1)), ICon::Invalid_input);
+  CHECK(pwn == before);
 }
