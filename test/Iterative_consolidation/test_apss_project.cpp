@@ -146,7 +146,7 @@ TEST_CASE("apss fit: degenerate cases are flagged and never NaN", "[apss]")
   // Two points: undefined.
   Point_with_normal_vector two = {{Point_3(0, 0, 0), z}, {Point_3(0.1, 0, 0), z}};
   auto f = ICon::fit_algebraic_sphere(Point_3(0, 0, 0.1), two, pwn_np().neighbor_radius(1.0));
-  CHECK(f.status() == ICon::Algebraic_sphere_status::undefined);
+  CHECK(f.status() == ICon::Algebraic_sphere_status::UNDEFINED);
   CHECK(finite_fit(f.fit()));
   CHECK(f.project(Point_3(1, 2, 3)) == Point_3(1, 2, 3));
   CHECK(f.normal(Point_3(1, 2, 3)) == Vector_3(0, 0, 0));
@@ -343,7 +343,8 @@ TEST_CASE("apss_project: queries off a clean sphere land on it; order of the poi
   auto reversed = pts;
   std::reverse(reversed.begin(), reversed.end());
   std::vector<Point_with_normal> out2;
-  ICon::apss_project(reversed, queries, std::back_inserter(out2), pwn_np());
+  const auto& const_reversed = reversed;  // read-only functions take const ranges too
+  ICon::apss_project(const_reversed, queries, std::back_inserter(out2), pwn_np());
   CHECK(bits_equal(out, out2));
 
   // In place: permuting the input permutes the output, bit for bit.
@@ -423,13 +424,21 @@ TEST_CASE("apss_project: bad input throws before anything is modified", "[apss]"
   // Point_set_3 without normals: a clear Invalid_input.
   CGAL::Point_set_3<Point_3, Vector_3> ps;
   for(const auto& p : pts) ps.insert(p.first);
-  CHECK_THROWS_WITH(ICon::apss_project(ps), Catch::Contains("no normal property"));
+  CHECK_THROWS_WITH(ICon::apss_project(ps), Catch::Contains("no normal map"));
   // Cancel: nothing changes.
   auto c = pts;
   add_gaussian_noise(c, 0.01, 3);
   const auto c0 = c;
-  ICon::apss_project(c, pwn_np().callback(std::function<bool(double)>([](double f) { return f < 0.5; })));
+  CHECK_THROWS_AS(
+      ICon::apss_project(c, pwn_np().callback(std::function<bool(double)>([](double f) { return f < 0.5; }))),
+      ICon::Operation_cancelled);
   CHECK(bits_equal(c, c0));
+  std::vector<Point_with_normal> none;
+  const std::vector<Point_3> one_query = {Point_3(0, 0, 1)};
+  CHECK_THROWS_AS(ICon::apss_project(c, one_query, std::back_inserter(none),
+                                     pwn_np().callback(std::function<bool(double)>([](double) { return false; }))),
+                  ICon::Operation_cancelled);
+  CHECK(none.empty());
 }
 
 namespace {
@@ -517,4 +526,23 @@ TEST_CASE("apss_project: every range type gives the pairs' result", "[apss]")
   for(std::size_t k = 0; k < user.size(); ++k)
     same = same && user[k].xyz[0] == float(as_float[k].first.x()) && user[k].n[2] == as_float[k].second.z();
   CHECK(same);
+}
+
+TEST_CASE("apss_project: the documented defaults are the code's", "[apss]")
+{
+  auto pts = sample_shape(Torus(Point_3(0, 0, 0), Vector_3(0, 0, 1), 1.0, 0.3), 3000, 21);
+  add_gaussian_noise(pts, 0.01, 22);
+  auto a = pts, b = pts;
+  ICon::apss_project(a, pwn_np());
+  ICon::apss_project(b, pwn_np().number_of_iterations(16).projection_tolerance(1e-3));
+  CHECK(bits_equal(a, b));
+  // Default h = 2 L_avg (20 nearest points): the same bits as giving it.
+  ICon::internal::Vec3_array local;
+  for(const auto& p : pts) local.emplace_back(p.first.x(), p.first.y(), p.first.z());
+  const auto frame = ICon::internal::make_local_frame(local);
+  ICon::internal::to_local(frame, local);
+  const double h = 2.0 * ICon::internal::order_independent_mean_knn_spacing<CGAL::Sequential_tag>(local, 20);
+  auto c = pts;
+  ICon::apss_project(c, pwn_np().neighbor_radius(h));
+  CHECK(bits_equal(a, c));
 }

@@ -166,7 +166,7 @@ TEST_CASE("apss_repulse: static particles do not move but push", "[apss]")
   for(const auto& p : input) t.emplace_back(p.first, p.second, p.first.x() > 0.0);
   ICon::apss_repulse(t, ICon::parameters::point_map(CGAL::Nth_of_tuple_property_map<0, decltype(t)::value_type>())
                             .normal_map(CGAL::Nth_of_tuple_property_map<1, decltype(t)::value_type>())
-                            .point_is_constrained_map(CGAL::Nth_of_tuple_property_map<2, decltype(t)::value_type>())
+                            .particle_is_static_map(CGAL::Nth_of_tuple_property_map<2, decltype(t)::value_type>())
                             .number_of_iterations(3));
   std::size_t moved = 0, statics_moved = 0;
   for(std::size_t i = 0; i < t.size(); ++i) {
@@ -183,7 +183,7 @@ TEST_CASE("apss_repulse: static particles do not move but push", "[apss]")
   const auto all0 = all;
   ICon::apss_repulse(all, ICon::parameters::point_map(CGAL::Nth_of_tuple_property_map<0, decltype(t)::value_type>())
                               .normal_map(CGAL::Nth_of_tuple_property_map<1, decltype(t)::value_type>())
-                              .point_is_constrained_map(CGAL::Nth_of_tuple_property_map<2, decltype(t)::value_type>()));
+                              .particle_is_static_map(CGAL::Nth_of_tuple_property_map<2, decltype(t)::value_type>()));
   CHECK(all == all0);
 }
 
@@ -248,12 +248,14 @@ TEST_CASE("apss_repulse: bad input throws before anything is modified; cancel le
   CHECK_THROWS_AS(ICon::apss_repulse(same, pwn_np()), ICon::Invalid_input);
   CGAL::Point_set_3<Point_3, Vector_3> ps;
   for(const auto& x : p) ps.insert(x.first);
-  CHECK_THROWS_WITH(ICon::apss_repulse(ps), Catch::Contains("no normal property"));
+  CHECK_THROWS_WITH(ICon::apss_repulse(ps), Catch::Contains("no normal map"));
 
   // 0 passes: unchanged. Cancel: unchanged.
   ICon::apss_repulse(p, pwn_np().number_of_iterations(0));
   CHECK(bits_equal(p, p0));
-  ICon::apss_repulse(p, pwn_np().callback(std::function<bool(double)>([](double f) { return f < 0.4; })));
+  CHECK_THROWS_AS(
+      ICon::apss_repulse(p, pwn_np().callback(std::function<bool(double)>([](double f) { return f < 0.4; }))),
+      ICon::Operation_cancelled);
   CHECK(bits_equal(p, p0));
 }
 
@@ -372,18 +374,27 @@ TEST_CASE("apss_repulse: a user struct with float normals and its own constraine
   }
   ICon::apss_repulse(user, ICon::parameters::point_map(Particle_point_map())
                                .normal_map(Particle_normal_map())
-                               .point_is_constrained_map(Particle_pinned_map()));
+                               .particle_is_static_map(Particle_pinned_map()));
   // The pairs with the same (float) normals and a constrained map keyed by the pair (its index).
   std::vector<std::tuple<Point_3, Vector_3, bool>> t;
   for(std::size_t i = 0; i < pairs.size(); ++i) t.emplace_back(pairs[i].first, pairs[i].second, pinned[i] != 0);
   using T = std::tuple<Point_3, Vector_3, bool>;
   ICon::apss_repulse(t, ICon::parameters::point_map(CGAL::Nth_of_tuple_property_map<0, T>())
                             .normal_map(CGAL::Nth_of_tuple_property_map<1, T>())
-                            .point_is_constrained_map(CGAL::Nth_of_tuple_property_map<2, T>()));
+                            .particle_is_static_map(CGAL::Nth_of_tuple_property_map<2, T>()));
   bool same = true;
   for(std::size_t i = 0; i < user.size(); ++i)
     same = same && Point_3(user[i].p[0], user[i].p[1], user[i].p[2]) == std::get<0>(t[i]) &&
            user[i].n[0] == float(std::get<1>(t[i]).x());
   CHECK(same);
   for(std::size_t i = 0; i < user.size(); i += 3) CHECK(Point_3(user[i].p[0], user[i].p[1], user[i].p[2]) == input[i].first);
+}
+
+TEST_CASE("apss_repulse: the documented defaults are the code's", "[apss]")
+{
+  const auto input = dense_cap_sphere(400, 300, 11);
+  auto a = input, b = input;
+  ICon::apss_repulse(a, pwn_np());
+  ICon::apss_repulse(b, pwn_np().number_of_iterations(2).repulsion_weight(0.45).repulsion_angle_factor(1.0 / (2.0 * pi)));
+  CHECK(bits_equal(a, b));
 }
