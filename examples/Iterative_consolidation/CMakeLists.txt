@@ -19,10 +19,10 @@ foreach(source ${ICON_EXAMPLE_SOURCES})
     endif()
     set_tests_properties(example_${name} PROPERTIES TIMEOUT 600)
     # The demo's table must show a sane result, not only run: normals outward (>= 95%) before and
-    # after the consolidation.
+    # after the consolidation, then completeness higher and outliers fewer than the scan's.
     if(name STREQUAL "consolidation_demo")
       set_tests_properties(example_${name} PROPERTIES PASS_REGULAR_EXPRESSION
-        "normals oriented outward +(9[5-9]|100)\\.[0-9]+ % +(9[5-9]|100)\\.[0-9]+ %")
+        "normals oriented outward +(9[5-9]|100)\\.[0-9]+ % +(9[5-9]|100)\\.[0-9]+ %.*consolidation check: completeness higher, outliers fewer")
     endif()
   endif()
 endforeach()

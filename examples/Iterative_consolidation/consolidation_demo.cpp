@@ -178,5 +178,9 @@ int main(int argc, char** argv) {
                 it.selected_points, it.time_total);
   }
   std::printf("  wrote %s\n", out.c_str());
+  // One line the test suite checks (examples/Iterative_consolidation/CMakeLists.txt).
+  std::printf("\n  consolidation check: completeness %s, outliers %s\n",
+              after.completeness.at_one_percent > before.completeness.at_one_percent ? "higher" : "NOT higher",
+              after.outlier_fraction < before.outlier_fraction ? "fewer" : "NOT fewer");
   return 0;
 }
