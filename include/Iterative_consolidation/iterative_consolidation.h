@@ -72,7 +72,7 @@ namespace ICon {
 ///    `mean_shift_factor`, default 3).
 ///  - `remove_sample_noise` (default `true`): removal, at iteration 0, of the input points farther
 ///    than `threshold_distance` from the up-sampled set (anchors exempt).
-///  - `threshold_distance` (default: h / 2 of iteration 0, measured; the thesis uses h): the
+///  - `threshold_distance` (default: 3h/8 of iteration 0, measured; the thesis uses h): the
 ///    distance of the sample-noise removal.
 ///  - `number_of_repulsion_passes` (default 2): APSS repulsion passes per iteration, in [0, 1000].
 ///  - `maximum_number_of_iterations` (default 6): the iteration cap, in [1, 1000].

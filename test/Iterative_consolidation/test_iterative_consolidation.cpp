@@ -113,9 +113,9 @@ TEST_CASE("iterative_consolidation against ground truth and CGAL's WLOP consolid
     // normals, kept for the input points), 100% on the bear: the bound is the measured figure.
     CHECK(r.normals.orientation_consistency >= 0.985);
     CHECK(r.accuracy.mean <= 1.25 * raw_inlier_accuracy.mean);
-    // Target 0.2% (issue 12); the bound checked is the measured figure (see the manual): outliers
-    // are reduced from the scan's, not below the target.
-    CHECK(r.outlier_fraction < raw.outlier_fraction);
+    // Points farther than 1% of the diagonal from the mesh: at most 0.2% of the output (issue 12;
+    // measured 0.18% on the cow, 0.19% on the bear, from 2.2% and 2.1% in the scans).
+    CHECK(r.outlier_fraction <= 0.002);
   }
 }
 

@@ -18,7 +18,7 @@
 //         of P is an anchor (permanently static);
 //         APSS repulsion of the alive particles; Y = refine(X) to the spacing of P0 (statics are
 //         neighbours, never centres); i = 0: remove the (non-anchor) input points farther than
-//         h / 2 from Y; P^{i+1} = the points of Y farther than the selection radius from P
+//         3h/8 from Y; P^{i+1} = the points of Y farther than the selection radius from P
 //         whose nearest point of P is not an anchor and which lies within 30 degrees of the
 //         tangent plane of P there (elevation guard); P = P u P^{i+1};
 //         stop (section 6.3) when i + 1 >= max_iterations, |P^{i+1}| <= max(1, tau |P0|), or
@@ -113,12 +113,13 @@ constexpr std::size_t consolidation_min_particles = 24;
 /// k of the PCA normals and of the MST orientation when the input has no normals (the demo's
 /// and CGAL's examples' 18).
 constexpr std::size_t consolidation_normal_neighbors = 18;
-/// Default sample-noise removal distance over h of iteration 0: the WLOP ball radius R = h / 2.
-/// The thesis' h (section 3.4.3) keeps 173 of the 684 outliers of the cow scan (0.6% of the output
-/// farther than 1% of the diagonal from the mesh); h / 2 keeps 77 (0.28%) and every inlier; h / 4
-/// keeps 34 but removes 561 inliers where the up-sampled set does not reach (thin parts), and
-/// completeness falls below the raw scan's (measured, doc/Iterative_consolidation/consolidation.md).
-constexpr double consolidation_noise_threshold_over_h = 0.5;
+/// Default sample-noise removal distance over h of iteration 0 (measured on the test suite's cow and
+/// bear scans, doc/Iterative_consolidation/consolidation.md): the thesis' h (section 3.4.3) keeps a
+/// quarter of the outliers (0.6% of the output farther than 1% of the diagonal from the mesh);
+/// 3h/8 keeps every inlier and 4-6% of the outliers (0.18% and 0.19% of the output far); 0.3 h
+/// starts removing inliers (36 on the cow) where the up-sampled set does not reach (thin parts), and
+/// h/4 removes hundreds, which costs completeness.
+constexpr double consolidation_noise_threshold_over_h = 0.375;
 /// Selection guard (ours, not in the thesis): an up-sampled point q far from P (selection radius)
 /// fills a hole only when it lies near the tangent plane of P around the hole's border: with c
 /// the centroid and nbar the mean normal of its consolidation_elevation_neighbors nearest points of
@@ -146,7 +147,7 @@ struct Consolidation_settings {
   double radius = 0.0;            ///< fixed WLOP ball radius R (h = 2R); 0: L_avg of the particles, per iteration
   double spacing = 0.0;           ///< fixed target spacing of the up-sampling; 0: P0's mean NN distance
   double selection_radius = 0.0;  ///< 0: selection_default_radius_over_spacing * spacing
-  double noise_threshold = 0.0;   ///< sample-noise removal distance; 0: h / 2 of iteration 0
+  double noise_threshold = 0.0;   ///< sample-noise removal distance; 0: 3h/8 of iteration 0
   double max_elevation_sine = consolidation_max_elevation_sine;  ///< >= 1: no elevation guard
   std::uint64_t seed = 0;
 };
