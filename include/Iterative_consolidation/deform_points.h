@@ -108,7 +108,7 @@ void deform_points(PointRange& points, const RoleMap& roles, const Deformation& 
     if (has_normals) access.read_normals(normals);
     check_finite(fn, normals, "normal");
     for (std::size_t i = 0; i < normals.size(); ++i)
-      require(normals[i] != Vec3::Zero(), fn, "normal " + std::to_string(i) + " is zero");
+      if (normals[i] == Vec3::Zero()) throw_invalid(fn, "normal " + std::to_string(i) + " is zero");
   }
   Role_array role;
   const Region_counts counts = read_roles(fn, roles, n, role);
@@ -147,10 +147,12 @@ void deform_points(PointRange& points, const RoleMap& roles, const Deformation& 
     require(t.size() == n, fn, "deformation_scale has " + std::to_string(t.size()) + " values for " +
                                    std::to_string(n) + " points");
     for (std::size_t i = 0; i < n; ++i) {
-      if (role[i] == role_deform)
-        require(t[i] >= 0.0 && t[i] <= 1.0, fn, "deformation_scale " + std::to_string(i) + " is not in [0, 1]");
-      else
+      if (role[i] == role_deform) {
+        if (!(t[i] >= 0.0 && t[i] <= 1.0))
+          throw_invalid(fn, "deformation_scale " + std::to_string(i) + " is not in [0, 1]");
+      } else {
         t[i] = role[i] == role_handle ? 1.0 : 0.0;
+      }
     }
   } else {
     deformation_scale_field<ConcurrencyTag>(pts, role, t);
@@ -159,7 +161,7 @@ void deform_points(PointRange& points, const RoleMap& roles, const Deformation& 
   for (std::size_t i = 0; i < n; ++i) {
     if (role[i] != role_deform) continue;
     t[i] = beta(t[i]);
-    require(std::isfinite(t[i]), fn, "the shape function is not finite on point " + std::to_string(i));
+    if (!std::isfinite(t[i])) throw_invalid(fn, "the shape function is not finite on point " + std::to_string(i));
   }
 
   // ---- compute

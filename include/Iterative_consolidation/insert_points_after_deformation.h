@@ -71,7 +71,7 @@ OutputIterator insert_points_after_deformation(const PointRange& points, const I
     access.read_normals(normals);
     check_finite(fn, normals, "normal");
     for (std::size_t i = 0; i < normals.size(); ++i)
-      require(normals[i] != Vec3::Zero(), fn, "normal " + std::to_string(i) + " is zero");
+      if (normals[i] == Vec3::Zero()) throw_invalid(fn, "normal " + std::to_string(i) + " is zero");
   }
   const Local_frame frame = make_local_frame(pts);
   to_local(frame, pts);

@@ -36,11 +36,11 @@ std::vector<Deformation_role> make_deformation_roles(std::size_t number_of_point
   auto mark = [&](const auto& set, Deformation_role role, Deformation_role other, const char* name) {
     for (const auto& raw : set) {
       const long long i = static_cast<long long>(raw);
-      internal::require(i >= 0 && static_cast<unsigned long long>(i) < number_of_points, fn,
-                        std::string(name) + " index " + std::to_string(i) + " is outside [0, " +
-                            std::to_string(number_of_points) + ")");
-      internal::require(roles[std::size_t(i)] != other, fn,
-                        "index " + std::to_string(i) + " is in both the handle and the deform region");
+      if (!(i >= 0 && static_cast<unsigned long long>(i) < number_of_points))
+        internal::throw_invalid(fn, std::string(name) + " index " + std::to_string(i) + " is outside [0, " +
+                                        std::to_string(number_of_points) + ")");
+      if (roles[std::size_t(i)] == other)
+        internal::throw_invalid(fn, "index " + std::to_string(i) + " is in both the handle and the deform region");
       roles[std::size_t(i)] = role;
     }
   };

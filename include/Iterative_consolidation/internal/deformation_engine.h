@@ -24,6 +24,7 @@
 #include <tbb/enumerable_thread_specific.h>
 
 #include <algorithm>
+#include <limits>
 #include <cmath>
 #include <cstdint>
 #include <string>
@@ -82,9 +83,9 @@ Region_counts read_roles(const char* fn, const RoleMap& roles, std::size_t n, Ro
   Region_counts c;
   for (std::size_t i = 0; i < n; ++i) {
     const auto r = static_cast<std::uint8_t>(static_cast<Deformation_role>(get(roles, i)));
-    require(r <= role_handle, fn,
-            "point " + std::to_string(i) + " has role value " + std::to_string(int(r)) +
-                ", not one of static_region, deform_region, handle_region");
+    if (r > role_handle)
+      throw_invalid(fn, "point " + std::to_string(i) + " has role value " + std::to_string(int(r)) +
+                            ", not one of static_region, deform_region, handle_region");
     out[i] = r;
     if (r == role_static) ++c.s;
     else if (r == role_deform) ++c.d;
@@ -119,35 +120,166 @@ inline Vec3 safe_normalized(const Vec3& v) {
   return w / w.norm();
 }
 
+/// \brief Distance to the nearest point of a set, for queries far from it (Eq. 4.1: a point of D
+/// may be far from S and H).
+///
+/// A median-split kd-tree that keeps the exact bounding box of every node and prunes with the
+/// query's squared distance to it. Kd_tree (neighbor_search.h) bounds subtrees by the split planes
+/// met on the way down only (nanoflann's incremental distance), which is tight for queries inside
+/// the data but not for queries outside its box: measured on the cylinder of
+/// bench_deformation.cpp (200k points, D = the middle third, one thread) 8.8 us per query with
+/// Kd_tree, see doc/Iterative_consolidation/benchmarks.md for this tree's figure.
+/// The box distance sums per-axis gaps no larger than the coordinate differences, so by
+/// monotonicity of rounding it never exceeds squared_distance() to a point in the box: the result
+/// is the exact minimum of squared_distance() over the set.
+class Nearest_distance_tree {
+public:
+  static constexpr std::size_t leaf_size = 8;
+
+  void build(const Vec3_array& points) {
+    pts_ = points;
+    nodes_.clear();
+    if (!pts_.empty()) build_node(0, pts_.size());
+  }
+
+  /// Squared distance from q to the nearest point; `bound` an upper bound of it (or infinity).
+  double nearest_squared_distance(const Vec3& q, double bound) const {
+    double best = bound;
+    bool found = false;
+    search(0, q, best, found);
+    if (!found) {  // the bound was too small (impossible when it is a true upper bound): redo
+      best = std::numeric_limits<double>::infinity();
+      search(0, q, best, found);
+    }
+    return best;
+  }
+
+  /// True when some point is within squared distance r2 of q (inclusive); stops at the first.
+  bool any_within(const Vec3& q, double r2) const { return !nodes_.empty() && any(0, q, r2); }
+
+private:
+  struct Node {
+    Vec3 lo, hi;
+    std::size_t first, last, left, right;  // leaf: left == right == 0
+  };
+
+  std::size_t build_node(std::size_t first, std::size_t last) {
+    const std::size_t id = nodes_.size();
+    nodes_.push_back(Node{pts_[first], pts_[first], first, last, 0, 0});
+    Vec3 lo = pts_[first], hi = pts_[first];
+    for (std::size_t i = first; i < last; ++i) {
+      lo = lo.cwiseMin(pts_[i]);
+      hi = hi.cwiseMax(pts_[i]);
+    }
+    nodes_[id].lo = lo;
+    nodes_[id].hi = hi;
+    if (last - first <= leaf_size) return id;
+    int axis = 0;
+    (hi - lo).maxCoeff(&axis);
+    const std::size_t mid = first + (last - first) / 2;
+    std::nth_element(pts_.begin() + std::ptrdiff_t(first), pts_.begin() + std::ptrdiff_t(mid),
+                     pts_.begin() + std::ptrdiff_t(last),
+                     [axis](const Vec3& a, const Vec3& b) { return a[axis] < b[axis]; });
+    const std::size_t l = build_node(first, mid);
+    const std::size_t r = build_node(mid, last);
+    nodes_[id].left = l;
+    nodes_[id].right = r;
+    return id;
+  }
+
+  static double box_squared_distance(const Node& nd, const Vec3& q) {
+    double d2 = 0.0;
+    for (int a = 0; a < 3; ++a) {
+      const double g = q[a] < nd.lo[a] ? nd.lo[a] - q[a] : (q[a] > nd.hi[a] ? q[a] - nd.hi[a] : 0.0);
+      d2 += g * g;
+    }
+    return d2;
+  }
+
+  bool any(std::size_t id, const Vec3& q, double r2) const {
+    const Node& nd = nodes_[id];
+    if (box_squared_distance(nd, q) > r2) return false;
+    if (nd.left == 0) {
+      for (std::size_t i = nd.first; i < nd.last; ++i)
+        if (squared_distance(pts_[i], q) <= r2) return true;
+      return false;
+    }
+    return any(nd.left, q, r2) || any(nd.right, q, r2);
+  }
+
+  void search(std::size_t id, const Vec3& q, double& best, bool& found) const {
+    const Node& nd = nodes_[id];
+    if (nd.left == 0) {
+      for (std::size_t i = nd.first; i < nd.last; ++i) {
+        const double d2 = squared_distance(pts_[i], q);
+        if (d2 <= best) {
+          best = d2;
+          found = true;
+        }
+      }
+      return;
+    }
+    const double dl = box_squared_distance(nodes_[nd.left], q), dr = box_squared_distance(nodes_[nd.right], q);
+    const std::size_t first = dl <= dr ? nd.left : nd.right, second = dl <= dr ? nd.right : nd.left;
+    const double d_first = std::min(dl, dr), d_second = std::max(dl, dr);
+    if (d_first <= best) search(first, q, best, found);
+    if (d_second <= best) search(second, q, best, found);
+  }
+
+  Vec3_array pts_;
+  std::vector<Node> nodes_;
+};
+
+/// Points of D per block of the scale-field loop: one chain of bounds per block and region.
+constexpr std::size_t scale_field_block = 1024;
+
+/// Below this length a vector's squared norm may underflow: normalise it through safe_normalized().
+constexpr double direct_normalisation_min_length = 1e-150;
+
+/// Unit vector along a non-zero finite v: v / |v| (the fast path of the per-point loops), through
+/// safe_normalized() when |v| is so small that |v|^2 could underflow.
+inline Vec3 unit_of_nonzero(const Vec3& v) {
+  const double l = v.norm();
+  return l > direct_normalisation_min_length ? Vec3(v / l) : safe_normalized(v);
+}
+
 /// The scale field t of Eq. 4.1 over `points` (local coordinates): 0 on S, 1 on H,
-/// d_S / (d_S + d_H) on D with d_X the distance to the nearest point of X (exact, two kd-trees).
+/// d_S / (d_S + d_H) on D with d_X the distance to the nearest point of X (exact).
 /// A point of D at distance 0 from both regions (S and H share a position) gets 1/2.
+/// D is visited in Z-order, each query bounded by the previous one (d_X is 1-Lipschitz,
+/// knn_bound_from()); the distances are the exact minima whatever the order or the bound, so the
+/// result does not depend on the ConcurrencyTag.
 template <typename ConcurrencyTag>
 void deformation_scale_field(const Vec3_array& points, const Role_array& roles, std::vector<double>& t) {
   const std::size_t n = points.size();
-  Vec3_array s_pts, h_pts;
+  Vec3_array s_pts, h_pts, d_pts;
+  std::vector<Index> d_ids;
+  t.assign(n, 0.0);
   for (std::size_t i = 0; i < n; ++i) {
     if (roles[i] == role_static) s_pts.push_back(points[i]);
-    else if (roles[i] == role_handle) h_pts.push_back(points[i]);
+    else if (roles[i] == role_handle) { h_pts.push_back(points[i]); t[i] = 1.0; }
+    else { d_pts.push_back(points[i]); d_ids.push_back(Index(i)); }
   }
-  Kd_tree s_tree, h_tree;
-  s_tree.build<ConcurrencyTag>(s_pts.data(), s_pts.size());
-  h_tree.build<ConcurrencyTag>(h_pts.data(), h_pts.size());
-  t.resize(n);
-  tbb::enumerable_thread_specific<Knn_buffer> buffers;
-  for_each_index<ConcurrencyTag>(n, [&](std::size_t i) {
-    if (roles[i] != role_deform) {
-      t[i] = roles[i] == role_handle ? 1.0 : 0.0;
-      return;
+  Nearest_distance_tree s_tree, h_tree;
+  s_tree.build(s_pts);
+  h_tree.build(h_pts);
+  const std::vector<Index> order = spatial_order<ConcurrencyTag>(d_pts);
+  for_each_block<ConcurrencyTag>(order.size(), scale_field_block, [&](std::size_t b, std::size_t e) {
+    constexpr double none = std::numeric_limits<double>::infinity();
+    Vec3 prev = Vec3::Zero();
+    double prev_s = none, prev_h = none;
+    for (std::size_t j = b; j < e; ++j) {
+      const Vec3& q = d_pts[order[j]];
+      const double bs = j == b ? none : knn_bound_from(prev, prev_s, q);
+      const double bh = j == b ? none : knn_bound_from(prev, prev_h, q);
+      prev_s = s_tree.nearest_squared_distance(q, bs);
+      prev_h = h_tree.nearest_squared_distance(q, bh);
+      prev = q;
+      const double ds = std::sqrt(prev_s), dh = std::sqrt(prev_h);
+      const double sum = ds + dh;
+      t[d_ids[order[j]]] = sum > 0.0 ? ds / sum : 0.5;
     }
-    Knn_buffer& buf = buffers.local();
-    s_tree.knn(points[i], 1, buf);
-    const double ds = std::sqrt(buf[0].squared_distance);
-    h_tree.knn(points[i], 1, buf);
-    const double dh = std::sqrt(buf[0].squared_distance);
-    const double sum = ds + dh;
-    t[i] = sum > 0.0 ? ds / sum : 0.5;
-  }, deformation_grain);
+  });
 }
 
 /// Evaluates a shape function: the enumeration or a user callable.
@@ -184,7 +316,7 @@ struct Deformation_setup {
 };
 
 /// Applies the deformation to `points` (local coordinates) and, if `normals` is not null, rotates
-/// the normals (renormalised) of H and D. S is not touched. H moves by the rigid motion
+/// the normals (renormalised; they must be non-zero, finite and not denormal-small) of H and D. S is not touched. H moves by the rigid motion
 /// p' = c + R(a, alpha) (p - c) + v (one matrix for all of H), D by b[i] = beta(t_i) (entries
 /// of S and H are not read). Writes only per-point slots: bit-identical for any ConcurrencyTag.
 template <typename ConcurrencyTag>
@@ -198,7 +330,9 @@ void apply_deformation(Vec3_array& points, Vec3_array* normals, const Role_array
     if (r == role_handle) {
       if (rotating) {
         points[i] = d.c + R_handle * (points[i] - d.c) + d.v;
-        if (normals) (*normals)[i] = safe_normalized(R_handle * (*normals)[i]);
+        if (normals) {
+          (*normals)[i] = unit_of_nonzero(R_handle * (*normals)[i]);
+        }
       } else {
         points[i] = points[i] + d.v;
       }
@@ -208,7 +342,9 @@ void apply_deformation(Vec3_array& points, Vec3_array* normals, const Role_array
     if (rotating) {
       const Eigen::Matrix3d R = rotation_matrix(d.a, d.angle * b);
       points[i] = d.c + R * (points[i] - d.c) + b * d.v;
-      if (normals) (*normals)[i] = safe_normalized(R * (*normals)[i]);
+      if (normals) {
+        (*normals)[i] = unit_of_nonzero(R * (*normals)[i]);
+      }
     } else {
       points[i] = points[i] + b * d.v;
     }

@@ -18,7 +18,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <unordered_map>
+#include <limits>
 #include <utility>
 #include <vector>
 
@@ -153,23 +153,39 @@ void insert_along_stretched_edges(const Vec3_array& points, const Vec3_array* no
 
   const double r = insertion_duplicate_ratio * g.kmd;
   const double r2 = r * r;
-  // 1. Against the existing points (parallel, read only).
+  // 1. Against the existing points (parallel, read only; a tree with exact boxes answers "any
+  // point within r" without visiting the cells of a grid over the whole stretched shape).
   std::vector<std::uint8_t> keep(total, 1);
   {
-    Uniform_grid grid(points.data(), points.size(), r);
-    for_each_index<ConcurrencyTag>(total, [&](std::size_t c) {
-      keep[c] = grid.count_in_ball(cand[c], r) == 0 ? 1 : 0;
-    }, 1024);
+    Nearest_distance_tree tree;
+    tree.build(points);
+    for_each_index<ConcurrencyTag>(total, [&](std::size_t c) { keep[c] = tree.any_within(cand[c], r2) ? 0 : 1; }, 1024);
   }
   // 2. Against the accepted inserted points, in candidate order (sequential: the result must not
-  // depend on threads). Hash of cells of side r: a point within r is in one of the 27 cells.
+  // depend on threads). Cells of side r in an open-addressing table (cell key -> first point,
+  // then a linked list through `next`): a point within r is in one of the 27 cells around.
   const double inv = 1.0 / r;
-  auto key = [](std::int64_t x, std::int64_t y, std::int64_t z) {
-    return std::uint64_t(x) * 0x9E3779B97F4A7C15ull ^ std::uint64_t(y) * 0xC2B2AE3D27D4EB4Full ^
-           std::uint64_t(z) * 0x165667B19E3779F9ull;
+  std::size_t capacity = 64;
+  while (capacity < 2 * total) capacity *= 2;
+  constexpr Index empty = std::numeric_limits<Index>::max();
+  std::vector<std::uint64_t> cell_key(capacity, 0);
+  std::vector<Index> cell_head(capacity, empty), next;
+  next.reserve(total);
+  auto pack = [](std::int64_t x, std::int64_t y, std::int64_t z) {
+    // 21 bits per axis (two's complement, wrapped): cells 2^21 apart share a key, which only
+    // costs extra distance tests (the distance decides), never a wrong answer.
+    return (std::uint64_t(x) & 0x1FFFFF) | ((std::uint64_t(y) & 0x1FFFFF) << 21) | ((std::uint64_t(z) & 0x1FFFFF) << 42);
   };
-  std::unordered_map<std::uint64_t, std::vector<Index>> cells;
-  cells.reserve(total);
+  auto slot_of = [&](std::uint64_t key) {
+    // splitmix64's finaliser: every key bit reaches the low bits used as the slot.
+    std::uint64_t m = key + 0x9E3779B97F4A7C15ull;
+    m = (m ^ (m >> 30)) * 0xBF58476D1CE4E5B9ull;
+    m = (m ^ (m >> 27)) * 0x94D049BB133111EBull;
+    m ^= m >> 31;
+    std::size_t h = std::size_t(m) & (capacity - 1);
+    while (cell_head[h] != empty && cell_key[h] != key) h = (h + 1) & (capacity - 1);
+    return h;
+  };
   for (std::size_t c = 0; c < total; ++c) {
     if (!keep[c]) continue;
     const std::int64_t cx = std::int64_t(std::floor(cand[c].x() * inv)), cy = std::int64_t(std::floor(cand[c].y() * inv)),
@@ -178,13 +194,16 @@ void insert_along_stretched_edges(const Vec3_array& points, const Vec3_array* no
     for (std::int64_t dz = -1; dz <= 1 && !near; ++dz)
       for (std::int64_t dy = -1; dy <= 1 && !near; ++dy)
         for (std::int64_t dx = -1; dx <= 1 && !near; ++dx) {
-          auto it = cells.find(key(cx + dx, cy + dy, cz + dz));
-          if (it == cells.end()) continue;
-          for (Index o : it->second)
-            if (squared_distance(out_points[o], cand[c]) <= r2) { near = true; break; }
+          const std::size_t h = slot_of(pack(cx + dx, cy + dy, cz + dz));
+          for (Index o = cell_head[h]; o != empty && !near; o = next[o])
+            near = squared_distance(out_points[o], cand[c]) <= r2;
         }
     if (near) continue;
-    cells[key(cx, cy, cz)].push_back(Index(out_points.size()));
+    const std::uint64_t key = pack(cx, cy, cz);
+    const std::size_t h = slot_of(key);
+    cell_key[h] = key;
+    next.push_back(cell_head[h]);
+    cell_head[h] = Index(out_points.size());
     out_points.push_back(cand[c]);
     if (normals) out_normals.push_back(cand_n[c]);
   }
