@@ -39,7 +39,7 @@ constexpr long long deform_default_pca_neighbors = 18;
 /// - The handle H (t = 1) moves rigidly: `p' = c + Rot(a, alpha)(p - c) + v`, one matrix for all.
 /// - The deform region D moves by beta(t) of that motion.
 /// Normals (when the range has a normal map) of H and D are rotated with their points and
-/// renormalised; with `normal_update(Deformation_normals::reestimate)` those of D are then
+/// renormalised (with `angle` 0 they are left as they are); with `normal_update(Deformation_normals::reestimate)` those of D are then
 /// re-estimated by PCA among the deformed points, signed to agree with the rotated ones.
 /// The caller's points are never reordered; the result is bit-identical for every
 /// ConcurrencyTag and thread count. Everything is computed and checked before the first write.

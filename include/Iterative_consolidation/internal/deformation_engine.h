@@ -236,11 +236,15 @@ constexpr std::size_t scale_field_block = 1024;
 /// Below this length a vector's squared norm may underflow: normalise it through safe_normalized().
 constexpr double direct_normalisation_min_length = 1e-150;
 
+/// Above this length |v|^2 may overflow.
+constexpr double direct_normalisation_max_length = 1e150;
+
 /// Unit vector along a non-zero finite v: v / |v| (the fast path of the per-point loops), through
-/// safe_normalized() when |v| is so small that |v|^2 could underflow.
+/// safe_normalized() when |v| is so small or so large that |v|^2 could underflow or overflow.
 inline Vec3 unit_of_nonzero(const Vec3& v) {
   const double l = v.norm();
-  return l > direct_normalisation_min_length ? Vec3(v / l) : safe_normalized(v);
+  return (l > direct_normalisation_min_length && l < direct_normalisation_max_length) ? Vec3(v / l)
+                                                                                       : safe_normalized(v);
 }
 
 /// The scale field t of Eq. 4.1 over `points` (local coordinates): 0 on S, 1 on H,
