@@ -428,7 +428,7 @@ TEST_CASE("support: accuracy grows in proportion to the noise", "[support]")
   }
 }
 
-TEST_CASE("support: outlier fraction counts injected outliers; normal metrics see flips", "[support]")
+TEST_CASE("support: outlier fraction counts injected outliers, normal metrics see flips", "[support]")
 {
   const Surface_mesh mesh = make_sphere_mesh(Point_3(0, 0, 0), 1.0, 3);
   const Mesh_reference ref(mesh);
@@ -665,7 +665,7 @@ TEST_CASE("support: scanning CGAL's cow (development data)", "[support]")
 {
   const std::optional<Surface_mesh> cow = load_development_mesh("cow");
   if(!cow) {
-    WARN("cow.off not found under ICON_DATA_DIR: skipped");
+    FAIL("cow.off not found under ICON_DATA_DIR" << " (CGAL's data set: libcgal-demo, installed by scripts/install-dependencies.sh)");
     return;
   }
   CHECK(CGAL::Polygon_mesh_processing::is_outward_oriented(*cow));
