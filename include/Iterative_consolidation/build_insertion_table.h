@@ -11,6 +11,8 @@
 #include <Iterative_consolidation/exceptions.h>
 #include <Iterative_consolidation/internal/deformation_engine.h>
 #include <Iterative_consolidation/internal/point_insertion_engine.h>
+#include <Iterative_consolidation/internal/operator_input.h>
+#include <Iterative_consolidation/internal/options.h>
 #include <Iterative_consolidation/internal/point_range.h>
 #include <Iterative_consolidation/internal/validation.h>
 #include <Iterative_consolidation/named_parameters.h>
@@ -41,33 +43,27 @@ namespace ICon {
 ///   `Deformation_role`. H and S may be empty here.
 /// \param np named parameters:
 ///  - `point_map`, `geom_traits`: as in CGAL.
-///  - `number_of_neighbors` (default 6, "the six nearest neighbors" of Eq. 4.2): k, at least 1
-///    (capped at the number of points - 1).
+///  - `number_of_neighbors` (default 6, "the six nearest neighbors" of Eq. 4.2): k, an integer in
+///    [1, 64] (capped at the number of points - 1).
 /// \throws ICon::Invalid_input when the range has fewer than 2 points or 2^32 points or more, a
 ///   coordinate is not finite, a role is not a `Deformation_role`, D is empty,
-///   `number_of_neighbors` is below 1, or all points of D coincide (kmd = 0).
+///   `number_of_neighbors` is not an integer in [1, 64], or all points of D coincide (kmd = 0).
 template <typename ConcurrencyTag = CGAL::Parallel_if_available_tag, typename PointRange, typename RoleMap,
           typename NamedParameters = parameters::Default_named_parameters>
 Insertion_table build_insertion_table(const PointRange& points, const RoleMap& roles,
                                       const NamedParameters& np = parameters::default_values()) {
-  using parameters::choose_parameter;
-  using parameters::get_parameter;
   using namespace internal;
   const char* fn = "build_insertion_table";
-  const long long k = static_cast<long long>(choose_parameter(
-      get_parameter(np, ICon::internal_np::number_of_neighbors), (long long)(insertion_table_neighbors)));
+  const std::size_t k = count_option(fn, "number_of_neighbors", np, ICon::internal_np::number_of_neighbors,
+                                     insertion_table_neighbors, 1, max_insertion_table_neighbors);
   Point_range_access<const PointRange, NamedParameters> access(points, np);
-  Vec3_array pts;
-  access.read_points(pts);
-  check_points(fn, pts, Input_requirements{2, 1, false, false});
-  require(pts.size() < std::size_t(std::numeric_limits<std::uint32_t>::max()), fn,
+  const Operator_input in = read_operator_input(fn, access, Input_requirements{2, 1, false, false}, Normal_use::NONE);
+  require(in.points.size() < std::size_t(std::numeric_limits<std::uint32_t>::max()), fn,
           "the table supports fewer than 2^32 points");
-  require(k >= 1, fn, "number_of_neighbors must be at least 1, got " + std::to_string(k));
   Role_array role;
-  const Region_counts c = read_roles(fn, roles, pts.size(), role);
+  const Region_counts c = read_roles(fn, roles, in.points.size(), role);
   require(c.d >= 1, fn, "the deform region D is empty");
-  to_local(make_local_frame(pts), pts);
-  Insertion_graph g = build_insertion_graph<ConcurrencyTag>(pts, role, std::size_t(k));
+  Insertion_graph g = build_insertion_graph<ConcurrencyTag>(in.points, role, k);
   require(g.kmd > 0.0, fn, "every point of the deform region coincides with its neighbours (kmd = 0)");
   return Insertion_table(std::move(g));
 }

@@ -9,6 +9,7 @@
 #include <Iterative_consolidation/Deformation.h>
 #include <Iterative_consolidation/exceptions.h>
 #include <Iterative_consolidation/internal/deformation_engine.h>
+#include <Iterative_consolidation/internal/operator_input.h>
 #include <Iterative_consolidation/internal/point_range.h>
 #include <Iterative_consolidation/internal/validation.h>
 #include <Iterative_consolidation/named_parameters.h>
@@ -46,14 +47,11 @@ OutputIterator compute_deformation_scale(const PointRange& points, const RoleMap
   using namespace internal;
   const char* fn = "compute_deformation_scale";
   Point_range_access<const PointRange, NamedParameters> access(points, np);
-  Vec3_array pts;
-  access.read_points(pts);
-  check_points(fn, pts, Input_requirements{1, 1, false, false});
+  const Operator_input in = read_operator_input(fn, access, Input_requirements{1, 1, false, false}, Normal_use::NONE);
   Role_array role;
-  require_regions(fn, read_roles(fn, roles, pts.size(), role));
-  to_local(make_local_frame(pts), pts);
+  require_regions(fn, read_roles(fn, roles, in.points.size(), role));
   std::vector<double> t;
-  deformation_scale_field<ConcurrencyTag>(pts, role, t);
+  deformation_scale_field<ConcurrencyTag>(in.points, role, t);
   for (double x : t) *t_out++ = x;
   return t_out;
 }

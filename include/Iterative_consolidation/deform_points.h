@@ -9,12 +9,15 @@
 #include <Iterative_consolidation/Deformation.h>
 #include <Iterative_consolidation/exceptions.h>
 #include <Iterative_consolidation/internal/deformation_engine.h>
+#include <Iterative_consolidation/internal/operator_input.h>
+#include <Iterative_consolidation/internal/options.h>
 #include <Iterative_consolidation/internal/point_range.h>
 #include <Iterative_consolidation/internal/validation.h>
 #include <Iterative_consolidation/named_parameters.h>
 
 #include <CGAL/tags.h>
 
+#include <algorithm>
 #include <cmath>
 #include <iterator>
 #include <string>
@@ -26,7 +29,7 @@ namespace ICon {
 /// Default `number_of_neighbors` of the PCA re-estimation of `Deformation_normals::reestimate`:
 /// k = 18, the setting at which the project's normals were measured
 /// (doc/Iterative_consolidation/normals.md).
-constexpr long long deform_default_pca_neighbors = 18;
+constexpr std::size_t deform_default_pca_neighbors = 18;
 
 /// \ingroup PkgIconShapeModeling
 /// \brief Deforms `points` in place: every point p moves to
@@ -38,8 +41,8 @@ constexpr long long deform_default_pca_neighbors = 18;
 ///   for bit.
 /// - The handle H (t = 1) moves rigidly: `p' = c + Rot(a, alpha)(p - c) + v`, one matrix for all.
 /// - The deform region D moves by beta(t) of that motion.
-/// Normals (when the range has a normal map) of H and D are rotated with their points and
-/// renormalised (with `angle` 0 they are left as they are); with `normal_update(Deformation_normals::reestimate)` those of D are then
+/// Normals (when the range has them) of H and D are normalised, rotated with their points and
+/// renormalised; with `normal_update(Deformation_normals::reestimate)` those of D are then
 /// re-estimated by PCA among the deformed points, signed to agree with the rotated ones.
 /// The caller's points are never reordered; the result is bit-identical for every
 /// ConcurrencyTag and thread count. Everything is computed and checked before the first write.
@@ -61,7 +64,8 @@ constexpr long long deform_default_pca_neighbors = 18;
 ///  - `normal_update` (default `Deformation_normals::rotate`): see `Deformation_normals`; ignored
 ///    without a normal map.
 ///  - `number_of_neighbors` (default 18): k of the PCA re-estimation (k + 1 points with the point
-///    itself), read with `Deformation_normals::reestimate` only; at least 2.
+///    itself), used with `Deformation_normals::reestimate` only; an integer in [2, number of
+///    points - 1].
 ///  - `deformation_scale` (default: computed as `compute_deformation_scale()` does): a range of
 ///    `double`, one per point in range order, the scale field t to use (e.g. computed once for an
 ///    interactive session; pass `std::cref(vector)` to avoid a copy). Entries of D must be in
@@ -71,7 +75,7 @@ constexpr long long deform_default_pca_neighbors = 18;
 ///   empty, a member of `deformation` is not finite, `axis_direction` is zero while `angle` is
 ///   not, `view_direction` is zero or not finite, beta(0) or beta(1) is wrong or beta(t) is not
 ///   finite on D, `deformation_scale` has the wrong size or a D entry outside [0, 1], or
-///   `number_of_neighbors` is below 2 or not below the number of points (re-estimation only).
+///   `number_of_neighbors` is not an integer in [2, number of points - 1].
 template <typename ConcurrencyTag = CGAL::Parallel_if_available_tag, typename PointRange, typename RoleMap,
           typename NamedParameters = parameters::Default_named_parameters>
 void deform_points(PointRange& points, const RoleMap& roles, const Deformation& deformation,
@@ -79,37 +83,27 @@ void deform_points(PointRange& points, const RoleMap& roles, const Deformation& 
   using parameters::choose_parameter;
   using parameters::get_parameter;
   using parameters::get_parameter_reference;
-  using parameters::is_default_parameter;
   using namespace internal;
   const char* fn = "deform_points";
 
   using Access = Point_range_access<PointRange, NamedParameters>;
-  constexpr bool has_normal_map = Access::has_normal_map();
-  constexpr bool has_view = !is_default_parameter<NamedParameters, ICon::internal_np::view_direction_t>::value;
-  constexpr bool has_scale = !is_default_parameter<NamedParameters, ICon::internal_np::deformation_scale_t>::value;
+  constexpr bool has_view = is_given<NamedParameters, ICon::internal_np::view_direction_t>();
+  constexpr bool has_scale = is_given<NamedParameters, ICon::internal_np::deformation_scale_t>();
   Access access(points, np);
-  const bool has_normals = range_has_normals(access, points);
 
   // ---- options
   const auto beta_option = choose_parameter(get_parameter(np, ICon::internal_np::shape_function), Shape_function::linear);
   const Shape_function_eval<std::decay_t<decltype(beta_option)>> beta{beta_option};
   const Deformation_normals normal_update =
-      choose_parameter(get_parameter(np, ICon::internal_np::normal_update), Deformation_normals::rotate);
-  const long long k = static_cast<long long>(
-      choose_parameter(get_parameter(np, ICon::internal_np::number_of_neighbors), deform_default_pca_neighbors));
+      value_option(np, ICon::internal_np::normal_update, Deformation_normals::rotate);
 
   // ---- read and validate everything before modifying anything
-  Vec3_array world;
-  access.read_points(world);
-  check_points(fn, world, Input_requirements{1, 1, false, false});
-  const std::size_t n = world.size();
-  Vec3_array normals;
-  if constexpr (has_normal_map) {
-    if (has_normals) access.read_normals(normals);
-    check_finite(fn, normals, "normal");
-    for (std::size_t i = 0; i < normals.size(); ++i)
-      if (normals[i] == Vec3::Zero()) throw_invalid(fn, "normal " + std::to_string(i) + " is zero");
-  }
+  Operator_input in = read_operator_input(fn, access, Input_requirements{1, 1, false, false}, Normal_use::IF_AVAILABLE);
+  const std::size_t n = in.points.size();
+  const bool has_normals = in.has_normals();
+  const std::size_t k = count_option(fn, "number_of_neighbors", np, ICon::internal_np::number_of_neighbors,
+                                     std::size_t(deform_default_pca_neighbors), 2,
+                                     std::max<std::size_t>(2, n == 0 ? 0 : n - 1));
   Role_array role;
   const Region_counts counts = read_roles(fn, roles, n, role);
   require_regions(fn, counts);
@@ -133,13 +127,11 @@ void deform_points(PointRange& points, const RoleMap& roles, const Deformation& 
   require(std::abs(beta(0.0)) <= shape_function_end_tolerance, fn, "the shape function must give beta(0) = 0");
   require(std::abs(beta(1.0) - 1.0) <= shape_function_end_tolerance, fn, "the shape function must give beta(1) = 1");
   const bool reestimate = has_normals && normal_update == Deformation_normals::reestimate;
-  if (reestimate)
-    require(k >= 2 && static_cast<unsigned long long>(k) < n, fn,
-            "number_of_neighbors must be in [2, number of points), got " + std::to_string(k));
+  if (reestimate) require(k < n, fn, "number_of_neighbors must be below the number of points");
 
-  const Local_frame frame = make_local_frame(world);
-  Vec3_array pts = world;
-  to_local(frame, pts);
+  const Local_frame& frame = in.frame;
+  Vec3_array& pts = in.points;
+  Vec3_array& normals = in.normals;
   std::vector<double> t;
   if constexpr (has_scale) {
     const auto& given = get_parameter_reference(np, ICon::internal_np::deformation_scale);
@@ -171,14 +163,14 @@ void deform_points(PointRange& points, const RoleMap& roles, const Deformation& 
   d.c = frame.to_local(c_in);
   d.a = deformation.angle != 0.0 ? safe_normalized(a_in) : Vec3::Zero();
   apply_deformation<ConcurrencyTag>(pts, has_normals ? &normals : nullptr, role, t, d);  // t now holds beta(t)
-  if (reestimate) reestimate_deform_normals<ConcurrencyTag>(pts, normals, role, std::size_t(k));
+  if (reestimate) reestimate_deform_normals<ConcurrencyTag>(pts, normals, role, k);
 
   // ---- write back H and D only
   std::size_t i = 0;
   for (auto it = std::begin(points); it != std::end(points); ++it, ++i) {
     if (role[i] == role_static) continue;
     put(access.point_map, *it, Access::to_point(frame.to_world(pts[i])));
-    if constexpr (has_normal_map)
+    if constexpr (Access::may_have_normals())
       if (has_normals) put(access.normal_map, *it, Access::to_vector(normals[i]));
   }
 }

@@ -10,6 +10,7 @@
 #include <Iterative_consolidation/exceptions.h>
 #include <Iterative_consolidation/internal/deformation_engine.h>
 #include <Iterative_consolidation/internal/point_insertion_engine.h>
+#include <Iterative_consolidation/internal/operator_input.h>
 #include <Iterative_consolidation/internal/point_range.h>
 #include <Iterative_consolidation/internal/validation.h>
 #include <Iterative_consolidation/named_parameters.h>
@@ -57,24 +58,16 @@ OutputIterator insert_points_after_deformation(const PointRange& points, const I
   using namespace internal;
   const char* fn = "insert_points_after_deformation";
   using Access = Point_range_access<const PointRange, NamedParameters>;
-  constexpr bool has_normal_map = Access::has_normal_map();
+  constexpr bool has_normal_map = Access::may_have_normals();
   Access access(points, np);
-  Vec3_array pts, normals;
-  access.read_points(pts);
-  require(pts.size() == table.number_of_points(), fn,
-          "the range has " + std::to_string(pts.size()) + " points, the table was built on " +
+  require(access.size() == table.number_of_points(), fn,
+          "the range has " + std::to_string(access.size()) + " points, the table was built on " +
               std::to_string(table.number_of_points()));
-  check_points(fn, pts, Input_requirements{1, 1, false, false});
-  if constexpr (has_normal_map) {
-    require(range_has_normals(access, points), fn,
-            "the point set has no normal property: add one, or pass a range without normals");
-    access.read_normals(normals);
-    check_finite(fn, normals, "normal");
-    for (std::size_t i = 0; i < normals.size(); ++i)
-      if (normals[i] == Vec3::Zero()) throw_invalid(fn, "normal " + std::to_string(i) + " is zero");
-  }
-  const Local_frame frame = make_local_frame(pts);
-  to_local(frame, pts);
+  Operator_input in = read_operator_input(fn, access, Input_requirements{1, 1, false, false},
+                                          has_normal_map ? Normal_use::REQUIRED : Normal_use::NONE);
+  const Local_frame& frame = in.frame;
+  const Vec3_array& pts = in.points;
+  const Vec3_array& normals = in.normals;
   const Insertion_graph& g = table.graph();
   std::vector<std::size_t> offsets;
   const std::size_t total = insertion_candidate_count<ConcurrencyTag>(pts, g, offsets);

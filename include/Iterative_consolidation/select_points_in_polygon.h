@@ -8,6 +8,7 @@
 
 #include <Iterative_consolidation/exceptions.h>
 #include <Iterative_consolidation/internal/deformation_engine.h>
+#include <Iterative_consolidation/internal/options.h>
 #include <Iterative_consolidation/internal/point_range.h>
 #include <Iterative_consolidation/internal/selection_engine.h>
 #include <Iterative_consolidation/internal/validation.h>
@@ -61,7 +62,7 @@ OutputIterator select_points_in_polygon(const PointRange& points, const std::arr
   using namespace internal;
   const char* fn = "select_points_in_polygon";
   using Access = Point_range_access<const PointRange, NamedParameters>;
-  constexpr bool has_view = !parameters::is_default_parameter<NamedParameters, ICon::internal_np::view_direction_t>::value;
+  constexpr bool has_view = is_given<NamedParameters, ICon::internal_np::view_direction_t>();
   Access access(points, np);
   Vec3_array pts, normals;
   access.read_points(pts);
@@ -75,8 +76,8 @@ OutputIterator select_points_in_polygon(const PointRange& points, const std::arr
     const Vec3 u(CGAL::to_double(vd.x()), CGAL::to_double(vd.y()), CGAL::to_double(vd.z()));
     require(u.allFinite() && u != Vec3::Zero(), fn, "view_direction must be finite and non-zero");
     view = safe_normalized(u);
-    if constexpr (Access::has_normal_map()) {
-      require(range_has_normals(access, points), fn, "view_direction needs normals: the point set has none");
+    if constexpr (Access::may_have_normals()) {
+      require(access.has_normals(), fn, "view_direction needs normals: the point set has none");
       access.read_normals(normals);
       check_finite(fn, normals, "normal");
     } else {

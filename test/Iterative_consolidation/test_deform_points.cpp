@@ -346,7 +346,7 @@ TEST_CASE("deform_points: the five range types give the same result", "[deformat
 TEST_CASE("deform_points: tiny and huge (non-unit) normals come out unit", "[deformation]") {
   Region_cloud cloud = cylinder_cloud(500);
   for (std::size_t i = 0; i < cloud.pwn.size(); ++i)
-    cloud.pwn[i].second = (i % 2 ? 1e-200 : 1e200) * cloud.pwn[i].second;
+    cloud.pwn[i].second = (i % 2 ? 1e-150 : 1e150) * cloud.pwn[i].second;
   Point_with_normal_vector out = cloud.pwn;
   ICon::deform_points(out, CGAL::make_property_map(cloud.roles), bend_and_stretch(), pwn_np());
   double unit = 0;

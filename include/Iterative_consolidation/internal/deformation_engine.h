@@ -11,13 +11,10 @@
 #include <Iterative_consolidation/Deformation.h>
 #include <Iterative_consolidation/internal/neighbor_search.h>
 #include <Iterative_consolidation/internal/normal_estimation.h>
+#include <Iterative_consolidation/internal/spatial_order.h>
 #include <Iterative_consolidation/internal/parallel.h>
 #include <Iterative_consolidation/internal/types.h>
 #include <Iterative_consolidation/internal/validation.h>
-
-#include <Iterative_consolidation/named_parameters.h>
-
-#include <CGAL/Point_set_3.h>
 
 #include <Eigen/Core>
 
@@ -39,33 +36,6 @@ using Role_array = std::vector<std::uint8_t>;
 constexpr std::uint8_t role_static = std::uint8_t(Deformation_role::static_region);
 constexpr std::uint8_t role_deform = std::uint8_t(Deformation_role::deform_region);
 constexpr std::uint8_t role_handle = std::uint8_t(Deformation_role::handle_region);
-
-/// True when `range` is a CGAL::Point_set_3 (whose np helper always claims a normal map).
-template <typename T>
-struct is_point_set_3 : std::false_type {};
-template <typename P, typename V>
-struct is_point_set_3<CGAL::Point_set_3<P, V>> : std::true_type {};
-
-/// Whether the normals of `range` can be read: a `normal_map` given, or a range whose type carries
-/// one. A CGAL::Point_set_3's np helper claims a normal map in every case and its `parameters()`
-/// pack always holds one, even without a normal property (reading it would crash): for a point
-/// set, the map used (given, or its own) must be a valid property map.
-template <typename Access, typename PointRange>
-bool range_has_normals(const Access& access, const PointRange& range) {
-  (void)range;
-  (void)access;
-  using Range = std::remove_const_t<PointRange>;
-  if constexpr (!Access::has_normal_map()) {
-    return false;
-  } else if constexpr (is_point_set_3<Range>::value) {
-    if constexpr (std::is_same<std::remove_const_t<typename Access::Normal_map>, typename Range::Vector_map>::value)
-      return bool(access.normal_map);
-    else
-      return true;
-  } else {
-    return true;
-  }
-}
 
 /// Points per block of this file's parallel loops.
 constexpr std::size_t deformation_grain = 1024;

@@ -27,6 +27,9 @@ namespace internal {
 
 /// k of the search table: "the six nearest neighbors" (thesis Eq. 4.2).
 constexpr std::size_t insertion_table_neighbors = 6;
+/// Largest accepted k: the table has k edges per point of D (memory 8 k bytes per point); 64 is
+/// ten times the thesis' 6.
+constexpr std::size_t max_insertion_table_neighbors = 64;
 /// An edge is stretched when longer than this many kmd (Algorithm 5, line 5); it then receives
 /// floor(dis / (insertion_stretch * kmd)) points, which leaves gaps in (kmd, 2 kmd].
 constexpr double insertion_stretch = 2.0;

@@ -73,10 +73,19 @@ struct Point_range_access {
 
   /// True when normals can be read: a `normal_map` was given, or the `CGAL::Point_set_3` has its
   /// normal property.
+  /// A `CGAL::Point_set_3`'s own `parameters()` pack always holds its normal map, also when the
+  /// normal property does not exist (the map is then null): a given map of the point set's own
+  /// map type must be valid.
   bool has_normals() const {
-    if constexpr (normal_map_given<NamedParameters>()) return true;
-    else if constexpr (is_point_set_3<std::remove_const_t<PointRange>>::value) return range.has_normal_map();
-    else return false;
+    using Range = std::remove_const_t<PointRange>;
+    if constexpr (is_point_set_3<Range>::value) {
+      if constexpr (std::is_same<std::remove_const_t<Normal_map>, typename Range::Vector_map>::value)
+        return bool(normal_map);
+      else
+        return normal_map_given<NamedParameters>() || range.has_normal_map();
+    } else {
+      return normal_map_given<NamedParameters>();
+    }
   }
 
   PointRange& range;
