@@ -28,6 +28,7 @@
 #include <cstdio>
 #include <iterator>
 #include <string>
+#include <tuple>
 #include <vector>
 
 using namespace ICon_test;  // the test suite's analytic shapes and metrics
@@ -107,16 +108,18 @@ int main(int argc, char** argv) {
     // 3. One relaxation pass: every point is a particle, S and H static (they did not change
     // shape), D and the inserted points move under WLOP's attraction to the current points and
     // their mutual repulsion.
-    std::vector<Point_3> initial;
-    std::vector<unsigned char> is_static;
-    for (std::size_t i = 0; i < pwn.size(); ++i) {
-      initial.push_back(pwn[i].first);
-      is_static.push_back(roles[i] != Role::deform_region);
-    }
+    // Particles and points are the same elements, (point, normal, is static), read through the
+    // tuple's property maps.
+    using Particle = std::tuple<Point_3, Vector_3, bool>;
+    std::vector<Particle> particles;
+    for (std::size_t i = 0; i < pwn.size(); ++i)
+      particles.emplace_back(pwn[i].first, pwn[i].second, roles[i] != Role::deform_region);
     Point_with_normal_vector relaxed;
-    ICon::wlop_simplify_and_regularize(pwn, std::back_inserter(relaxed),
-                                       pwn_np().initial_particles(initial)
-                                           .particle_is_static_map(CGAL::make_property_map(is_static))
+    ICon::wlop_simplify_and_regularize(particles, std::back_inserter(relaxed),
+                                       ICon::parameters::point_map(CGAL::Nth_of_tuple_property_map<0, Particle>())
+                                           .normal_map(CGAL::Nth_of_tuple_property_map<1, Particle>())
+                                           .initial_particles(particles)
+                                           .particle_is_static_map(CGAL::Nth_of_tuple_property_map<2, Particle>())
                                            .number_of_iterations(20));
     ICon::IO::write_points(folder + "handle_3_relaxed.ply", relaxed, pwn_np());
     const double cv_after = deform_region_cv(relaxed, roles);
