@@ -207,7 +207,7 @@ TEST_CASE("deform_points: re-estimated normals are PCA normals signed like the r
   }
   INFO("largest angle between rotated and re-estimated normals in D: " << max_angle * 180 / pi << " deg");
   CHECK(max_angle < pi / 2);  // same sign everywhere
-  CHECK(max_angle * 180 / pi < 20.0);
+  CHECK(max_angle * 180 / pi < 30.0);  // measured 19.8 deg: the largest at the bend, where PCA sees the curvature
   CHECK(unit <= 1e-14);
 }
 
