@@ -89,7 +89,7 @@ int main(int argc, char** argv) {
     std::vector<Role> roles(base.size());
     for (std::size_t i = 0; i < base.size(); ++i) {
       const double z = base[i].first.z();
-      roles[i] = z < 2 ? Role::static_region : (z > 4 ? Role::handle_region : Role::deform_region);
+      roles[i] = z < 2 ? Role::STATIC_REGION : (z > 4 ? Role::HANDLE_REGION : Role::DEFORM_REGION);
     }
     const auto role_map = CGAL::make_property_map(roles);
     ICon::Deformation bend = ICon::Deformation::rotation_about(Point(0, 0, 3), Point(1, 0, 3), 0.8);
@@ -130,7 +130,7 @@ int main(int argc, char** argv) {
     const double t_lasso = median_seconds(runs, [&] { picked.clear(); }, [&] {
       ICon::select_points_in_polygon(base, side_view, lasso, std::back_inserter(picked), pn_np());
     });
-    std::printf("n = %zu (D %zu), median of %d runs:\n", base.size(), std::size_t(std::count(roles.begin(), roles.end(), Role::deform_region)), runs);
+    std::printf("n = %zu (D %zu), median of %d runs:\n", base.size(), std::size_t(std::count(roles.begin(), roles.end(), Role::DEFORM_REGION)), runs);
     std::printf("  CGAL Aff_transformation_3 on all points + normals  %8.4f s\n", t_cgal);
     std::printf("  compute_deformation_scale                          %8.4f s\n", t_scale);
     std::printf("  deform_points (field computed)                     %8.4f s  %6.1f /s  ratio %.2f\n", t_deform,

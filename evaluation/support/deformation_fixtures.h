@@ -35,8 +35,8 @@ inline std::vector<ICon::Deformation_role> roles_by_z(const Point_with_normal_ve
   std::vector<ICon::Deformation_role> r(pwn.size());
   for (std::size_t i = 0; i < pwn.size(); ++i) {
     const double z = pwn[i].first.z();
-    r[i] = z < s_end ? ICon::Deformation_role::static_region
-                     : (z > h_start ? ICon::Deformation_role::handle_region : ICon::Deformation_role::deform_region);
+    r[i] = z < s_end ? ICon::Deformation_role::STATIC_REGION
+                     : (z > h_start ? ICon::Deformation_role::HANDLE_REGION : ICon::Deformation_role::DEFORM_REGION);
   }
   return r;
 }
@@ -83,8 +83,8 @@ inline Region_cloud strip_cloud(std::size_t nx, std::size_t ny, double h, double
   c.roles.resize(c.pwn.size());
   for (std::size_t i = 0; i < c.pwn.size(); ++i) {
     const double x = c.pwn[i].first.x();
-    c.roles[i] = x < s_end ? ICon::Deformation_role::static_region
-                           : (x > h_start ? ICon::Deformation_role::handle_region : ICon::Deformation_role::deform_region);
+    c.roles[i] = x < s_end ? ICon::Deformation_role::STATIC_REGION
+                           : (x > h_start ? ICon::Deformation_role::HANDLE_REGION : ICon::Deformation_role::DEFORM_REGION);
   }
   return c;
 }

@@ -50,7 +50,7 @@ double deform_region_cv(const Point_with_normal_vector& pwn, const std::vector<R
   double s = 0, s2 = 0;
   std::size_t n = 0;
   for (std::size_t i = 0; i < d.size(); ++i)
-    if (roles[i] == Role::deform_region) { s += d[i]; s2 += d[i] * d[i]; ++n; }
+    if (roles[i] == Role::DEFORM_REGION) { s += d[i]; s2 += d[i] * d[i]; ++n; }
   const double m = s / double(n);
   return std::sqrt(std::max(0.0, s2 / double(n) - m * m)) / m;
 }
@@ -60,12 +60,12 @@ std::size_t deform_and_insert(Point_with_normal_vector& pwn, std::vector<Role>& 
                               double& kmd) {
   const auto role_map = CGAL::make_property_map(roles);
   const ICon::Insertion_table table = ICon::build_insertion_table(pwn, role_map, pwn_np());
-  ICon::deform_points(pwn, role_map, d, pwn_np().shape_function(ICon::Shape_function::smoothstep));
+  ICon::deform_points(pwn, role_map, d, pwn_np().shape_function(ICon::Shape_function::SMOOTHSTEP));
   Point_with_normal_vector inserted;
   ICon::insert_points_after_deformation(pwn, table, std::back_inserter(inserted), pwn_np());
   for (const auto& p : inserted) {
     pwn.push_back(p);
-    roles.push_back(Role::deform_region);  // new points belong to the region they fill
+    roles.push_back(Role::DEFORM_REGION);  // new points belong to the region they fill
   }
   kmd = table.mean_distance();
   return inserted.size();
@@ -83,7 +83,7 @@ int main(int argc, char** argv) {
     Point_with_normal_vector pwn = jittered_cylinder(radius, length, 0.025);
     std::vector<Role> roles;
     for (const auto& p : pwn)
-      roles.push_back(p.first.z() < 0.4 ? Role::static_region : (p.first.z() > 2.6 ? Role::handle_region : Role::deform_region));
+      roles.push_back(p.first.z() < 0.4 ? Role::STATIC_REGION : (p.first.z() > 2.6 ? Role::HANDLE_REGION : Role::DEFORM_REGION));
     ICon::IO::write_points(folder + "handle_0_cylinder.ply", pwn, pwn_np());
     std::printf("0 cylinder     : %6zu points, NN CV in D %.3f\n", pwn.size(), deform_region_cv(pwn, roles));
 
@@ -113,7 +113,7 @@ int main(int argc, char** argv) {
     using Particle = std::tuple<Point_3, Vector_3, bool>;
     std::vector<Particle> particles;
     for (std::size_t i = 0; i < pwn.size(); ++i)
-      particles.emplace_back(pwn[i].first, pwn[i].second, roles[i] != Role::deform_region);
+      particles.emplace_back(pwn[i].first, pwn[i].second, roles[i] != Role::DEFORM_REGION);
     Point_with_normal_vector relaxed;
     ICon::wlop_simplify_and_regularize(particles, std::back_inserter(relaxed),
                                        ICon::parameters::point_map(CGAL::Nth_of_tuple_property_map<0, Particle>())

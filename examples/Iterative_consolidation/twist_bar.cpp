@@ -38,7 +38,7 @@ int main(int argc, char** argv) {
     Point_with_normal_vector pwn = jittered_bar(side, length, 0.02);
     std::vector<Role> roles;
     for (const auto& p : pwn)
-      roles.push_back(p.first.z() < 0.3 ? Role::static_region : (p.first.z() > 2.7 ? Role::handle_region : Role::deform_region));
+      roles.push_back(p.first.z() < 0.3 ? Role::STATIC_REGION : (p.first.z() > 2.7 ? Role::HANDLE_REGION : Role::DEFORM_REGION));
     const auto role_map = CGAL::make_property_map(roles);
     ICon::IO::write_points(folder + "twist_0_bar.ply", pwn, np);
 
@@ -48,7 +48,7 @@ int main(int argc, char** argv) {
     const ICon::Deformation twist =
         ICon::Deformation::rotation_about(Point_3(0, 0, 0), Point_3(0, 0, 1), turns * 2 * pi);
     const Point_with_normal_vector before = pwn;
-    ICon::deform_points(pwn, role_map, twist, np.shape_function(ICon::Shape_function::smoothstep));
+    ICon::deform_points(pwn, role_map, twist, np.shape_function(ICon::Shape_function::SMOOTHSTEP));
     ICon::IO::write_points(folder + "twist_1_twisted.ply", pwn, np);
 
     // Exactness figures: the handle turned rigidly, every point kept its distance to the axis.
@@ -57,7 +57,7 @@ int main(int argc, char** argv) {
     for (std::size_t i = 0; i < pwn.size(); ++i) {
       const Point_3 &p = before[i].first, &q = pwn[i].first;
       axis_err = std::max(axis_err, std::abs(std::hypot(q.x(), q.y()) - std::hypot(p.x(), p.y())));
-      if (roles[i] == Role::handle_region)
+      if (roles[i] == Role::HANDLE_REGION)
         handle_err = std::max(handle_err, std::hypot(q.x() - (c * p.x() - s * p.y()), q.y() - (s * p.x() + c * p.y())));
     }
     Point_with_normal_vector inserted;

@@ -24,9 +24,9 @@ namespace ICon {
 /// `CGAL::make_property_map(roles)` over a `std::vector<Deformation_role>` (see
 /// `make_deformation_roles()`). Any other value (a cast integer) is refused with `Invalid_input`.
 enum class Deformation_role : std::uint8_t {
-  static_region = 0,  ///< S: t = 0, never moved nor written
-  deform_region = 1,  ///< D: t = d_S / (d_S + d_H)
-  handle_region = 2   ///< H: t = 1, rigid motion
+  STATIC_REGION = 0,  ///< S: t = 0, never moved nor written
+  DEFORM_REGION = 1,  ///< D: t = d_S / (d_S + d_H)
+  HANDLE_REGION = 2   ///< H: t = 1, rigid motion
 };
 
 /// \ingroup PkgIconShapeModeling
@@ -34,10 +34,10 @@ enum class Deformation_role : std::uint8_t {
 /// beta(0) = 0 and beta(1) = 1). The named parameter `shape_function` takes one of these or any
 /// callable `double(double)` with the same end values.
 enum class Shape_function {
-  linear,       ///< beta(t) = t (the thesis' "linear shape modeler", the default)
-  square,       ///< beta(t) = t^2
-  square_root,  ///< beta(t) = sqrt(t)
-  smoothstep    ///< beta(t) = t^2 (3 - 2 t): zero slope at both ends
+  LINEAR,       ///< beta(t) = t (the thesis' "linear shape modeler", the default)
+  SQUARE,       ///< beta(t) = t^2
+  SQUARE_ROOT,  ///< beta(t) = sqrt(t)
+  SMOOTHSTEP    ///< beta(t) = t^2 (3 - 2 t): zero slope at both ends
 };
 
 /// \ingroup PkgIconShapeModeling
@@ -46,10 +46,10 @@ enum class Shape_function {
 enum class Deformation_normals {
   /// Rotate each normal of D by the rotation its point undergoes, `Rot(a, alpha beta(t))`
   /// (ALGORITHMS.md section 8.2; exact for H, an approximation in D where the field varies).
-  rotate,
+  ROTATE,
   /// Re-estimate the normals of D by PCA among the deformed points (`number_of_neighbors`
   /// nearest), each signed to agree with its rotated normal.
-  reestimate
+  REESTIMATE
 };
 
 /// \ingroup PkgIconShapeModeling

@@ -26,7 +26,7 @@
 
 namespace ICon {
 
-/// Default `number_of_neighbors` of the PCA re-estimation of `Deformation_normals::reestimate`:
+/// Default `number_of_neighbors` of the PCA re-estimation of `Deformation_normals::REESTIMATE`:
 /// k = 18, the setting at which the project's normals were measured
 /// (doc/Iterative_consolidation/normals.md).
 constexpr std::size_t deform_default_pca_neighbors = 18;
@@ -42,7 +42,7 @@ constexpr std::size_t deform_default_pca_neighbors = 18;
 /// - The handle H (t = 1) moves rigidly: `p' = c + Rot(a, alpha)(p - c) + v`, one matrix for all.
 /// - The deform region D moves by beta(t) of that motion.
 /// Normals (when the range has them) of H and D are normalised, rotated with their points and
-/// renormalised; with `normal_update(Deformation_normals::reestimate)` those of D are then
+/// renormalised; with `normal_update(Deformation_normals::REESTIMATE)` those of D are then
 /// re-estimated by PCA among the deformed points, signed to agree with the rotated ones.
 /// The caller's points are never reordered; the result is bit-identical for every
 /// ConcurrencyTag and thread count. Everything is computed and checked before the first write.
@@ -55,16 +55,16 @@ constexpr std::size_t deform_default_pca_neighbors = 18;
 /// \param np named parameters (`ICon::parameters::...`), all optional:
 ///  - `point_map`, `normal_map`, `geom_traits`: as in CGAL. Without a normal map only positions
 ///    move.
-///  - `shape_function` (default `Shape_function::linear`, beta(t) = t): a `Shape_function` or any
+///  - `shape_function` (default `Shape_function::LINEAR`, beta(t) = t): a `Shape_function` or any
 ///    callable `double(double)` with beta(0) = 0 and beta(1) = 1 (within 1e-12); it is evaluated
 ///    on D only.
 ///  - `view_direction` (default: none): a `Vector_3` of the kernel pointing out of the screen (the
 ///    thesis' v_v, section 4.3). When given, the translation is restricted to the screen plane:
 ///    `v <- v - (v . u) u` with u = view_direction / |view_direction|.
-///  - `normal_update` (default `Deformation_normals::rotate`): see `Deformation_normals`; ignored
+///  - `normal_update` (default `Deformation_normals::ROTATE`): see `Deformation_normals`; ignored
 ///    without a normal map.
 ///  - `number_of_neighbors` (default 18): k of the PCA re-estimation (k + 1 points with the point
-///    itself), used with `Deformation_normals::reestimate` only; an integer in [2, number of
+///    itself), used with `Deformation_normals::REESTIMATE` only; an integer in [2, number of
 ///    points - 1].
 ///  - `deformation_scale` (default: computed as `compute_deformation_scale()` does): a range of
 ///    `double`, one per point in range order, the scale field t to use (e.g. computed once for an
@@ -92,10 +92,10 @@ void deform_points(PointRange& points, const RoleMap& roles, const Deformation& 
   Access access(points, np);
 
   // ---- options
-  const auto beta_option = choose_parameter(get_parameter(np, ICon::internal_np::shape_function), Shape_function::linear);
+  const auto beta_option = choose_parameter(get_parameter(np, ICon::internal_np::shape_function), Shape_function::LINEAR);
   const Shape_function_eval<std::decay_t<decltype(beta_option)>> beta{beta_option};
   const Deformation_normals normal_update =
-      value_option(np, ICon::internal_np::normal_update, Deformation_normals::rotate);
+      value_option(np, ICon::internal_np::normal_update, Deformation_normals::ROTATE);
 
   // ---- read and validate everything before modifying anything
   Operator_input in = read_operator_input(fn, access, Input_requirements{1, 1, false, false}, Normal_use::IF_AVAILABLE);
@@ -126,7 +126,7 @@ void deform_points(PointRange& points, const RoleMap& roles, const Deformation& 
   }
   require(std::abs(beta(0.0)) <= shape_function_end_tolerance, fn, "the shape function must give beta(0) = 0");
   require(std::abs(beta(1.0) - 1.0) <= shape_function_end_tolerance, fn, "the shape function must give beta(1) = 1");
-  const bool reestimate = has_normals && normal_update == Deformation_normals::reestimate;
+  const bool reestimate = has_normals && normal_update == Deformation_normals::REESTIMATE;
   if (reestimate) require(k < n, fn, "number_of_neighbors must be below the number of points");
 
   const Local_frame& frame = in.frame;

@@ -17,8 +17,8 @@
 namespace ICon {
 
 /// \ingroup PkgIconShapeModeling
-/// \brief The roles of `number_of_points` points: `handle_region` for the positions in `handle`,
-/// `deform_region` for those in `deform`, `static_region` for all others (thesis section 4.1:
+/// \brief The roles of `number_of_points` points: `HANDLE_REGION` for the positions in `handle`,
+/// `DEFORM_REGION` for those in `deform`, `STATIC_REGION` for all others (thesis section 4.1:
 /// S = P \ (H u D)).
 ///
 /// Use the result with `CGAL::make_property_map(roles)` as the `RoleMap` of `deform_points()`,
@@ -32,7 +32,7 @@ template <typename HandleIndices, typename DeformIndices>
 std::vector<Deformation_role> make_deformation_roles(std::size_t number_of_points, const HandleIndices& handle,
                                                      const DeformIndices& deform) {
   const char* fn = "make_deformation_roles";
-  std::vector<Deformation_role> roles(number_of_points, Deformation_role::static_region);
+  std::vector<Deformation_role> roles(number_of_points, Deformation_role::STATIC_REGION);
   auto mark = [&](const auto& set, Deformation_role role, Deformation_role other, const char* name) {
     for (const auto& raw : set) {
       const long long i = static_cast<long long>(raw);
@@ -44,8 +44,8 @@ std::vector<Deformation_role> make_deformation_roles(std::size_t number_of_point
       roles[std::size_t(i)] = role;
     }
   };
-  mark(handle, Deformation_role::handle_region, Deformation_role::deform_region, "handle");
-  mark(deform, Deformation_role::deform_region, Deformation_role::handle_region, "deform");
+  mark(handle, Deformation_role::HANDLE_REGION, Deformation_role::DEFORM_REGION, "handle");
+  mark(deform, Deformation_role::DEFORM_REGION, Deformation_role::HANDLE_REGION, "deform");
   return roles;
 }
 

@@ -27,7 +27,7 @@ auto pmap() { return ICon::parameters::point_map(CGAL::First_of_pair_property_ma
 std::pair<double, std::set<std::pair<std::uint32_t, std::uint32_t>>> brute_table(const Region_cloud& c, std::size_t k) {
   std::vector<std::size_t> d;
   for (std::size_t i = 0; i < c.pwn.size(); ++i)
-    if (c.roles[i] == Deformation_role::deform_region) d.push_back(i);
+    if (c.roles[i] == Deformation_role::DEFORM_REGION) d.push_back(i);
   std::set<std::pair<std::uint32_t, std::uint32_t>> edges;
   double sum = 0;
   for (std::size_t a : d) {
@@ -64,7 +64,7 @@ TEST_CASE("build_insertion_table: kmd and undirected 6-NN edges equal brute forc
     CHECK(std::is_sorted(t.edges().begin(), t.edges().end()));
     for (const auto& e : t.edges()) {
       CHECK(e.first < e.second);
-      CHECK((c.roles[e.first] == Deformation_role::deform_region || c.roles[e.second] == Deformation_role::deform_region));
+      CHECK((c.roles[e.first] == Deformation_role::DEFORM_REGION || c.roles[e.second] == Deformation_role::DEFORM_REGION));
     }
   }
 }
@@ -75,14 +75,14 @@ TEST_CASE("build_insertion_table: deterministic across tags; H and S may be empt
   const auto b = ICon::build_insertion_table<CGAL::Parallel_tag>(c.pwn, CGAL::make_property_map(c.roles), pmap());
   CHECK(a.edges() == b.edges());
   CHECK(std::memcmp(&a.graph().kmd, &b.graph().kmd, sizeof(double)) == 0);
-  const std::vector<Deformation_role> all_d(c.pwn.size(), Deformation_role::deform_region);
+  const std::vector<Deformation_role> all_d(c.pwn.size(), Deformation_role::DEFORM_REGION);
   CHECK_NOTHROW(ICon::build_insertion_table(c.pwn, CGAL::make_property_map(all_d), pmap()));
 }
 
 TEST_CASE("build_insertion_table: bad input throws Invalid_input", "[deformation]") {
   const Region_cloud c = cylinder_cloud(300);
   const auto roles = CGAL::make_property_map(c.roles);
-  const std::vector<Deformation_role> no_d(c.pwn.size(), Deformation_role::static_region);
+  const std::vector<Deformation_role> no_d(c.pwn.size(), Deformation_role::STATIC_REGION);
   CHECK_THROWS_AS(ICon::build_insertion_table(c.pwn, CGAL::make_property_map(no_d), pmap()), ICon::Invalid_input);
   CHECK_THROWS_AS(ICon::build_insertion_table(c.pwn, roles, pmap().number_of_neighbors(0)), ICon::Invalid_input);
   CHECK_THROWS_AS(ICon::build_insertion_table(c.pwn, roles, pmap().number_of_neighbors(-3)), ICon::Invalid_input);
@@ -93,7 +93,7 @@ TEST_CASE("build_insertion_table: bad input throws Invalid_input", "[deformation
   bad[0] = static_cast<Deformation_role>(9);
   CHECK_THROWS_AS(ICon::build_insertion_table(c.pwn, CGAL::make_property_map(bad), pmap()), ICon::Invalid_input);
   Point_with_normal_vector same(10, Point_with_normal(Point_3(1, 2, 3), Vector_3(0, 0, 1)));
-  const std::vector<Deformation_role> d10(10, Deformation_role::deform_region);
+  const std::vector<Deformation_role> d10(10, Deformation_role::DEFORM_REGION);
   CHECK_THROWS_AS(ICon::build_insertion_table(same, CGAL::make_property_map(d10), pmap()), ICon::Invalid_input);
   const std::vector<Point_3> empty;
   CHECK_THROWS_AS(ICon::build_insertion_table(empty, CGAL::make_property_map(d10)), ICon::Invalid_input);

@@ -34,7 +34,7 @@ TEST_CASE("compute_deformation_scale: Eq. 4.1 against brute force, in [0, 1], co
   REQUIRE(t.size() == c.pwn.size());
   std::vector<std::size_t> s, h, d;
   for (std::size_t i = 0; i < c.roles.size(); ++i)
-    (c.roles[i] == Deformation_role::static_region ? s : c.roles[i] == Deformation_role::handle_region ? h : d).push_back(i);
+    (c.roles[i] == Deformation_role::STATIC_REGION ? s : c.roles[i] == Deformation_role::HANDLE_REGION ? h : d).push_back(i);
   auto nearest = [&](const Point_3& p, const std::vector<std::size_t>& set) {
     double best = std::numeric_limits<double>::infinity();
     for (std::size_t j : set) best = std::min(best, CGAL::squared_distance(p, c.pwn[j].first));
@@ -79,8 +79,8 @@ TEST_CASE("compute_deformation_scale: deterministic, bad input, range types", "[
 
   std::vector<double> out;
   std::vector<Deformation_role> no_h = c.roles, no_s = c.roles, bad = c.roles;
-  for (auto& r : no_h) if (r == Deformation_role::handle_region) r = Deformation_role::static_region;
-  for (auto& r : no_s) if (r == Deformation_role::static_region) r = Deformation_role::handle_region;
+  for (auto& r : no_h) if (r == Deformation_role::HANDLE_REGION) r = Deformation_role::STATIC_REGION;
+  for (auto& r : no_s) if (r == Deformation_role::STATIC_REGION) r = Deformation_role::HANDLE_REGION;
   bad[3] = static_cast<Deformation_role>(3);
   CHECK_THROWS_AS(ICon::compute_deformation_scale(c.pwn, CGAL::make_property_map(no_h), std::back_inserter(out), pmap()),
                   ICon::Invalid_input);

@@ -64,18 +64,18 @@ TEST_CASE("deform_points: S bit for bit, H rigid by exactly (v, alpha), D by the
   const Vector_3 a(1, 0, 0);
   for (std::size_t i = 0; i < out.size(); ++i) {
     const Point_3& p = cloud.pwn[i].first;
-    if (cloud.roles[i] == Deformation_role::static_region) {
+    if (cloud.roles[i] == Deformation_role::STATIC_REGION) {
       ++s;
       CHECK(same_bits(out[i].first, p));
       CHECK(same_bits(out[i].second, cloud.pwn[i].second));
       continue;
     }
-    const double b = cloud.roles[i] == Deformation_role::handle_region ? 1.0 : t[i];
+    const double b = cloud.roles[i] == Deformation_role::HANDLE_REGION ? 1.0 : t[i];
     const double e = std::sqrt(CGAL::squared_distance(out[i].first, expected_position(d, b, p)));
     const Vector_3 n_exp = quaternion_rotate(a, d.angle * b, cloud.pwn[i].second);
     n_err = std::max(n_err, std::sqrt((out[i].second - n_exp).squared_length()));
     unit_err = std::max(unit_err, std::abs(std::sqrt(out[i].second.squared_length()) - 1.0));
-    if (cloud.roles[i] == Deformation_role::handle_region) {
+    if (cloud.roles[i] == Deformation_role::HANDLE_REGION) {
       ++h;
       h_err = std::max(h_err, e);
       moved_h = std::max(moved_h, std::sqrt(CGAL::squared_distance(out[i].first, p)));
@@ -98,7 +98,7 @@ TEST_CASE("deform_points: S bit for bit, H rigid by exactly (v, alpha), D by the
   // H is rigid: its pairwise distances are preserved.
   std::vector<std::size_t> hs;
   for (std::size_t i = 0; i < out.size(); ++i)
-    if (cloud.roles[i] == Deformation_role::handle_region) hs.push_back(i);
+    if (cloud.roles[i] == Deformation_role::HANDLE_REGION) hs.push_back(i);
   double rigid_err = 0;
   for (std::size_t j = 1; j < hs.size(); j += 7) {
     const double before = std::sqrt(CGAL::squared_distance(cloud.pwn[hs[j]].first, cloud.pwn[hs[0]].first));
@@ -141,18 +141,18 @@ TEST_CASE("deform_points: shape functions scale the motion of D by beta(t)", "[d
     ICon::deform_points(out, CGAL::make_property_map(cloud.roles), d, pwn_np().shape_function(beta_option));
     double err = 0;
     for (std::size_t i = 0; i < out.size(); ++i) {
-      const double b = cloud.roles[i] == Deformation_role::deform_region
+      const double b = cloud.roles[i] == Deformation_role::DEFORM_REGION
                            ? beta(t[i])
-                           : (cloud.roles[i] == Deformation_role::handle_region ? 1.0 : 0.0);
+                           : (cloud.roles[i] == Deformation_role::HANDLE_REGION ? 1.0 : 0.0);
       err = std::max(err, std::abs(out[i].first.z() - cloud.pwn[i].first.z() - 2.0 * b));
       CHECK(out[i].first.x() == cloud.pwn[i].first.x());
     }
     CHECK(err <= position_tol);
   };
-  check(ICon::Shape_function::linear, [](double x) { return x; });
-  check(ICon::Shape_function::square, [](double x) { return x * x; });
-  check(ICon::Shape_function::square_root, [](double x) { return std::sqrt(x); });
-  check(ICon::Shape_function::smoothstep, [](double x) { return x * x * (3 - 2 * x); });
+  check(ICon::Shape_function::LINEAR, [](double x) { return x; });
+  check(ICon::Shape_function::SQUARE, [](double x) { return x * x; });
+  check(ICon::Shape_function::SQUARE_ROOT, [](double x) { return std::sqrt(x); });
+  check(ICon::Shape_function::SMOOTHSTEP, [](double x) { return x * x * (3 - 2 * x); });
   auto sine = [](double x) { return std::sin(0.5 * pi * x); };
   check(sine, sine);
 }
@@ -167,7 +167,7 @@ TEST_CASE("deform_points: the screen-plane constraint removes the motion along t
   const Vector_3 u = view / std::sqrt(2.0);
   const Vector_3 v_expected = Vector_3(0.4, 0.3, 1.0) - (Vector_3(0.4, 0.3, 1.0) * u) * u;
   for (std::size_t i = 0; i < out.size(); ++i) {
-    if (cloud.roles[i] != Deformation_role::handle_region) continue;
+    if (cloud.roles[i] != Deformation_role::HANDLE_REGION) continue;
     const Vector_3 m = out[i].first - cloud.pwn[i].first;
     CHECK(std::abs(m * u) <= position_tol);
     CHECK(std::sqrt((m - v_expected).squared_length()) <= position_tol);
@@ -193,11 +193,11 @@ TEST_CASE("deform_points: re-estimated normals are PCA normals signed like the r
   Point_with_normal_vector rotated = cloud.pwn, reestimated = cloud.pwn;
   ICon::deform_points(rotated, CGAL::make_property_map(cloud.roles), d, pwn_np());
   ICon::deform_points(reestimated, CGAL::make_property_map(cloud.roles), d,
-                      pwn_np().normal_update(ICon::Deformation_normals::reestimate));
+                      pwn_np().normal_update(ICon::Deformation_normals::REESTIMATE));
   double max_angle = 0, unit = 0;
   for (std::size_t i = 0; i < rotated.size(); ++i) {
     CHECK(same_bits(rotated[i].first, reestimated[i].first));
-    if (cloud.roles[i] != Deformation_role::deform_region) {
+    if (cloud.roles[i] != Deformation_role::DEFORM_REGION) {
       CHECK(same_bits(rotated[i].second, reestimated[i].second));
       continue;
     }
@@ -215,9 +215,9 @@ TEST_CASE("deform_points: bit-identical for every concurrency tag", "[deformatio
   const Region_cloud cloud = cylinder_cloud(20000);
   Point_with_normal_vector a = cloud.pwn, b = cloud.pwn;
   ICon::deform_points<CGAL::Sequential_tag>(a, CGAL::make_property_map(cloud.roles), bend_and_stretch(),
-                                            pwn_np().normal_update(ICon::Deformation_normals::reestimate));
+                                            pwn_np().normal_update(ICon::Deformation_normals::REESTIMATE));
   ICon::deform_points<CGAL::Parallel_tag>(b, CGAL::make_property_map(cloud.roles), bend_and_stretch(),
-                                          pwn_np().normal_update(ICon::Deformation_normals::reestimate));
+                                          pwn_np().normal_update(ICon::Deformation_normals::REESTIMATE));
   for (std::size_t i = 0; i < a.size(); ++i) {
     CHECK(same_bits(a[i].first, b[i].first));
     CHECK(same_bits(a[i].second, b[i].second));
@@ -263,8 +263,8 @@ TEST_CASE("deform_points: bad input throws Invalid_input and changes nothing", "
   };
   const Deformation good = bend_and_stretch();
   std::vector<Deformation_role> no_h = cloud.roles, no_s = cloud.roles, bad_value = cloud.roles;
-  for (auto& r : no_h) if (r == Deformation_role::handle_region) r = Deformation_role::deform_region;
-  for (auto& r : no_s) if (r == Deformation_role::static_region) r = Deformation_role::deform_region;
+  for (auto& r : no_h) if (r == Deformation_role::HANDLE_REGION) r = Deformation_role::DEFORM_REGION;
+  for (auto& r : no_s) if (r == Deformation_role::STATIC_REGION) r = Deformation_role::DEFORM_REGION;
   bad_value[17] = static_cast<Deformation_role>(5);
   expect_throw(no_h, good, pwn_np(), cloud.pwn);
   expect_throw(no_s, good, pwn_np(), cloud.pwn);
@@ -294,12 +294,12 @@ TEST_CASE("deform_points: bad input throws Invalid_input and changes nothing", "
   expect_throw(cloud.roles, good, pwn_np().deformation_scale(short_t), cloud.pwn);
   std::vector<double> out_of_range = scale_of(cloud.pwn, cloud.roles);
   for (std::size_t i = 0; i < out_of_range.size(); ++i)
-    if (cloud.roles[i] == Deformation_role::deform_region) { out_of_range[i] = 1.5; break; }
+    if (cloud.roles[i] == Deformation_role::DEFORM_REGION) { out_of_range[i] = 1.5; break; }
   expect_throw(cloud.roles, good, pwn_np().deformation_scale(out_of_range), cloud.pwn);
   expect_throw(cloud.roles, good,
-               pwn_np().normal_update(ICon::Deformation_normals::reestimate).number_of_neighbors(-1), cloud.pwn);
+               pwn_np().normal_update(ICon::Deformation_normals::REESTIMATE).number_of_neighbors(-1), cloud.pwn);
   expect_throw(cloud.roles, good,
-               pwn_np().normal_update(ICon::Deformation_normals::reestimate).number_of_neighbors(1), cloud.pwn);
+               pwn_np().normal_update(ICon::Deformation_normals::REESTIMATE).number_of_neighbors(1), cloud.pwn);
   std::vector<Point_3> empty;
   const std::vector<Deformation_role> no_roles;
   CHECK_THROWS_AS(ICon::deform_points(empty, CGAL::make_property_map(no_roles), good), ICon::Invalid_input);
@@ -351,7 +351,7 @@ TEST_CASE("deform_points: tiny and huge (non-unit) normals come out unit", "[def
   ICon::deform_points(out, CGAL::make_property_map(cloud.roles), bend_and_stretch(), pwn_np());
   double unit = 0;
   for (std::size_t i = 0; i < out.size(); ++i)
-    if (cloud.roles[i] != Deformation_role::static_region)
+    if (cloud.roles[i] != Deformation_role::STATIC_REGION)
       unit = std::max(unit, std::abs(std::sqrt(out[i].second.squared_length()) - 1.0));
   CHECK(unit <= 1e-15);
 }

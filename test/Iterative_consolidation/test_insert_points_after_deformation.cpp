@@ -79,7 +79,7 @@ TEST_CASE("insert_points_after_deformation: a strip stretched by 3 gets its gaps
   for (const auto& p : s.inserted) all.push_back(p.first);
   const double gap_after = largest_gap(all, 0.5, 15.5, 0.05, 1.15, step);
   std::size_t d_count = 0;
-  for (auto r : s.before.roles) d_count += r == Deformation_role::deform_region;
+  for (auto r : s.before.roles) d_count += r == Deformation_role::DEFORM_REGION;
   // Closest pair among the inserted points, and closest inserted point to a range point.
   double closest_inserted = std::numeric_limits<double>::infinity(), closest_old = closest_inserted;
   for (std::size_t a = 0; a < s.inserted.size(); ++a) {
@@ -178,7 +178,7 @@ TEST_CASE("insert_points_after_deformation: bad input throws Invalid_input and w
   nan_pt[7].first = Point_3(0, std::numeric_limits<double>::quiet_NaN(), 0);
   zero_n[7].second = Vector_3(0, 0, 0);
   for (std::size_t i = 0; i < far.size(); ++i)
-    if (s.before.roles[i] == Deformation_role::deform_region) { far[i].first = Point_3(1e9, 0, 0); break; }
+    if (s.before.roles[i] == Deformation_role::DEFORM_REGION) { far[i].first = Point_3(1e9, 0, 0); break; }
   expect_throw(nan_pt);
   expect_throw(zero_n);
   expect_throw(far);

@@ -12,9 +12,9 @@ TEST_CASE("make_deformation_roles: handle, deform, the rest static; overlap refu
   const std::vector<int> h = {0, 1, 1}, d = {5, 2};
   const auto r = ICon::make_deformation_roles(7, h, d);
   const std::vector<Deformation_role> expected = {
-      Deformation_role::handle_region, Deformation_role::handle_region, Deformation_role::deform_region,
-      Deformation_role::static_region, Deformation_role::static_region, Deformation_role::deform_region,
-      Deformation_role::static_region};
+      Deformation_role::HANDLE_REGION, Deformation_role::HANDLE_REGION, Deformation_role::DEFORM_REGION,
+      Deformation_role::STATIC_REGION, Deformation_role::STATIC_REGION, Deformation_role::DEFORM_REGION,
+      Deformation_role::STATIC_REGION};
   CHECK(r == expected);
   CHECK_THROWS_AS(ICon::make_deformation_roles(7, std::vector<int>{0, 3}, std::vector<int>{3}), ICon::Invalid_input);
   CHECK_THROWS_AS(ICon::make_deformation_roles(7, std::vector<int>{3}, std::vector<int>{4, 3}), ICon::Invalid_input);

@@ -33,9 +33,9 @@ namespace internal {
 
 /// Roles as small integers, one per point in range order (values of Deformation_role).
 using Role_array = std::vector<std::uint8_t>;
-constexpr std::uint8_t role_static = std::uint8_t(Deformation_role::static_region);
-constexpr std::uint8_t role_deform = std::uint8_t(Deformation_role::deform_region);
-constexpr std::uint8_t role_handle = std::uint8_t(Deformation_role::handle_region);
+constexpr std::uint8_t role_static = std::uint8_t(Deformation_role::STATIC_REGION);
+constexpr std::uint8_t role_deform = std::uint8_t(Deformation_role::DEFORM_REGION);
+constexpr std::uint8_t role_handle = std::uint8_t(Deformation_role::HANDLE_REGION);
 
 /// Points per block of this file's parallel loops.
 constexpr std::size_t deformation_grain = 1024;
@@ -55,7 +55,7 @@ Region_counts read_roles(const char* fn, const RoleMap& roles, std::size_t n, Ro
     const auto r = static_cast<std::uint8_t>(static_cast<Deformation_role>(get(roles, i)));
     if (r > role_handle)
       throw_invalid(fn, "point " + std::to_string(i) + " has role value " + std::to_string(int(r)) +
-                            ", not one of static_region, deform_region, handle_region");
+                            ", not one of STATIC_REGION, DEFORM_REGION, HANDLE_REGION");
     out[i] = r;
     if (r == role_static) ++c.s;
     else if (r == role_deform) ++c.d;
@@ -267,10 +267,10 @@ struct Shape_function_eval<Shape_function> {
   Shape_function beta;
   double operator()(double t) const {
     switch (beta) {
-      case Shape_function::square: return t * t;
-      case Shape_function::square_root: return std::sqrt(t);
-      case Shape_function::smoothstep: return t * t * (3.0 - 2.0 * t);
-      case Shape_function::linear: default: return t;
+      case Shape_function::SQUARE: return t * t;
+      case Shape_function::SQUARE_ROOT: return std::sqrt(t);
+      case Shape_function::SMOOTHSTEP: return t * t * (3.0 - 2.0 * t);
+      case Shape_function::LINEAR: default: return t;
     }
   }
 };
