@@ -40,9 +40,16 @@ case "$version" in 6.*) ;; *) echo "[cgal6] expected CGAL 6.x, got $version" >&2
 
 # CGAL's headers come first on the include path (-isystem of its config); the check below proves
 # that none was taken from the system's CGAL 5.5 (/usr/include/CGAL).
+# A subset of the tests (CI time: every test file costs a full CGAL compile): those of the
+# CGAL-facing code (named parameters, property maps and Point_set_3, IO, the scanner's AABB tree),
+# the CGAL oracle of WLOP, and test_conventions.cpp, which instantiates and runs every long operator
+# (cancel, option checks, Point_set_3 without normals); every example is built and run as well.
+# ICON_CGAL6_TEST_SUBSET= (empty) builds them all.
+subset=${ICON_CGAL6_TEST_SUBSET-named_parameters;point_range;io;support;wlop;conventions}
 cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Release \
   -DCGAL_DIR="$prefix/usr/lib/x86_64-linux-gnu/cmake/CGAL" \
-  -DICON_BUILD_TESTS=ON -DICON_BUILD_EXAMPLES=ON -DICON_BUILD_BENCHMARKS=OFF -DICON_EXPECT_CGAL_MAJOR=6
+  -DICON_BUILD_TESTS=ON -DICON_BUILD_EXAMPLES=ON -DICON_BUILD_BENCHMARKS=OFF -DICON_EXPECT_CGAL_MAJOR=6 \
+  "-DICON_TEST_SUBSET=$subset"
 cmake --build "$build_dir" -j "$jobs"
 leaks=$(find "$build_dir" -name '*.d' -path '*CMakeFiles*' -exec grep -l '/usr/include/CGAL/' {} + || true)
 if [ -n "$leaks" ]; then

@@ -37,6 +37,7 @@ add_test(NAME consumer_project_against_installed_prefix
     -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
     -DCONSUMER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_check
+    -DCGAL_DIR=${CGAL_DIR}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/check_installed_package.cmake)
 set_tests_properties(consumer_project_against_installed_prefix PROPERTIES TIMEOUT 900)
 
