@@ -51,7 +51,8 @@ cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Release \
   -DICON_BUILD_TESTS=ON -DICON_BUILD_EXAMPLES=ON -DICON_BUILD_BENCHMARKS=OFF -DICON_EXPECT_CGAL_MAJOR=6 \
   "-DICON_TEST_SUBSET=$subset"
 cmake --build "$build_dir" -j "$jobs"
-leaks=$(find "$build_dir" -name '*.d' -path '*CMakeFiles*' -exec grep -l '/usr/include/CGAL/' {} + || true)
+# A path that *starts* with /usr/include/CGAL/ (CGAL 6's own headers live under .../usr/include/CGAL/ too).
+leaks=$(find "$build_dir" -name '*.d' -path '*CMakeFiles*' -exec grep -lE '(^|[[:space:]])/usr/include/CGAL/' {} + || true)
 if [ -n "$leaks" ]; then
   echo "[cgal6] these objects include headers of the system's CGAL 5.5:" >&2
   echo "$leaks" >&2
