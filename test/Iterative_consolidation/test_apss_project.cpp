@@ -316,7 +316,7 @@ TEST_CASE("apss_project: noisy sphere and torus end closer to the true surface, 
   CHECK(t.normal_p95 < 5.0);
 }
 
-TEST_CASE("apss_project: queries off a clean sphere land on it; order of the points is irrelevant", "[apss]")
+TEST_CASE("apss_project: queries off a clean sphere land on it, order of the points is irrelevant", "[apss]")
 {
   const Sphere sphere(Point_3(0.3, -0.2, 0.1), 1.0);
   auto pts = sample_shape(sphere, 5000, 4);
@@ -363,7 +363,7 @@ TEST_CASE("apss_project: queries off a clean sphere land on it; order of the poi
   CHECK(same);
 }
 
-TEST_CASE("apss_project: deterministic across tags; scale and offset invariant", "[apss]")
+TEST_CASE("apss_project: deterministic across tags, scale and offset invariant", "[apss]")
 {
   auto pts = sample_shape(Torus(Point_3(0, 0, 0), Vector_3(0, 1, 1), 1.0, 0.3), 8000, 6);
   add_gaussian_noise(pts, 0.01, 7);

@@ -221,7 +221,7 @@ TEST_CASE("apss_repulse: deterministic across tags, independent of the order, sc
   CHECK(worst < 1e-8);
 }
 
-TEST_CASE("apss_repulse: bad input throws before anything is modified; cancel leaves it", "[apss]")
+TEST_CASE("apss_repulse: bad input throws before anything is modified, cancel leaves it", "[apss]")
 {
   auto p = dense_cap_sphere(300, 200, 6);
   const auto p0 = p;

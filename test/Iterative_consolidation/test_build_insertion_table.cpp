@@ -69,7 +69,7 @@ TEST_CASE("build_insertion_table: kmd and undirected 6-NN edges equal brute forc
   }
 }
 
-TEST_CASE("build_insertion_table: deterministic across tags; H and S may be empty", "[deformation]") {
+TEST_CASE("build_insertion_table: deterministic across tags, H and S may be empty", "[deformation]") {
   const Region_cloud c = cylinder_cloud(20000);
   const auto a = ICon::build_insertion_table<CGAL::Sequential_tag>(c.pwn, CGAL::make_property_map(c.roles), pmap());
   const auto b = ICon::build_insertion_table<CGAL::Parallel_tag>(c.pwn, CGAL::make_property_map(c.roles), pmap());

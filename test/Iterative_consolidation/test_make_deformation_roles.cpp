@@ -8,7 +8,7 @@
 
 using ICon::Deformation_role;
 
-TEST_CASE("make_deformation_roles: handle, deform, the rest static; overlap refused", "[deformation]") {
+TEST_CASE("make_deformation_roles: handle, deform, the rest static, overlap refused", "[deformation]") {
   const std::vector<int> h = {0, 1, 1}, d = {5, 2};
   const auto r = ICon::make_deformation_roles(7, h, d);
   const std::vector<Deformation_role> expected = {

@@ -406,7 +406,7 @@ TEST_CASE("mean shift: options are read (iterations, factor) and k matters", "[o
   CHECK(count_removed(ICon::parameters::default_values(), 8) != base);
 }
 
-TEST_CASE("mean shift: deterministic for any concurrency tag and thread count; stable partition", "[outliers]")
+TEST_CASE("mean shift: deterministic for any concurrency tag and thread count, stable partition", "[outliers]")
 {
   const Scan s = scan_with(make_torus_mesh(), 0.05, 2, 31, 0.003, 100);
   std::vector<Point_3> ref = s.points;
@@ -483,7 +483,7 @@ TEST_CASE("mean shift: bad input throws ICon::Invalid_input and changes nothing"
   }
 }
 
-TEST_CASE("mean shift: cancel throws Operation_cancelled and leaves the range unchanged; progress", "[outliers]")
+TEST_CASE("mean shift: cancel throws Operation_cancelled and leaves the range unchanged, progress", "[outliers]")
 {
   const Scan s = scan_with(make_torus_mesh(), 0.05, 0, 33, 0.003, 90);
   std::vector<Point_3> v = s.points;

@@ -139,7 +139,7 @@ TEST_CASE("far points: default threshold is h = 2 L_avg of the reference", "[out
   CHECK(a == b);
 }
 
-TEST_CASE("far points: deterministic for any tag and thread count; scale and offset invariant", "[outliers]")
+TEST_CASE("far points: deterministic for any tag and thread count, scale and offset invariant", "[outliers]")
 {
   const Fixture f;
   std::vector<Point_3> expected = f.points;
@@ -167,7 +167,7 @@ TEST_CASE("far points: deterministic for any tag and thread count; scale and off
   CHECK(differ == 0);
 }
 
-TEST_CASE("far points: bad input throws ICon::Invalid_input and changes nothing; cancel", "[outliers]")
+TEST_CASE("far points: bad input throws ICon::Invalid_input and changes nothing, cancel", "[outliers]")
 {
   const Fixture f;
   std::vector<Point_3> v = f.points;
@@ -239,7 +239,7 @@ struct My_far_map {
   friend void put(const My_far_map&, My_point& p, bool b) { p.far = b; }
 };
 
-TEST_CASE("far points: pairs, tuples, user struct, Point_set_3 with and without normals; outlier_map",
+TEST_CASE("far points: pairs, tuples, user struct, Point_set_3 with and without normals, outlier_map",
           "[outliers]")
 {
   const Fixture f;
