@@ -89,6 +89,8 @@ TEST_CASE("conventions: a CGAL::Point_set_3 without normals works where position
   std::vector<Point_with_normal> pairs;
   CHECK_THROWS_AS(ICon::wlop_simplify_and_regularize(ps, std::back_inserter(pairs)), ICon::Invalid_input);
 
+  // Reading it never adds a normal property (CGAL 6.0's non-const Point_set_3::normal_map() would).
+  CHECK_FALSE(ps.has_normal_map());
   // Functions that need normals say so.
   const std::string m = message_of([&] { ICon::orient_normals(ps, 12); });
   CHECK(m.find("ICon::orient_normals") == 0);
@@ -97,6 +99,7 @@ TEST_CASE("conventions: a CGAL::Point_set_3 without normals works where position
   CHECK_THROWS_AS(ICon::estimate_orientation_aware_normals(ps, 12), ICon::Invalid_input);
   Point_with_normal_vector reference = pwn;
   CHECK_THROWS_AS(ICon::orient_normals_from_reference(reference, ps, 12, pn()), ICon::Invalid_input);
+  CHECK_FALSE(ps.has_normal_map());  // the refused calls did not add one either
   // And with the normal property added, the same calls run.
   ps.add_normal_map();
   ICon::estimate_pca_normals(ps, 12);

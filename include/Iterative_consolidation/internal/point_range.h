@@ -93,7 +93,17 @@ struct Point_range_access {
   Normal_map normal_map;
 
   Point_range_access(PointRange& r, const NamedParameters& np)
-      : range(r), point_map(get_point_map(r, np)), normal_map(Helper::get_normal_map(r, np)) {}
+      : range(r), point_map(get_point_map(r, np)), normal_map(get_normal_map(r, np)) {}
+
+  // A Point_set_3's normal map is taken through the const point set: CGAL 6.0's non-const
+  // Point_set_3::normal_map() *adds* a normal property when there is none, which would change the
+  // caller's point set (and make it look as if it had normals, all zero).
+  static Normal_map get_normal_map(PointRange& r, const NamedParameters& np) {
+    if constexpr (is_point_set_3<std::remove_const_t<PointRange>>::value)
+      return Helper::get_normal_map(static_cast<const std::remove_const_t<PointRange>&>(r), np);
+    else
+      return Helper::get_normal_map(r, np);
+  }
 
   static Point_map get_point_map(PointRange& r, const NamedParameters& np) {
     if constexpr (read_only) return Helper::get_const_point_map(r, np);
