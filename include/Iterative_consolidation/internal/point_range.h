@@ -15,6 +15,7 @@
 #include <Iterative_consolidation/named_parameters.h>
 
 #include <CGAL/boost/graph/named_params_helper.h>
+#include <CGAL/Point_set_3.h>
 #include <CGAL/assertions.h>
 #include <CGAL/property_map.h>
 
@@ -24,10 +25,6 @@
 #include <limits>
 #include <iterator>
 #include <type_traits>
-
-namespace CGAL {
-template <typename Point, typename Vector> class Point_set_3;  // CGAL/Point_set_3.h
-}
 
 namespace ICon {
 namespace internal {
