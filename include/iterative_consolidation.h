@@ -41,4 +41,4 @@
 #include <Iterative_consolidation/IO/read_points.h>
 #include <Iterative_consolidation/IO/write_points.h>
 
-#endif // ICON_ITERATIVE_CONSOLIDATION_H
+#endif  // ICON_ITERATIVE_CONSOLIDATION_H

@@ -106,32 +106,53 @@ Options parse(int argc, char** argv, bool& help) {
       if (i + 1 >= argc) throw Bad_arguments(a + " needs a value");
       return argv[++i];
     };
-    if (a == "--help" || a == "-h") { help = true; return o; }
-    else if (a == "--particles") o.particles = parse_real(a, value());
-    else if (a == "--iterations") o.iterations = parse_integer(a, value());
-    else if (a == "--wlop-iterations") o.wlop_iterations = parse_integer(a, value());
-    else if (a == "--plain-wlop") o.plain_wlop = true;
-    else if (a == "--no-particle-outliers") o.no_particle_outliers = true;
-    else if (a == "--no-noise-removal") o.no_noise_removal = true;
-    else if (a == "--noise-distance") o.noise_distance = parse_real(a, value());
-    else if (a == "--repulsion-passes") o.repulsion_passes = parse_integer(a, value());
-    else if (a == "--selection-radius") o.selection_radius = parse_real(a, value());
-    else if (a == "--spacing") o.spacing = parse_real(a, value());
-    else if (a == "--radius") o.radius = parse_real(a, value());
-    else if (a == "--drop-ratio") o.drop_ratio = parse_real(a, value());
-    else if (a == "--min-new-fraction") o.min_new_fraction = parse_real(a, value());
-    else if (a == "--anchors") o.anchors = value();
+    if (a == "--help" || a == "-h") {
+      help = true;
+      return o;
+    } else if (a == "--particles")
+      o.particles = parse_real(a, value());
+    else if (a == "--iterations")
+      o.iterations = parse_integer(a, value());
+    else if (a == "--wlop-iterations")
+      o.wlop_iterations = parse_integer(a, value());
+    else if (a == "--plain-wlop")
+      o.plain_wlop = true;
+    else if (a == "--no-particle-outliers")
+      o.no_particle_outliers = true;
+    else if (a == "--no-noise-removal")
+      o.no_noise_removal = true;
+    else if (a == "--noise-distance")
+      o.noise_distance = parse_real(a, value());
+    else if (a == "--repulsion-passes")
+      o.repulsion_passes = parse_integer(a, value());
+    else if (a == "--selection-radius")
+      o.selection_radius = parse_real(a, value());
+    else if (a == "--spacing")
+      o.spacing = parse_real(a, value());
+    else if (a == "--radius")
+      o.radius = parse_real(a, value());
+    else if (a == "--drop-ratio")
+      o.drop_ratio = parse_real(a, value());
+    else if (a == "--min-new-fraction")
+      o.min_new_fraction = parse_real(a, value());
+    else if (a == "--anchors")
+      o.anchors = value();
     else if (a == "--seed") {
       const long long s = parse_integer(a, value());
       if (s < 0) throw Bad_arguments("--seed must be non-negative");
       o.seed = static_cast<unsigned long long>(s);
-    }
-    else if (a == "--threads") o.threads = parse_integer(a, value());
-    else if (a == "--report") o.report = value();
-    else if (a == "--ascii") o.ascii = true;
-    else if (a == "--quiet" || a == "-q") o.quiet = true;
-    else if (a.size() > 1 && a[0] == '-') throw Bad_arguments("unknown option " + a + " (see --help)");
-    else positional.push_back(a);
+    } else if (a == "--threads")
+      o.threads = parse_integer(a, value());
+    else if (a == "--report")
+      o.report = value();
+    else if (a == "--ascii")
+      o.ascii = true;
+    else if (a == "--quiet" || a == "-q")
+      o.quiet = true;
+    else if (a.size() > 1 && a[0] == '-')
+      throw Bad_arguments("unknown option " + a + " (see --help)");
+    else
+      positional.push_back(a);
   }
   if (positional.size() != 2)
     throw Bad_arguments("expected INPUT and OUTPUT, got " + std::to_string(positional.size()) +
@@ -170,9 +191,12 @@ std::vector<std::uint8_t> read_anchors(const std::string& path, std::size_t n) {
 
 const char* termination_name(ICon::Consolidation_termination t) {
   switch (t) {
-    case ICon::Consolidation_termination::MAXIMUM_ITERATIONS: return "maximum_iterations";
-    case ICon::Consolidation_termination::FEW_NEW_POINTS: return "few_new_points";
-    case ICon::Consolidation_termination::SLOW_DECREASE: return "slow_decrease";
+    case ICon::Consolidation_termination::MAXIMUM_ITERATIONS:
+      return "maximum_iterations";
+    case ICon::Consolidation_termination::FEW_NEW_POINTS:
+      return "few_new_points";
+    case ICon::Consolidation_termination::SLOW_DECREASE:
+      return "slow_decrease";
   }
   return "unknown";
 }
@@ -191,7 +215,10 @@ std::string json_report(const Options& o, const ICon::Consolidation_report& r) {
     << ", \"selection_radius\": " << r.selection_radius << ", \"spacing\": " << r.spacing
     << ", \"drop_ratio\": " << o.drop_ratio.value_or(0.4)
     << ", \"min_new_fraction\": " << o.min_new_fraction.value_or(1e-3) << ", \"seed\": ";
-  if (o.seed) s << *o.seed; else s << "null";
+  if (o.seed)
+    s << *o.seed;
+  else
+    s << "null";
   s << "},\n";
   s << "  \"input_points\": " << r.input_points << ", \"removed_input_points\": " << r.removed_input_points
     << ", \"added_points\": " << r.added_points << ", \"output_points\": " << r.output_points
@@ -278,7 +305,7 @@ ICon::Consolidation_report run(std::vector<Point_with_normal>& points, const Opt
   return o.radius ? with_radius(np.neighbor_radius(*o.radius)) : with_radius(np);
 }
 
-} // namespace
+}  // namespace
 
 int main(int argc, char** argv) {
   Options o;
@@ -300,8 +327,8 @@ int main(int argc, char** argv) {
 #ifdef CGAL_LINKED_WITH_TBB
     std::unique_ptr<tbb::global_control> threads;
     if (o.threads)
-      threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
-                                                      std::size_t(*o.threads));
+      threads =
+          std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, std::size_t(*o.threads));
 #endif
     std::vector<Point_with_normal> points;
     const auto maps = ICon::parameters::point_map(CGAL::First_of_pair_property_map<Point_with_normal>())
@@ -320,8 +347,7 @@ int main(int argc, char** argv) {
       }
       return true;
     };
-    const ICon::Consolidation_report r =
-        run(points, o, maps.callback(std::function<bool(double)>(callback)), anchors);
+    const ICon::Consolidation_report r = run(points, o, maps.callback(std::function<bool(double)>(callback)), anchors);
     ICon::IO::write_points(o.output, points, maps.use_binary_mode(!o.ascii));
     if (!o.report.empty()) write_text_atomically(o.report, json_report(o, r));
     if (!o.quiet)

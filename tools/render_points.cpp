@@ -57,7 +57,8 @@ bool write_png(const std::string& path, int w, int h, const std::vector<std::uin
   z.resize(zsize);
   std::vector<std::uint8_t> png = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A};
   std::vector<std::uint8_t> ihdr;
-  put_be32(ihdr, std::uint32_t(w)); put_be32(ihdr, std::uint32_t(h));
+  put_be32(ihdr, std::uint32_t(w));
+  put_be32(ihdr, std::uint32_t(h));
   ihdr.insert(ihdr.end(), {8, 2, 0, 0, 0});
   chunk(png, "IHDR", ihdr);
   chunk(png, "IDAT", z);
@@ -67,11 +68,12 @@ bool write_png(const std::string& path, int w, int h, const std::vector<std::uin
   return bool(f);
 }
 
-} // namespace
+}  // namespace
 
 int main(int argc, char** argv) {
   if (argc < 3) {
-    std::cerr << "usage: render_points OUT.png [--view x y z] [--up x y z] [--clip x0 x1 y0 y1 z0 z1] [--stretch F] [--dots] [--size W] [--splat R] [--show-back] IN.ply...\n";
+    std::cerr << "usage: render_points OUT.png [--view x y z] [--up x y z] [--clip x0 x1 y0 y1 z0 z1] [--stretch F] "
+                 "[--dots] [--size W] [--splat R] [--show-back] IN.ply...\n";
     return 2;
   }
   const std::string out = argv[1];
@@ -90,25 +92,33 @@ int main(int argc, char** argv) {
   try {
     for (int i = 2; i < argc; ++i) {
       const std::string a = argv[i];
-      if (a == "--view" && i + 3 < argc) { view = {std::stod(argv[i + 1]), std::stod(argv[i + 2]), std::stod(argv[i + 3])}; i += 3; }
-      else if (a == "--up" && i + 3 < argc) { world_up = {std::stod(argv[i + 1]), std::stod(argv[i + 2]), std::stod(argv[i + 3])}; i += 3; }
-      else if (a == "--clip" && i + 6 < argc) {
+      if (a == "--view" && i + 3 < argc) {
+        view = {std::stod(argv[i + 1]), std::stod(argv[i + 2]), std::stod(argv[i + 3])};
+        i += 3;
+      } else if (a == "--up" && i + 3 < argc) {
+        world_up = {std::stod(argv[i + 1]), std::stod(argv[i + 2]), std::stod(argv[i + 3])};
+        i += 3;
+      } else if (a == "--clip" && i + 6 < argc) {
         for (int c = 0; c < 3; ++c) {
           clip_lo[c] = std::stod(argv[i + 1 + 2 * c]);
           clip_hi[c] = std::stod(argv[i + 2 + 2 * c]);
         }
         i += 6;
-      }
-      else if (a == "--size" && i + 1 < argc) size = std::stoi(argv[++i]);
-      else if (a == "--splat" && i + 1 < argc) splat = std::stod(argv[++i]);
-      else if (a == "--show-back") show_back = true;
-      else if (a == "--stretch" && i + 1 < argc) stretch = std::stod(argv[++i]);
-      else if (a == "--dots") dots = true;
+      } else if (a == "--size" && i + 1 < argc)
+        size = std::stoi(argv[++i]);
+      else if (a == "--splat" && i + 1 < argc)
+        splat = std::stod(argv[++i]);
+      else if (a == "--show-back")
+        show_back = true;
+      else if (a == "--stretch" && i + 1 < argc)
+        stretch = std::stod(argv[++i]);
+      else if (a == "--dots")
+        dots = true;
       else {
         sets.emplace_back();
         has_normals.push_back(ICon::IO::read_points(a, std::back_inserter(sets.back()),
-            CGAL::parameters::point_map(CGAL::First_of_pair_property_map<Pwn>())
-                .normal_map(CGAL::Second_of_pair_property_map<Pwn>())));
+                                                    CGAL::parameters::point_map(CGAL::First_of_pair_property_map<Pwn>())
+                                                        .normal_map(CGAL::Second_of_pair_property_map<Pwn>())));
       }
     }
   } catch (const std::exception& e) {
@@ -116,10 +126,12 @@ int main(int argc, char** argv) {
     return 1;
   }
   for (auto& s : sets)
-    s.erase(std::remove_if(s.begin(), s.end(), [&](const Pwn& p) {
-              const Eigen::Vector3d q(p.first.x(), p.first.y(), p.first.z());
-              return !((q.array() >= clip_lo.array()).all() && (q.array() <= clip_hi.array()).all());
-            }), s.end());
+    s.erase(std::remove_if(s.begin(), s.end(),
+                           [&](const Pwn& p) {
+                             const Eigen::Vector3d q(p.first.x(), p.first.y(), p.first.z());
+                             return !((q.array() >= clip_lo.array()).all() && (q.array() <= clip_hi.array()).all());
+                           }),
+            s.end());
   // Camera frame: looking along -view, up is world_up projected on the image plane.
   const Eigen::Vector3d d = view.normalized();
   Eigen::Vector3d up = world_up - world_up.dot(d) * d;
@@ -134,7 +146,8 @@ int main(int argc, char** argv) {
     for (const Pwn& p : s) {
       const Eigen::Vector3d q(p.first.x(), p.first.y(), p.first.z());
       const Eigen::Vector2d uv(q.dot(right), stretch * q.dot(up));
-      lo = lo.cwiseMin(uv); hi = hi.cwiseMax(uv);
+      lo = lo.cwiseMin(uv);
+      hi = hi.cwiseMax(uv);
     }
     extent = std::max(extent, (hi - lo).maxCoeff());
     // every panel is centred like the first, so that the sets are compared in place
@@ -148,9 +161,9 @@ int main(int argc, char** argv) {
   for (std::size_t k = 0; k < sets.size(); ++k) {
     // Splats cover the gaps of the set's own sampling, so sparse sets render as surfaces too.
     const double spacing = !dots && sets[k].size() > 7
-        ? CGAL::compute_average_spacing<CGAL::Sequential_tag>(
-              sets[k], 6, CGAL::parameters::point_map(CGAL::First_of_pair_property_map<Pwn>()))
-        : 0.0;
+                               ? CGAL::compute_average_spacing<CGAL::Sequential_tag>(
+                                     sets[k], 6, CGAL::parameters::point_map(CGAL::First_of_pair_property_map<Pwn>()))
+                               : 0.0;
     const double radius = std::max(splat, 0.6 * spacing * scale);
     for (const Pwn& p : sets[k]) {
       const Eigen::Vector3d q(p.first.x(), p.first.y(), p.first.z());
@@ -179,7 +192,10 @@ int main(int argc, char** argv) {
         }
     }
   }
-  if (!write_png(out, w, h, rgb)) { std::cerr << "render_points: cannot write " << out << '\n'; return 1; }
+  if (!write_png(out, w, h, rgb)) {
+    std::cerr << "render_points: cannot write " << out << '\n';
+    return 1;
+  }
   std::cout << "wrote " << out << " (" << w << "x" << h << ")\n";
   return 0;
 }

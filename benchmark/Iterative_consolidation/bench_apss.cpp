@@ -47,7 +47,9 @@ static std::vector<Pwn> noisy_sphere(std::size_t n) {
   for (std::size_t i = 0; i < n; ++i) {
     double x = nd(g), y = nd(g), z = nd(g);
     const double l = std::sqrt(x * x + y * y + z * z);
-    x /= l; y /= l; z /= l;
+    x /= l;
+    y /= l;
+    z /= l;
     const double r = 1.0 + 0.002 * nd(g);  // noise 0.2% of the radius
     out.emplace_back(Point_3(r * x, r * y, r * z), Vector_3(x, y, z));
   }
@@ -57,7 +59,8 @@ static std::vector<Pwn> noisy_sphere(std::size_t n) {
 // ---- the reference: the same closed-form fit and iteration on CGAL's Kd_tree
 using Point_and_index = boost::tuple<Point_3, int>;
 using Traits_base = CGAL::Search_traits_3<Kernel>;
-using Traits = CGAL::Search_traits_adapter<Point_and_index, CGAL::Nth_of_tuple_property_map<0, Point_and_index>, Traits_base>;
+using Traits =
+    CGAL::Search_traits_adapter<Point_and_index, CGAL::Nth_of_tuple_property_map<0, Point_and_index>, Traits_base>;
 using Tree = CGAL::Kd_tree<Traits>;
 using Sphere_query = CGAL::Fuzzy_sphere<Traits>;
 using ICon::internal::Vec3;
@@ -163,8 +166,9 @@ int main(int argc, char** argv) {
 
     // Same result check.
     std::vector<Pwn> mine;
-    ICon::apss_project<CGAL::Parallel_tag>(pts, queries, std::back_inserter(mine),
-                                           ICon::parameters::point_map(Point_map()).normal_map(Normal_map()).neighbor_radius(h));
+    ICon::apss_project<CGAL::Parallel_tag>(
+        pts, queries, std::back_inserter(mine),
+        ICon::parameters::point_map(Point_map()).normal_map(Normal_map()).neighbor_radius(h));
     double worst = 0.0;
     for (std::size_t i = 0; i < n; ++i)
       worst = std::max(worst, (Vec3(mine[i].first.x(), mine[i].first.y(), mine[i].first.z()) - ref_points[i]).norm());
@@ -175,12 +179,15 @@ int main(int argc, char** argv) {
       const double t_icon = median_seconds(runs, [&] {
         std::vector<Pwn> out;
         out.reserve(n);
-        ICon::apss_project<CGAL::Parallel_tag>(pts, queries, std::back_inserter(out),
-                                               ICon::parameters::point_map(Point_map()).normal_map(Normal_map()).neighbor_radius(h));
+        ICon::apss_project<CGAL::Parallel_tag>(
+            pts, queries, std::back_inserter(out),
+            ICon::parameters::point_map(Point_map()).normal_map(Normal_map()).neighbor_radius(h));
       });
       const double t_cgal = median_seconds(runs, [&] { cgal_project(pts, h, tol, steps, nullptr); });
-      std::printf("  %d thread(s): ICon apss_project %.3f s (%.0f k projections/s) | CGAL Kd_tree reference %.3f s (%.0f k/s) | ratio %.2fx\n",
-                  threads, t_icon, double(n) / t_icon / 1e3, t_cgal, double(n) / t_cgal / 1e3, t_cgal / t_icon);
+      std::printf(
+          "  %d thread(s): ICon apss_project %.3f s (%.0f k projections/s) | CGAL Kd_tree reference %.3f s (%.0f k/s) "
+          "| ratio %.2fx\n",
+          threads, t_icon, double(n) / t_icon / 1e3, t_cgal, double(n) / t_cgal / 1e3, t_cgal / t_icon);
     }
   }
   return 0;

@@ -75,7 +75,7 @@ double median_seconds(int runs, const std::function<void()>& prepare, const std:
   return t[t.size() / 2];
 }
 
-} // namespace
+}  // namespace
 
 int main(int argc, char** argv) {
   const std::size_t max_points = argc >= 2 ? std::size_t(std::atol(argv[1])) : 1000000;
@@ -104,21 +104,21 @@ int main(int argc, char** argv) {
       for (PN& p : work) p = PN(rigid.transform(p.first), rigid.transform(p.second));
     });
     std::vector<double> t_field;
-    const double t_scale = median_seconds(runs, [&] { t_field.clear(); }, [&] {
-      ICon::compute_deformation_scale(base, role_map, std::back_inserter(t_field), pn_np());
-    });
+    const double t_scale = median_seconds(
+        runs, [&] { t_field.clear(); },
+        [&] { ICon::compute_deformation_scale(base, role_map, std::back_inserter(t_field), pn_np()); });
     const double t_deform = median_seconds(runs, reset, [&] { ICon::deform_points(work, role_map, bend, pn_np()); });
-    const double t_deform_pre = median_seconds(runs, reset, [&] {
-      ICon::deform_points(work, role_map, bend, pn_np().deformation_scale(std::cref(t_field)));
-    });
+    const double t_deform_pre = median_seconds(
+        runs, reset, [&] { ICon::deform_points(work, role_map, bend, pn_np().deformation_scale(std::cref(t_field))); });
     ICon::Insertion_table table;
-    const double t_table = median_seconds(runs, [&] {}, [&] { table = ICon::build_insertion_table(base, role_map, pn_np()); });
+    const double t_table = median_seconds(
+        runs, [&] {}, [&] { table = ICon::build_insertion_table(base, role_map, pn_np()); });
     std::vector<PN> stretched = base;
     ICon::deform_points(stretched, role_map, ICon::Deformation::translation_by(Vector(0, 0, 4.0)), pn_np());
     std::vector<PN> inserted;
-    const double t_insert = median_seconds(runs, [&] { inserted.clear(); }, [&] {
-      ICon::insert_points_after_deformation(stretched, table, std::back_inserter(inserted), pn_np());
-    });
+    const double t_insert = median_seconds(
+        runs, [&] { inserted.clear(); },
+        [&] { ICon::insert_points_after_deformation(stretched, table, std::back_inserter(inserted), pn_np()); });
     // A 32-vertex star lasso over the middle of the cylinder, orthographic side view (x, z).
     const std::array<double, 16> side_view = {1, 0, 0, 0, 0, 0, 1, -3, 0, -1, 0, 0, 0, 0, 0, 1};
     std::vector<std::array<double, 2>> lasso;
@@ -127,10 +127,11 @@ int main(int argc, char** argv) {
       lasso.push_back({r * std::cos(a), r * std::sin(a)});
     }
     std::vector<std::size_t> picked;
-    const double t_lasso = median_seconds(runs, [&] { picked.clear(); }, [&] {
-      ICon::select_points_in_polygon(base, side_view, lasso, std::back_inserter(picked), pn_np());
-    });
-    std::printf("n = %zu (D %zu), median of %d runs:\n", base.size(), std::size_t(std::count(roles.begin(), roles.end(), Role::DEFORM_REGION)), runs);
+    const double t_lasso = median_seconds(
+        runs, [&] { picked.clear(); },
+        [&] { ICon::select_points_in_polygon(base, side_view, lasso, std::back_inserter(picked), pn_np()); });
+    std::printf("n = %zu (D %zu), median of %d runs:\n", base.size(),
+                std::size_t(std::count(roles.begin(), roles.end(), Role::DEFORM_REGION)), runs);
     std::printf("  CGAL Aff_transformation_3 on all points + normals  %8.4f s\n", t_cgal);
     std::printf("  compute_deformation_scale                          %8.4f s\n", t_scale);
     std::printf("  deform_points (field computed)                     %8.4f s  %6.1f /s  ratio %.2f\n", t_deform,

@@ -53,8 +53,7 @@ using Cgal_sphere = CGAL::Fuzzy_sphere<Traits>;
 constexpr int runs = 5;
 
 // Counts what CGAL reports (an assignable functor: CGAL copies and assigns its output iterator).
-struct Counter
-{
+struct Counter {
   std::size_t* count;
   void operator()(const Point&) const { ++*count; }
 };
@@ -62,23 +61,20 @@ constexpr std::size_t k_nn = 20;
 constexpr double target_neighbours = 40.0;
 constexpr std::size_t max_queries = 250000;
 
-struct Clock_pair
-{
+struct Clock_pair {
   double wall, cpu;
 };
 
 // Wall-clock and this thread's CPU time. On a shared machine the CPU time of a 1-thread run is the
 // steadier measure (it excludes time the thread spent descheduled).
-inline double thread_cpu_seconds()
-{
+inline double thread_cpu_seconds() {
   timespec ts;
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
   return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
 }
 
 template <class F>
-Clock_pair seconds(F&& f)
-{
+Clock_pair seconds(F&& f) {
   const double c0 = thread_cpu_seconds();
   const auto start = std::chrono::steady_clock::now();
   f();
@@ -86,25 +82,22 @@ Clock_pair seconds(F&& f)
   return {wall, thread_cpu_seconds() - c0};
 }
 
-double median(std::vector<double> v)
-{
+double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v[v.size() / 2];
 }
 
-struct Timing
-{
-  double cgal, ours, ratio;   // medians of the CGAL wall times, our wall times, per-run ratios
-  double cpu_ratio;           // median of the per-run ratios of thread CPU times (1 thread only)
+struct Timing {
+  double cgal, ours, ratio;  // medians of the CGAL wall times, our wall times, per-run ratios
+  double cpu_ratio;          // median of the per-run ratios of thread CPU times (1 thread only)
 };
 
 // The machine is shared: CGAL and ours run alternately, run by run, so that both see the same load;
 // the ratio is the median of the per-run ratios.
 template <class Fc, class Fo>
-Timing compare(Fc&& cgal, Fo&& ours)
-{
+Timing compare(Fc&& cgal, Fo&& ours) {
   std::vector<double> tc, to, ratio, cpu_ratio;
-  for(int r = 0; r < runs; ++r) {
+  for (int r = 0; r < runs; ++r) {
     const Clock_pair c = seconds(cgal);
     const Clock_pair o = seconds(ours);
     tc.push_back(c.wall);
@@ -116,12 +109,11 @@ Timing compare(Fc&& cgal, Fo&& ours)
 }
 
 // Uniform on the unit sphere, radial Gaussian noise of 0.2% of the radius.
-Vec3_array noisy_sphere(std::size_t n, unsigned seed)
-{
+Vec3_array noisy_sphere(std::size_t n, unsigned seed) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> g(0.0, 1.0);
   Vec3_array p(n);
-  for(auto& x : p) {
+  for (auto& x : p) {
     const Vec3 v(g(rng), g(rng), g(rng));
     x = (1.0 + 0.002 * g(rng)) * v.normalized();
   }
@@ -130,9 +122,8 @@ Vec3_array noisy_sphere(std::size_t n, unsigned seed)
 
 // Runs body(begin, end) over [0, n) on 1 thread (plain call) or on `threads` threads.
 template <class Body>
-void run_range(std::size_t n, int threads, Body&& body)
-{
-  if(threads == 1) {
+void run_range(std::size_t n, int threads, Body&& body) {
+  if (threads == 1) {
     body(std::size_t(0), n);
     return;
   }
@@ -143,29 +134,27 @@ void run_range(std::size_t n, int threads, Body&& body)
   });
 }
 
-void row(const char* what, std::size_t n, int threads, const Timing& t)
-{
-  if(threads == 1)
-    std::printf("| %-26s | %8zu | %7d | %10.1f | %10.1f | %6.2f | %6.2f |\n", what, n, threads,
-                t.cgal * 1e3, t.ours * 1e3, t.ratio, t.cpu_ratio);
+void row(const char* what, std::size_t n, int threads, const Timing& t) {
+  if (threads == 1)
+    std::printf("| %-26s | %8zu | %7d | %10.1f | %10.1f | %6.2f | %6.2f |\n", what, n, threads, t.cgal * 1e3,
+                t.ours * 1e3, t.ratio, t.cpu_ratio);
   else
-    std::printf("| %-26s | %8zu | %7d | %10.1f | %10.1f | %6.2f | %6s |\n", what, n, threads,
-                t.cgal * 1e3, t.ours * 1e3, t.ratio, "-");
+    std::printf("| %-26s | %8zu | %7d | %10.1f | %10.1f | %6.2f | %6s |\n", what, n, threads, t.cgal * 1e3,
+                t.ours * 1e3, t.ratio, "-");
   std::fflush(stdout);
 }
 
-void bench(std::size_t n)
-{
+void bench(std::size_t n) {
   const Vec3_array pts = noisy_sphere(n, 12345);
   // Neighbours in a ball of radius r on a unit sphere ~ n * r^2 / 4.
   const double r = 2.0 * std::sqrt(target_neighbours / double(n));
   std::vector<Point> cgal_pts;
   cgal_pts.reserve(n);
-  for(const Vec3& p : pts) cgal_pts.emplace_back(p.x(), p.y(), p.z());
+  for (const Vec3& p : pts) cgal_pts.emplace_back(p.x(), p.y(), p.z());
   // Query points: every data point, or an even stride of them beyond max_queries (keeps the run short).
   const std::size_t stride = (n + max_queries - 1) / max_queries;
   std::vector<Index> queries;
-  for(std::size_t i = 0; i < n; i += stride) queries.push_back(Index(i));
+  for (std::size_t i = 0; i < n; i += stride) queries.push_back(Index(i));
   const std::size_t nq = queries.size();
 
   // ----------------------------------------------------------------------------------- builds
@@ -183,15 +172,15 @@ void bench(std::size_t n)
   row("rebuild (warm): grid", n, 1, compare(cgal_build, [&] { grid.build(pts.data(), n, r); }));
   row("rebuild (warm): kd", n, 1, compare(cgal_build, [&] { tree.build(pts.data(), n); }));
   Cgal_tree ctree(cgal_pts.begin(), cgal_pts.end());
-  ctree.build();   // before any concurrent query
+  ctree.build();  // before any concurrent query
 
   // ------------------------------------------------------------------------------ ball queries
   std::vector<std::size_t> count_ours(nq), count_cgal(nq);
   std::size_t ball_gather_diff = 0;
-  for(int threads : {1, 2}) {
+  for (int threads : {1, 2}) {
     const auto ours = [&] {
       run_range(nq, threads, [&](std::size_t b, std::size_t e) {
-        for(std::size_t j = b; j < e; ++j) {
+        for (std::size_t j = b; j < e; ++j) {
           std::size_t c = 0;
           grid.for_each_in_ball(pts[queries[j]], r, [&](Index, double) { ++c; });
           count_ours[j] = c;
@@ -200,11 +189,10 @@ void bench(std::size_t n)
     };
     const auto cgal = [&] {
       run_range(nq, threads, [&](std::size_t b, std::size_t e) {
-        for(std::size_t j = b; j < e; ++j) {
+        for (std::size_t j = b; j < e; ++j) {
           std::size_t c = 0;
           // Counting output iterator: cheaper than the usual back_inserter, so this favours CGAL.
-          ctree.search(boost::make_function_output_iterator(Counter{&c}),
-                       Cgal_sphere(cgal_pts[queries[j]], r, 0.0));
+          ctree.search(boost::make_function_output_iterator(Counter{&c}), Cgal_sphere(cgal_pts[queries[j]], r, 0.0));
           count_cgal[j] = c;
         }
       });
@@ -216,28 +204,28 @@ void bench(std::size_t n)
     const auto gather = [&] {
       run_range(nq, threads, [&](std::size_t b, std::size_t e) {
         ICon::internal::Ball_buffer buf;
-        for(std::size_t j = b; j < e; ++j) {
+        for (std::size_t j = b; j < e; ++j) {
           grid.gather_in_ball(pts[queries[j]], r, Uniform_grid::no_index, 0.0, buf);
           count_gather[j] = buf.size();
         }
       });
     };
     row("ball r (gather_in_ball)", n, threads, compare(cgal, gather));
-    for(std::size_t j = 0; j < nq; ++j) ball_gather_diff += count_gather[j] != count_cgal[j];
+    for (std::size_t j = 0; j < nq; ++j) ball_gather_diff += count_gather[j] != count_cgal[j];
   }
   std::size_t sum_ours = 0, ball_diff = 0;
-  for(std::size_t j = 0; j < nq; ++j) {
+  for (std::size_t j = 0; j < nq; ++j) {
     sum_ours += count_ours[j];
     ball_diff += count_ours[j] != count_cgal[j];
   }
 
   // ------------------------------------------------------------------------------------- kNN
   std::vector<double> d_ours(nq), d_cgal(nq);
-  for(int threads : {1, 2}) {
+  for (int threads : {1, 2}) {
     const auto ours = [&] {
       run_range(nq, threads, [&](std::size_t b, std::size_t e) {
         Knn_buffer buf;
-        for(std::size_t j = b; j < e; ++j) {
+        for (std::size_t j = b; j < e; ++j) {
           tree.knn(pts[queries[j]], k_nn, buf);
           d_ours[j] = buf[buf.size() - 1].squared_distance;
         }
@@ -245,10 +233,10 @@ void bench(std::size_t n)
     };
     const auto cgal = [&] {
       run_range(nq, threads, [&](std::size_t b, std::size_t e) {
-        for(std::size_t j = b; j < e; ++j) {
+        for (std::size_t j = b; j < e; ++j) {
           Cgal_knn search(ctree, cgal_pts[queries[j]], unsigned(k_nn));
           double worst = 0.0;
-          for(auto it = search.begin(); it != search.end(); ++it) worst = std::max(worst, it->second);
+          for (auto it = search.begin(); it != search.end(); ++it) worst = std::max(worst, it->second);
           d_cgal[j] = worst;
         }
       });
@@ -259,77 +247,79 @@ void bench(std::size_t n)
   // order for both sides, 1 thread.
   {
     std::vector<Index> sorted;
-    for(Index i : grid.indices_in_cell_order())
-      if(i % stride == 0) sorted.push_back(i);
+    for (Index i : grid.indices_in_cell_order())
+      if (i % stride == 0) sorted.push_back(i);
     std::size_t sink_ours = 0, sink_cgal = 0;
-    row("ball r, queries sorted", n, 1, compare(
-      [&] {
-        for(Index i : sorted) {
-          std::size_t c = 0;
-          ctree.search(boost::make_function_output_iterator(Counter{&c}),
-                       Cgal_sphere(cgal_pts[i], r, 0.0));
-          sink_cgal += c;
-        }
-      },
-      [&] {
-        for(Index i : sorted) {
-          std::size_t c = 0;   // a local counter, as in the unsorted loop (kept in a register)
-          grid.for_each_in_ball(pts[i], r, [&](Index, double) { ++c; });
-          sink_ours += c;
-        }
-      }));
+    row("ball r, queries sorted", n, 1,
+        compare(
+            [&] {
+              for (Index i : sorted) {
+                std::size_t c = 0;
+                ctree.search(boost::make_function_output_iterator(Counter{&c}), Cgal_sphere(cgal_pts[i], r, 0.0));
+                sink_cgal += c;
+              }
+            },
+            [&] {
+              for (Index i : sorted) {
+                std::size_t c = 0;  // a local counter, as in the unsorted loop (kept in a register)
+                grid.for_each_in_ball(pts[i], r, [&](Index, double) { ++c; });
+                sink_ours += c;
+              }
+            }));
     // kNN over the sorted queries: plain queries, then a Knn_chain (each query bounded by the last).
     auto sorted_knn_row = [&](const char* what, auto&& ours_query) {
       double s_ours = 0.0, s_cgal = 0.0;
-      row(what, n, 1, compare(
-        [&] {
-          for(Index i : sorted) {
-            Cgal_knn search(ctree, cgal_pts[i], unsigned(k_nn));
-            for(auto it = search.begin(); it != search.end(); ++it) s_cgal += it->second;
-          }
-        },
-        [&] {
-          Knn_buffer buf;
-          for(Index i : sorted) {
-            ours_query(pts[i], buf);
-            for(const auto& nb : buf) s_ours += nb.squared_distance;
-          }
-        }));
-      if(std::abs(s_ours - s_cgal) > 1e-9 * s_cgal) std::printf("    WARNING: %s: kNN sums differ\n", what);
+      row(what, n, 1,
+          compare(
+              [&] {
+                for (Index i : sorted) {
+                  Cgal_knn search(ctree, cgal_pts[i], unsigned(k_nn));
+                  for (auto it = search.begin(); it != search.end(); ++it) s_cgal += it->second;
+                }
+              },
+              [&] {
+                Knn_buffer buf;
+                for (Index i : sorted) {
+                  ours_query(pts[i], buf);
+                  for (const auto& nb : buf) s_ours += nb.squared_distance;
+                }
+              }));
+      if (std::abs(s_ours - s_cgal) > 1e-9 * s_cgal) std::printf("    WARNING: %s: kNN sums differ\n", what);
     };
     sorted_knn_row("kNN k=20, queries sorted", [&](const Vec3& q, Knn_buffer& buf) { tree.knn(q, k_nn, buf); });
     ICon::internal::Knn_chain chain;
     sorted_knn_row("kNN k=20, sorted, Knn_chain",
                    [&](const Vec3& q, Knn_buffer& buf) { chain.knn(tree, q, k_nn, buf); });
-    if(sink_ours != sink_cgal) std::printf("    WARNING: sorted ball counts differ\n");
+    if (sink_ours != sink_cgal) std::printf("    WARNING: sorted ball counts differ\n");
   }
   std::size_t knn_diff = 0;
-  for(std::size_t j = 0; j < nq; ++j) knn_diff += d_ours[j] != d_cgal[j];
-  std::printf("    n=%zu: %zu queries, %.1f neighbours per ball on average; ball counts differ from "
-              "CGAL on %zu queries (gather_in_ball: %zu), k-th distance on %zu; grid %s with %zu cells\n",
-              n, nq, double(sum_ours) / double(nq), ball_diff, ball_gather_diff, knn_diff,
-              grid.is_hashed() ? "hashed" : "dense", grid.cell_count());
+  for (std::size_t j = 0; j < nq; ++j) knn_diff += d_ours[j] != d_cgal[j];
+  std::printf(
+      "    n=%zu: %zu queries, %.1f neighbours per ball on average; ball counts differ from "
+      "CGAL on %zu queries (gather_in_ball: %zu), k-th distance on %zu; grid %s with %zu cells\n",
+      n, nq, double(sum_ours) / double(nq), ball_diff, ball_gather_diff, knn_diff,
+      grid.is_hashed() ? "hashed" : "dense", grid.cell_count());
   std::fflush(stdout);
 }
 
-} // namespace
+}  // namespace
 
-int main(int argc, char** argv)
-{
+int main(int argc, char** argv) {
   ICon::set_huge_page_arrays(true);  // opt-in (index.md, "Memory"): the figures were measured with it
   std::vector<std::size_t> sizes;
-  for(int a = 1; a < argc; ++a) sizes.push_back(std::size_t(std::atoll(argv[a])));
-  if(sizes.empty()) sizes = {50000, 200000, 1000000};
-  std::printf("Neighbour search, noisy unit sphere, one query per point, ~%.0f neighbours per ball, "
-              "k = %zu,\nat most %zu queries (even stride over the points), CGAL and ours alternated run by "
-              "run, medians of %d runs\n(wall times in ms; ratio = median of per-run CGAL / ours wall times; CPU r. = "
-              "the same with thread CPU times, 1 thread only)\n\n",
-              target_neighbours, k_nn, max_queries, runs);
-  std::printf("| %-26s | %8s | %7s | %10s | %10s | %6s | %6s |\n", "operation", "n", "threads",
-              "CGAL ms", "ours ms", "ratio", "CPU r.");
+  for (int a = 1; a < argc; ++a) sizes.push_back(std::size_t(std::atoll(argv[a])));
+  if (sizes.empty()) sizes = {50000, 200000, 1000000};
+  std::printf(
+      "Neighbour search, noisy unit sphere, one query per point, ~%.0f neighbours per ball, "
+      "k = %zu,\nat most %zu queries (even stride over the points), CGAL and ours alternated run by "
+      "run, medians of %d runs\n(wall times in ms; ratio = median of per-run CGAL / ours wall times; CPU r. = "
+      "the same with thread CPU times, 1 thread only)\n\n",
+      target_neighbours, k_nn, max_queries, runs);
+  std::printf("| %-26s | %8s | %7s | %10s | %10s | %6s | %6s |\n", "operation", "n", "threads", "CGAL ms", "ours ms",
+              "ratio", "CPU r.");
   std::printf("|%s|%s|%s|%s|%s|%s|%s|\n", std::string(28, '-').c_str(), std::string(10, '-').c_str(),
-              std::string(9, '-').c_str(), std::string(12, '-').c_str(),
-              std::string(12, '-').c_str(), std::string(8, '-').c_str(), std::string(8, '-').c_str());
-  for(std::size_t n : sizes) bench(n);
+              std::string(9, '-').c_str(), std::string(12, '-').c_str(), std::string(12, '-').c_str(),
+              std::string(8, '-').c_str(), std::string(8, '-').c_str());
+  for (std::size_t n : sizes) bench(n);
   return 0;
 }

@@ -77,7 +77,8 @@ int main(int argc, char** argv) {
   const int runs = argc > 1 ? std::atoi(argv[1]) : 5;
   const int threads = argc > 2 ? std::atoi(argv[2]) : 2;
   tbb::global_control gc(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
-  std::printf("| operation | n | k | CGAL ms | ours ms | ratio | removed: CGAL / ours |\n|---|---|---|---|---|---|---|\n");
+  std::printf(
+      "| operation | n | k | CGAL ms | ours ms | ratio | removed: CGAL / ours |\n|---|---|---|---|---|---|---|\n");
   for (std::size_t n : {std::size_t(200000), std::size_t(1000000)}) {
     const std::vector<Point_3> points = noisy_sphere(n, 0.01, 7);
     for (unsigned k : {20u, 24u}) {
@@ -101,11 +102,14 @@ int main(int argc, char** argv) {
       std::printf("| mean shift vs remove_outliers, %d threads, wall | %zu | %u | %.1f | %.1f | %.2f | %zu / %zu |\n",
                   threads, n, k, median(tc), median(to), median(ratio), removed_c, removed_o);
       std::fflush(stdout);
-      tc.clear(); to.clear(); ratio.clear();
+      tc.clear();
+      to.clear();
+      ratio.clear();
       for (int r = 0; r < runs; ++r) {
         std::vector<Point_3> a = points, b = points;
         const double c = cpu_seconds([&] {
-          CGAL::remove_outliers<CGAL::Sequential_tag>(a, k, CGAL::parameters::threshold_percent(5.0).threshold_distance(0.0));
+          CGAL::remove_outliers<CGAL::Sequential_tag>(a, k,
+                                                      CGAL::parameters::threshold_percent(5.0).threshold_distance(0.0));
         });
         const double o = cpu_seconds([&] { ICon::remove_outliers_by_mean_shift<CGAL::Sequential_tag>(b, k); });
         tc.push_back(1e3 * c);
@@ -123,9 +127,9 @@ int main(int argc, char** argv) {
     for (int r = 0; r < runs; ++r) {
       std::vector<Point_3> a = points;
       tf.push_back(1e3 * seconds([&] {
-        auto it = ICon::remove_points_far_from_reference<CGAL::Parallel_tag>(a, reference);
-        removed_f = std::size_t(a.end() - it);
-      }));
+                     auto it = ICon::remove_points_far_from_reference<CGAL::Parallel_tag>(a, reference);
+                     removed_f = std::size_t(a.end() - it);
+                   }));
     }
     std::printf("| remove_points_far_from_reference (reference n/4) | %zu | - | - | %.1f | - | - / %zu |\n", n,
                 median(tf), removed_f);

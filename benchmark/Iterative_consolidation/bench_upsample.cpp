@@ -44,7 +44,9 @@ static std::vector<Pwn> particles(std::size_t n) {
     double x = r * std::cos(golden * double(i)) + 0.2 * s * u(g), y = r * std::sin(golden * double(i)) + 0.2 * s * u(g),
            zz = z + 0.2 * s * u(g);
     const double l = std::sqrt(x * x + y * y + zz * zz);
-    x /= l; y /= l; zz /= l;
+    x /= l;
+    y /= l;
+    zz /= l;
     out.emplace_back(Point_3(x, y, zz), Vector_3(x, y, zz));
   }
   return out;
@@ -80,7 +82,8 @@ int main(int argc, char** argv) {
   const std::size_t n = 10000, total = 200000;
   const std::vector<Pwn> in = particles(n);
   const double spacing = std::sqrt(4.0 * 3.14159265358979323846 / double(n));
-  std::printf("bench_upsample: %zu particles -> %zu points, %d thread(s), median of %d runs\n", n, total, threads, runs);
+  std::printf("bench_upsample: %zu particles -> %zu points, %d thread(s), median of %d runs\n", n, total, threads,
+              runs);
 
   std::vector<Pwn> ours;
   const double t_count = median_time(runs, [&] {
@@ -91,8 +94,10 @@ int main(int argc, char** argv) {
   });
   double dm, dx;
   distance_stats(ours, dm, dx);
-  std::printf("  ICon count mode      : %8.3f s  +%zu points  %9.0f points/s  distance to the sphere mean %.2e max %.2e (spacing %.3e)\n",
-              t_count, ours.size(), double(ours.size()) / t_count, dm, dx, spacing);
+  std::printf(
+      "  ICon count mode      : %8.3f s  +%zu points  %9.0f points/s  distance to the sphere mean %.2e max %.2e "
+      "(spacing %.3e)\n",
+      t_count, ours.size(), double(ours.size()) / t_count, dm, dx, spacing);
 
   std::vector<Pwn> ours_s;
   const double target = 0.28 * spacing;  // about the same count in spacing mode
@@ -117,10 +122,13 @@ int main(int argc, char** argv) {
   std::vector<Pwn> ear;
   const double t_ear = median_time(ear_runs, [&] {
     ear.clear();
-    CGAL::edge_aware_upsample_point_set<CGAL::Parallel_tag>(
-        in, std::back_inserter(ear),
-        CGAL::parameters::point_map(Point_map()).normal_map(Normal_map()).sharpness_angle(25).edge_sensitivity(0)
-            .neighbor_radius(3 * spacing).number_of_output_points(total));
+    CGAL::edge_aware_upsample_point_set<CGAL::Parallel_tag>(in, std::back_inserter(ear),
+                                                            CGAL::parameters::point_map(Point_map())
+                                                                .normal_map(Normal_map())
+                                                                .sharpness_angle(25)
+                                                                .edge_sensitivity(0)
+                                                                .neighbor_radius(3 * spacing)
+                                                                .number_of_output_points(total));
   });
   distance_stats(ear, dm, dx);
   std::printf("  CGAL EAR             : %8.3f s  +%zu points  %9.0f points/s  distance mean %.2e max %.2e\n", t_ear,

@@ -49,18 +49,21 @@ static std::vector<Pwn> noisy_sphere(std::size_t n) {
   for (std::size_t i = 0; i < n; ++i) {
     double x = nd(g), y = nd(g), z = nd(g);
     const double l = std::sqrt(x * x + y * y + z * z);
-    x /= l; y /= l; z /= l;
+    x /= l;
+    y /= l;
+    z /= l;
     const double r = 1.0 + 0.002 * nd(g);  // noise 0.2% of the radius
     out.emplace_back(Point_3(r * x, r * y, r * z), Vector_3(x, y, z));
   }
   return out;
 }
 
-static const char* operator_names[] = {"CGAL wlop<Parallel_tag>", "ICon cgal_compatible", "ICon WLOP (default kernel, no normals)",
-                                       "ICon OAWLOP (default)"};
+static const char* operator_names[] = {"CGAL wlop<Parallel_tag>", "ICon cgal_compatible",
+                                       "ICon WLOP (default kernel, no normals)", "ICon OAWLOP (default)"};
 
 // Runs operator `op` once; returns the particle count.
-static std::size_t run_operator(int op, const std::vector<Pwn>& pwn, const std::vector<Point_3>& points, double radius) {
+static std::size_t run_operator(int op, const std::vector<Pwn>& pwn, const std::vector<Point_3>& points,
+                                double radius) {
   switch (op) {
     case 0: {
       std::vector<Point_3> copy = points, out;  // CGAL shuffles its input: give it a copy
@@ -129,7 +132,8 @@ int main(int argc, char** argv) {
   const int runs_large = argc > 2 ? std::atoi(argv[2]) : 5;
   const int threads = argc > 3 ? std::atoi(argv[3]) : 2;
   tbb::global_control gc(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
-  std::printf("bench_wlop: noisy sphere (sigma 0.2%% of the radius), 5%% particles, 35 iterations, %d threads\n", threads);
+  std::printf("bench_wlop: noisy sphere (sigma 0.2%% of the radius), 5%% particles, 35 iterations, %d threads\n",
+              threads);
 
   for (const std::size_t n : {std::size_t(200000), std::size_t(1000000)}) {
     const int runs = n < 500000 ? runs_small : runs_large;
@@ -154,15 +158,16 @@ int main(int argc, char** argv) {
       if (op == 0) cgal_median = median;
       // Peak memory in a child process (one run of this operator only).
       long mem_kb = -1;
-      const std::string cmd = self_path() + " --memory " + std::to_string(op) + " " +
-                              std::to_string(n) + " " + std::to_string(threads);
+      const std::string cmd =
+          self_path() + " --memory " + std::to_string(op) + " " + std::to_string(n) + " " + std::to_string(threads);
       if (FILE* f = popen(cmd.c_str(), "r")) {
         if (std::fscanf(f, "%ld", &mem_kb) != 1) mem_kb = -1;
         pclose(f);
       }
-      std::printf("  %-40s m = %zu  median %8.3f s  (min %.3f, max %.3f)  %7.1f ms/iteration  x%.2f vs CGAL  peak +%.1f MiB\n",
-                  operator_names[op], m, median, t.front(), t.back(), 1000.0 * median / 35.0,
-                  cgal_median / median, double(mem_kb) / 1024.0);
+      std::printf(
+          "  %-40s m = %zu  median %8.3f s  (min %.3f, max %.3f)  %7.1f ms/iteration  x%.2f vs CGAL  peak +%.1f MiB\n",
+          operator_names[op], m, median, t.front(), t.back(), 1000.0 * median / 35.0, cgal_median / median,
+          double(mem_kb) / 1024.0);
       std::fflush(stdout);
     }
   }

@@ -77,14 +77,15 @@ inline Region_cloud strip_cloud(std::size_t nx, std::size_t ny, double h, double
   Region_cloud c;
   for (std::size_t j = 0; j < ny; ++j)
     for (std::size_t i = 0; i < nx; ++i)
-      c.pwn.emplace_back(Point_3((double(i) + 0.5 + rng.uniform(-0.1, 0.1)) * h,
-                                 (double(j) + 0.5 + rng.uniform(-0.1, 0.1)) * h, 0.0),
-                         Vector_3(0, 0, 1));
+      c.pwn.emplace_back(
+          Point_3((double(i) + 0.5 + rng.uniform(-0.1, 0.1)) * h, (double(j) + 0.5 + rng.uniform(-0.1, 0.1)) * h, 0.0),
+          Vector_3(0, 0, 1));
   c.roles.resize(c.pwn.size());
   for (std::size_t i = 0; i < c.pwn.size(); ++i) {
     const double x = c.pwn[i].first.x();
-    c.roles[i] = x < s_end ? ICon::Deformation_role::STATIC_REGION
-                           : (x > h_start ? ICon::Deformation_role::HANDLE_REGION : ICon::Deformation_role::DEFORM_REGION);
+    c.roles[i] = x < s_end
+                     ? ICon::Deformation_role::STATIC_REGION
+                     : (x > h_start ? ICon::Deformation_role::HANDLE_REGION : ICon::Deformation_role::DEFORM_REGION);
   }
   return c;
 }
@@ -118,10 +119,18 @@ inline Point_with_normal_vector jittered_bar(double side, double length, double 
         const double u = -h + (double(i) + 0.5 + rng.uniform(-0.15, 0.15)) * du;
         const double z = (double(k) + 0.5 + rng.uniform(-0.15, 0.15)) * dz;
         switch (face) {
-          case 0: out.emplace_back(Point_3(h, u, z), Vector_3(1, 0, 0)); break;
-          case 1: out.emplace_back(Point_3(-u, h, z), Vector_3(0, 1, 0)); break;
-          case 2: out.emplace_back(Point_3(-h, -u, z), Vector_3(-1, 0, 0)); break;
-          default: out.emplace_back(Point_3(u, -h, z), Vector_3(0, -1, 0)); break;
+          case 0:
+            out.emplace_back(Point_3(h, u, z), Vector_3(1, 0, 0));
+            break;
+          case 1:
+            out.emplace_back(Point_3(-u, h, z), Vector_3(0, 1, 0));
+            break;
+          case 2:
+            out.emplace_back(Point_3(-h, -u, z), Vector_3(-1, 0, 0));
+            break;
+          default:
+            out.emplace_back(Point_3(u, -h, z), Vector_3(0, -1, 0));
+            break;
         }
       }
   return out;
@@ -140,7 +149,9 @@ struct User_point_map {
   using category = boost::read_write_property_map_tag;
   friend Point_3 get(const User_point_map&, const User_point& p) { return Point_3(p.xyz[0], p.xyz[1], p.xyz[2]); }
   friend void put(const User_point_map&, User_point& p, const Point_3& q) {
-    p.xyz[0] = q.x(); p.xyz[1] = q.y(); p.xyz[2] = q.z();
+    p.xyz[0] = q.x();
+    p.xyz[1] = q.y();
+    p.xyz[2] = q.z();
   }
 };
 struct User_normal_map {
@@ -150,7 +161,9 @@ struct User_normal_map {
   using category = boost::read_write_property_map_tag;
   friend Vector_3 get(const User_normal_map&, const User_point& p) { return Vector_3(p.nxyz[0], p.nxyz[1], p.nxyz[2]); }
   friend void put(const User_normal_map&, User_point& p, const Vector_3& n) {
-    p.nxyz[0] = n.x(); p.nxyz[1] = n.y(); p.nxyz[2] = n.z();
+    p.nxyz[0] = n.x();
+    p.nxyz[1] = n.y();
+    p.nxyz[2] = n.z();
   }
 };
 using Tuple_pwn = std::tuple<Point_3, Vector_3, int>;
@@ -182,7 +195,9 @@ inline Point_set as_point_set(const Point_with_normal_vector& pwn, bool with_nor
 }
 
 /// Bitwise equality of doubles (NaN equals the same NaN).
-inline bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
+inline bool same_bits(double a, double b) {
+  return std::memcmp(&a, &b, sizeof(double)) == 0;
+}
 inline bool same_bits(const Point_3& a, const Point_3& b) {
   return same_bits(a.x(), b.x()) && same_bits(a.y(), b.y()) && same_bits(a.z(), b.z());
 }
@@ -190,6 +205,6 @@ inline bool same_bits(const Vector_3& a, const Vector_3& b) {
   return same_bits(a.x(), b.x()) && same_bits(a.y(), b.y()) && same_bits(a.z(), b.z());
 }
 
-} // namespace ICon_test
+}  // namespace ICon_test
 
-#endif // ICON_TEST_SUPPORT_DEFORMATION_FIXTURES_H
+#endif  // ICON_TEST_SUPPORT_DEFORMATION_FIXTURES_H

@@ -42,9 +42,9 @@ double seconds_since(Clock::time_point t0) {
 struct Options {
   std::string mesh = "cow";
   int views = 4;
-  double noise = 0.0025;     // depth noise, fraction of the bounding-box diagonal
-  double outliers = 0.02;    // uniform outliers, fraction of the scanned points
-  double particles = 5.0;    // percentage of the scan drawn as initial particles (the driver's default)
+  double noise = 0.0025;   // depth noise, fraction of the bounding-box diagonal
+  double outliers = 0.02;  // uniform outliers, fraction of the scanned points
+  double particles = 5.0;  // percentage of the scan drawn as initial particles (the driver's default)
   unsigned seed = 1;
   std::string output_dir = ".";
 };
@@ -54,17 +54,30 @@ Options parse(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string {
-      if (i + 1 >= argc) { std::cerr << "consolidation_demo: " << a << " needs a value\n"; std::exit(2); }
+      if (i + 1 >= argc) {
+        std::cerr << "consolidation_demo: " << a << " needs a value\n";
+        std::exit(2);
+      }
       return argv[++i];
     };
-    if (a == "--mesh") o.mesh = value();
-    else if (a == "--views") o.views = std::stoi(value());
-    else if (a == "--noise") o.noise = std::stod(value());
-    else if (a == "--outliers") o.outliers = std::stod(value());
-    else if (a == "--particles") o.particles = std::stod(value());
-    else if (a == "--seed") o.seed = unsigned(std::stoul(value()));
-    else if (a == "--output-dir") o.output_dir = value();
-    else { std::cerr << "consolidation_demo: unknown option " << a << "\n"; std::exit(2); }
+    if (a == "--mesh")
+      o.mesh = value();
+    else if (a == "--views")
+      o.views = std::stoi(value());
+    else if (a == "--noise")
+      o.noise = std::stod(value());
+    else if (a == "--outliers")
+      o.outliers = std::stod(value());
+    else if (a == "--particles")
+      o.particles = std::stod(value());
+    else if (a == "--seed")
+      o.seed = unsigned(std::stoul(value()));
+    else if (a == "--output-dir")
+      o.output_dir = value();
+    else {
+      std::cerr << "consolidation_demo: unknown option " << a << "\n";
+      std::exit(2);
+    }
   }
   return o;
 }
@@ -90,7 +103,7 @@ void print_row(const char* name, double scan, double result, const char* fmt) {
   std::printf("  %-34s %14s %14s\n", name, a, b);
 }
 
-} // namespace
+}  // namespace
 
 int main(int argc, char** argv) {
   ICon::set_huge_page_arrays(true);  // opt-in (index.md, "Memory"): this program owns its process
@@ -121,10 +134,10 @@ int main(int argc, char** argv) {
   const auto normal_map = CGAL::Second_of_pair_property_map<Point_with_normal>();
   const auto maps = ICon::parameters::point_map(point_map).normal_map(normal_map);
   std::cout << "Scan of '" << mesh_name << "': " << scan.points.size() << " points from " << opt.views
-            << " viewpoints (" << scan.n_inliers << " on the surface, "
-            << scan.points.size() - scan.n_inliers << " outliers), depth noise " << 100 * opt.noise
-            << "% of the diagonal\n";
-  ICon::IO::write_points(opt.output_dir + "/" + mesh_name + "_scan.ply", points, ICon::parameters::point_map(point_map));
+            << " viewpoints (" << scan.n_inliers << " on the surface, " << scan.points.size() - scan.n_inliers
+            << " outliers), depth noise " << 100 * opt.noise << "% of the diagonal\n";
+  ICon::IO::write_points(opt.output_dir + "/" + mesh_name + "_scan.ply", points,
+                         ICon::parameters::point_map(point_map));
 
   // ---- normals: PCA, then a consistent outward orientation
   auto t0 = Clock::now();
@@ -138,8 +151,8 @@ int main(int argc, char** argv) {
   // repulsion, up-sampling, sample-noise removal, selection, iterated on the newly filled regions
   t0 = Clock::now();
   std::vector<Point_with_normal> consolidated = points;
-  const ICon::Consolidation_report report = ICon::iterative_consolidation(
-      consolidated, maps.select_percentage(opt.particles).random_seed(opt.seed));
+  const ICon::Consolidation_report report =
+      ICon::iterative_consolidation(consolidated, maps.select_percentage(opt.particles).random_seed(opt.seed));
   const double t_consolidation = seconds_since(t0);
   const std::vector<Point_with_normal>& particles = consolidated;
   const ICon_test::Cloud_report after = ICon_test::evaluate(particles, reference);
@@ -166,16 +179,17 @@ int main(int argc, char** argv) {
   print_row("normals oriented outward", 100 * before.normals.orientation_consistency,
             100 * after.normals.orientation_consistency, "%.2f %%");
   std::printf("  (*) on the points within 1%% of the diagonal from the mesh\n");
-  std::printf("\n  time: normals %.2f s, iterative consolidation %.2f s (%u threads max)\n", t_normals,
-              t_consolidation, std::thread::hardware_concurrency());
+  std::printf("\n  time: normals %.2f s, iterative consolidation %.2f s (%u threads max)\n", t_normals, t_consolidation,
+              std::thread::hardware_concurrency());
   std::printf("  %zu iterations: %zu input points removed as noise, %zu points added\n", report.iterations.size(),
               report.removed_input_points, report.added_points);
   for (std::size_t i = 0; i < report.iterations.size(); ++i) {
     const ICon::Consolidation_iteration& it = report.iterations[i];
-    std::printf("    iteration %zu: %zu alive + %zu static particles (%zu outliers removed), %zu up-sampled, "
-                "%zu selected, %.2f s\n",
-                i, it.alive_particles, it.static_particles, it.removed_particles, it.upsampled_points,
-                it.selected_points, it.time_total);
+    std::printf(
+        "    iteration %zu: %zu alive + %zu static particles (%zu outliers removed), %zu up-sampled, "
+        "%zu selected, %.2f s\n",
+        i, it.alive_particles, it.static_particles, it.removed_particles, it.upsampled_points, it.selected_points,
+        it.time_total);
   }
   std::printf("  wrote %s\n", out.c_str());
   // One line the test suite checks (examples/Iterative_consolidation/CMakeLists.txt).

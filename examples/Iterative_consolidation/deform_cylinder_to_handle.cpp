@@ -50,7 +50,11 @@ double deform_region_cv(const Point_with_normal_vector& pwn, const std::vector<R
   double s = 0, s2 = 0;
   std::size_t n = 0;
   for (std::size_t i = 0; i < d.size(); ++i)
-    if (roles[i] == Role::DEFORM_REGION) { s += d[i]; s2 += d[i] * d[i]; ++n; }
+    if (roles[i] == Role::DEFORM_REGION) {
+      s += d[i];
+      s2 += d[i] * d[i];
+      ++n;
+    }
   const double m = s / double(n);
   return std::sqrt(std::max(0.0, s2 / double(n) - m * m)) / m;
 }
@@ -71,7 +75,7 @@ std::size_t deform_and_insert(Point_with_normal_vector& pwn, std::vector<Role>& 
   return inserted.size();
 }
 
-} // namespace
+}  // namespace
 
 int main(int argc, char** argv) {
   const std::string folder = argc >= 2 ? std::string(argv[1]) + "/" : std::string();
@@ -83,7 +87,8 @@ int main(int argc, char** argv) {
     Point_with_normal_vector pwn = jittered_cylinder(radius, length, 0.025);
     std::vector<Role> roles;
     for (const auto& p : pwn)
-      roles.push_back(p.first.z() < 0.4 ? Role::STATIC_REGION : (p.first.z() > 2.6 ? Role::HANDLE_REGION : Role::DEFORM_REGION));
+      roles.push_back(p.first.z() < 0.4 ? Role::STATIC_REGION
+                                        : (p.first.z() > 2.6 ? Role::HANDLE_REGION : Role::DEFORM_REGION));
     ICon::IO::write_points(folder + "handle_0_cylinder.ply", pwn, pwn_np());
     std::printf("0 cylinder     : %6zu points, NN CV in D %.3f\n", pwn.size(), deform_region_cv(pwn, roles));
 
@@ -97,8 +102,7 @@ int main(int argc, char** argv) {
     // 2. Bend: H rotated by 180 degrees about the axis parallel to y through (1.5, 0, 3), half-way
     // up the stretched cylinder, which brings the top end down beside the bottom one: an arch.
     const double mid = length;
-    const ICon::Deformation bend =
-        ICon::Deformation::rotation_about(Point_3(1.5, 0, mid), Point_3(1.5, 1, mid), pi);
+    const ICon::Deformation bend = ICon::Deformation::rotation_about(Point_3(1.5, 0, mid), Point_3(1.5, 1, mid), pi);
     added = deform_and_insert(pwn, roles, bend, kmd);
     ICon::IO::write_points(folder + "handle_2_bent.ply", pwn, pwn_np());
     const double cv_before = deform_region_cv(pwn, roles);

@@ -6,7 +6,10 @@ using K = CGAL::Exact_predicates_inexact_constructions_kernel;
 using Pwn = std::pair<K::Point_3, K::Vector_3>;
 
 int main(int argc, char** argv) {
-  if (argc < 2) { std::cerr << "usage: " << argv[0] << " points.xyz|.pwn|.ply|.off\n"; return 1; }
+  if (argc < 2) {
+    std::cerr << "usage: " << argv[0] << " points.xyz|.pwn|.ply|.off\n";
+    return 1;
+  }
   auto maps = ICon::parameters::point_map(CGAL::First_of_pair_property_map<Pwn>())
                   .normal_map(CGAL::Second_of_pair_property_map<Pwn>());
   std::vector<Pwn> points, particles;

@@ -38,7 +38,8 @@ int main(int argc, char** argv) {
     Point_with_normal_vector pwn = jittered_bar(side, length, 0.02);
     std::vector<Role> roles;
     for (const auto& p : pwn)
-      roles.push_back(p.first.z() < 0.3 ? Role::STATIC_REGION : (p.first.z() > 2.7 ? Role::HANDLE_REGION : Role::DEFORM_REGION));
+      roles.push_back(p.first.z() < 0.3 ? Role::STATIC_REGION
+                                        : (p.first.z() > 2.7 ? Role::HANDLE_REGION : Role::DEFORM_REGION));
     const auto role_map = CGAL::make_property_map(roles);
     ICon::IO::write_points(folder + "twist_0_bar.ply", pwn, np);
 
@@ -64,9 +65,10 @@ int main(int argc, char** argv) {
     ICon::insert_points_after_deformation(pwn, table, std::back_inserter(inserted), np);
     pwn.insert(pwn.end(), inserted.begin(), inserted.end());
     ICon::IO::write_points(folder + "twist_2_inserted.ply", pwn, np);
-    std::printf("twist by %.1f turns: %zu points, kmd %.4f, %zu inserted; largest change of a distance to the axis "
-                "%.2e, largest error of the rigid handle %.2e\n",
-                turns, before.size(), table.mean_distance(), inserted.size(), axis_err, handle_err);
+    std::printf(
+        "twist by %.1f turns: %zu points, kmd %.4f, %zu inserted; largest change of a distance to the axis "
+        "%.2e, largest error of the rigid handle %.2e\n",
+        turns, before.size(), table.mean_distance(), inserted.size(), axis_err, handle_err);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s\n", e.what());
     return 1;

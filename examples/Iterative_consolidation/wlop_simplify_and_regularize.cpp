@@ -26,12 +26,11 @@ using Point = Kernel::Point_3;
 using Vector = Kernel::Vector_3;
 using Point_with_normal = std::pair<Point, Vector>;
 
-int main(int argc, char** argv)
-{
-  if(argc >= 2) {
+int main(int argc, char** argv) {
+  if (argc >= 2) {
     // Positions only: plain WLOP, particles written as Point_3.
     std::vector<Point> points;
-    if(!CGAL::IO::read_points(argv[1], std::back_inserter(points))) {
+    if (!CGAL::IO::read_points(argv[1], std::back_inserter(points))) {
       std::fprintf(stderr, "cannot read %s\n", argv[1]);
       return 1;
     }
@@ -39,11 +38,11 @@ int main(int argc, char** argv)
     try {
       ICon::wlop_simplify_and_regularize(points, std::back_inserter(particles),
                                          ICon::parameters::select_percentage(5).number_of_iterations(35));
-    } catch(const ICon::Invalid_input& e) {
+    } catch (const ICon::Invalid_input& e) {
       std::fprintf(stderr, "%s\n", e.what());
       return 1;
     }
-    if(argc >= 3 && !CGAL::IO::write_points(argv[2], particles, CGAL::parameters::stream_precision(17))) {
+    if (argc >= 3 && !CGAL::IO::write_points(argv[2], particles, CGAL::parameters::stream_precision(17))) {
       std::fprintf(stderr, "cannot write %s\n", argv[2]);
       return 1;
     }
@@ -55,7 +54,7 @@ int main(int argc, char** argv)
   std::mt19937_64 rng(1);
   std::normal_distribution<double> g(0.0, 1.0);
   std::vector<Point_with_normal> points;
-  for(int i = 0; i < 20000; ++i) {
+  for (int i = 0; i < 20000; ++i) {
     const Vector d(g(rng), g(rng), g(rng));
     const Vector n = d / std::sqrt(d.squared_length());
     points.emplace_back(CGAL::ORIGIN + (1.0 + 0.005 * g(rng)) * n, n);
@@ -72,16 +71,15 @@ int main(int argc, char** argv)
 
   double input_distance = 0.0, particle_distance = 0.0;
   std::size_t outward = 0;
-  for(const auto& p : points)
-    input_distance += std::abs(std::sqrt((p.first - CGAL::ORIGIN).squared_length()) - 1.0);
-  for(const auto& p : particles) {
+  for (const auto& p : points) input_distance += std::abs(std::sqrt((p.first - CGAL::ORIGIN).squared_length()) - 1.0);
+  for (const auto& p : particles) {
     particle_distance += std::abs(std::sqrt((p.first - CGAL::ORIGIN).squared_length()) - 1.0);
-    if(p.second * (p.first - CGAL::ORIGIN) > 0)
-      ++outward;
+    if (p.second * (p.first - CGAL::ORIGIN) > 0) ++outward;
   }
-  std::printf("oawlop: %zu points -> %zu particles; mean distance to the sphere %.5f (input %.5f); "
-              "%zu/%zu normals outward\n",
-              points.size(), particles.size(), particle_distance / double(particles.size()),
-              input_distance / double(points.size()), outward, particles.size());
+  std::printf(
+      "oawlop: %zu points -> %zu particles; mean distance to the sphere %.5f (input %.5f); "
+      "%zu/%zu normals outward\n",
+      points.size(), particles.size(), particle_distance / double(particles.size()),
+      input_distance / double(points.size()), outward, particles.size());
   return (particles.size() == 1000 && outward == particles.size()) ? 0 : 1;
 }

@@ -97,6 +97,6 @@ struct Deformation {
   }
 };
 
-} // namespace ICon
+}  // namespace ICon
 
-#endif // ICON_DEFORMATION_H
+#endif  // ICON_DEFORMATION_H

@@ -25,7 +25,7 @@ namespace ICon {
 /// A value type (copyable); it refers to points by their position in the range, so the range must
 /// keep its size and order between the two calls.
 class Insertion_table {
-public:
+ public:
   using Edge = std::pair<std::uint32_t, std::uint32_t>;
 
   Insertion_table() = default;
@@ -46,10 +46,10 @@ public:
   const internal::Insertion_graph& graph() const { return graph_; }
   /// \endcond
 
-private:
+ private:
   internal::Insertion_graph graph_;
 };
 
-} // namespace ICon
+}  // namespace ICon
 
-#endif // ICON_INSERTION_TABLE_H
+#endif  // ICON_INSERTION_TABLE_H

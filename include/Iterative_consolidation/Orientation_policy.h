@@ -37,6 +37,6 @@ struct Orientation_report {
   std::size_t number_of_thin_feature_edges = 0;
 };
 
-} // namespace ICon
+}  // namespace ICon
 
-#endif // ICON_ORIENTATION_POLICY_H
+#endif  // ICON_ORIENTATION_POLICY_H

@@ -20,6 +20,6 @@ enum class Wlop_kernel {
   CGAL_COMPATIBLE
 };
 
-} // namespace ICon
+}  // namespace ICon
 
-#endif // ICON_WLOP_KERNEL_H
+#endif  // ICON_WLOP_KERNEL_H

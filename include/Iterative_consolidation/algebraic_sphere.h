@@ -26,7 +26,7 @@ namespace ICon {
 /// \tparam GeomTraits a CGAL kernel (`Point_3`, `Vector_3`, `FT`).
 template <typename GeomTraits>
 class Algebraic_sphere {
-public:
+ public:
   using Point_3 = typename GeomTraits::Point_3;
   using Vector_3 = typename GeomTraits::Vector_3;
   using FT = typename GeomTraits::FT;
@@ -65,7 +65,7 @@ public:
   /// The internal representation (double, world coordinates).
   const internal::Sphere_fit& fit() const { return fit_; }
 
-private:
+ private:
   static internal::Vec3 vec(const Point_3& p) {
     return internal::Vec3(CGAL::to_double(p.x()), CGAL::to_double(p.y()), CGAL::to_double(p.z()));
   }
@@ -75,6 +75,6 @@ private:
   internal::Sphere_fit fit_;
 };
 
-} // namespace ICon
+}  // namespace ICon
 
-#endif // ICON_ALGEBRAIC_SPHERE_H
+#endif  // ICON_ALGEBRAIC_SPHERE_H

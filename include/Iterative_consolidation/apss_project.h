@@ -42,9 +42,9 @@ struct Apss_project_options {
 template <typename NamedParameters>
 Apss_project_options read_apss_project_options(const char* fn, const NamedParameters& np) {
   Apss_project_options o;
-  o.projection.max_steps = static_cast<unsigned>(count_option(fn, "number_of_iterations", np,
-                                                              CGAL::internal_np::number_of_iterations,
-                                                              apss_default_max_projection_steps, 1, max_iterations));
+  o.projection.max_steps =
+      static_cast<unsigned>(count_option(fn, "number_of_iterations", np, CGAL::internal_np::number_of_iterations,
+                                         apss_default_max_projection_steps, 1, max_iterations));
   o.projection.tolerance = real_option(fn, "projection_tolerance", np, ICon::internal_np::projection_tolerance,
                                        apss_default_projection_tolerance, Real_range{0.0, HUGE_VAL, false, true});
   o.h = real_option(fn, "neighbor_radius", np, CGAL::internal_np::neighbor_radius, 0.0, positive_reals());
@@ -54,13 +54,14 @@ Apss_project_options read_apss_project_options(const char* fn, const NamedParame
 /// The default support h = 2 L_avg of `local_points` (order-independent estimate).
 template <typename ConcurrencyTag>
 double derive_apss_support(const char* fn, const Vec3_array& local_points) {
-  const double h = support_over_l_avg * order_independent_mean_knn_spacing<ConcurrencyTag>(local_points, l_avg_neighbors);
+  const double h =
+      support_over_l_avg * order_independent_mean_knn_spacing<ConcurrencyTag>(local_points, l_avg_neighbors);
   require(std::isfinite(h) && h > 0.0, fn,
           "cannot derive neighbor_radius (the points have no distinct neighbours): give neighbor_radius");
   return h;
 }
 
-} // namespace internal
+}  // namespace internal
 
 /// \ingroup PkgIconRef
 /// \brief Projects every point of `points` onto the APSS of `points` itself (smoothing), in place:
@@ -160,8 +161,7 @@ OutputIterator apss_project(PointRange& points, const QueryRange& queries, Outpu
   const Operator_input in =
       read_operator_input(fn, access, Input_requirements{apss_min_fit_points, 1, true, false}, Normal_use::REQUIRED);
   Vec3_array qs;
-  for (const auto& q : queries)
-    qs.emplace_back(CGAL::to_double(q.x()), CGAL::to_double(q.y()), CGAL::to_double(q.z()));
+  for (const auto& q : queries) qs.emplace_back(CGAL::to_double(q.x()), CGAL::to_double(q.y()), CGAL::to_double(q.z()));
   check_finite(fn, qs, "query");
   to_local(in.frame, qs);
   if constexpr (!is_given<NamedParameters, CGAL::internal_np::neighbor_radius_t>())
@@ -181,6 +181,6 @@ OutputIterator apss_project(PointRange& points, const QueryRange& queries, Outpu
   return output;
 }
 
-} // namespace ICon
+}  // namespace ICon
 
-#endif // ICON_APSS_PROJECT_H
+#endif  // ICON_APSS_PROJECT_H

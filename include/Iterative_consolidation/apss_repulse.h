@@ -104,8 +104,7 @@ void apss_repulse(PointRange& points, const NamedParameters& np = parameters::de
   Progress progress(np);
   report_or_throw(progress, 0.0, fn);
   Vec3_array positions = in.points, normals = in.normals;
-  if (!apss_repulse_particles<ConcurrencyTag>(positions, normals, is_static, s, Apss_orientation_reference{},
-                                              progress))
+  if (!apss_repulse_particles<ConcurrencyTag>(positions, normals, is_static, s, Apss_orientation_reference{}, progress))
     throw_cancelled(fn);
   if (s.passes == 0) return;
 
@@ -122,6 +121,6 @@ void apss_repulse(PointRange& points, const NamedParameters& np = parameters::de
   access.write_normals(world_normals);
 }
 
-} // namespace ICon
+}  // namespace ICon
 
-#endif // ICON_APSS_REPULSE_H
+#endif  // ICON_APSS_REPULSE_H

@@ -68,6 +68,6 @@ Insertion_table build_insertion_table(const PointRange& points, const RoleMap& r
   return Insertion_table(std::move(g));
 }
 
-} // namespace ICon
+}  // namespace ICon
 
-#endif // ICON_BUILD_INSERTION_TABLE_H
+#endif  // ICON_BUILD_INSERTION_TABLE_H

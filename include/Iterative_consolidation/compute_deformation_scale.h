@@ -56,6 +56,6 @@ OutputIterator compute_deformation_scale(const PointRange& points, const RoleMap
   return t_out;
 }
 
-} // namespace ICon
+}  // namespace ICon
 
-#endif // ICON_COMPUTE_DEFORMATION_SCALE_H
+#endif  // ICON_COMPUTE_DEFORMATION_SCALE_H

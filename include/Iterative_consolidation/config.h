@@ -23,4 +23,4 @@
 #error "Iterative_consolidation requires C++17"
 #endif
 
-#endif // ICON_CONFIG_H
+#endif  // ICON_CONFIG_H

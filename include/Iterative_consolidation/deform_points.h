@@ -92,7 +92,8 @@ void deform_points(PointRange& points, const RoleMap& roles, const Deformation& 
   Access access(points, np);
 
   // ---- options
-  const auto beta_option = choose_parameter(get_parameter(np, ICon::internal_np::shape_function), Shape_function::LINEAR);
+  const auto beta_option =
+      choose_parameter(get_parameter(np, ICon::internal_np::shape_function), Shape_function::LINEAR);
   const Shape_function_eval<std::decay_t<decltype(beta_option)>> beta{beta_option};
   const Deformation_normals normal_update =
       value_option(np, ICon::internal_np::normal_update, Deformation_normals::ROTATE);
@@ -101,9 +102,9 @@ void deform_points(PointRange& points, const RoleMap& roles, const Deformation& 
   Operator_input in = read_operator_input(fn, access, Input_requirements{1, 1, false, false}, Normal_use::IF_AVAILABLE);
   const std::size_t n = in.points.size();
   const bool has_normals = in.has_normals();
-  const std::size_t k = count_option(fn, "number_of_neighbors", np, ICon::internal_np::number_of_neighbors,
-                                     std::size_t(deform_default_pca_neighbors), 2,
-                                     std::max<std::size_t>(2, n == 0 ? 0 : n - 1));
+  const std::size_t k =
+      count_option(fn, "number_of_neighbors", np, ICon::internal_np::number_of_neighbors,
+                   std::size_t(deform_default_pca_neighbors), 2, std::max<std::size_t>(2, n == 0 ? 0 : n - 1));
   Role_array role;
   const Region_counts counts = read_roles(fn, roles, n, role);
   require_regions(fn, counts);
@@ -136,8 +137,8 @@ void deform_points(PointRange& points, const RoleMap& roles, const Deformation& 
   if constexpr (has_scale) {
     const auto& given = get_parameter_reference(np, ICon::internal_np::deformation_scale);
     t.assign(std::begin(given), std::end(given));
-    require(t.size() == n, fn, "deformation_scale has " + std::to_string(t.size()) + " values for " +
-                                   std::to_string(n) + " points");
+    require(t.size() == n, fn,
+            "deformation_scale has " + std::to_string(t.size()) + " values for " + std::to_string(n) + " points");
     for (std::size_t i = 0; i < n; ++i) {
       if (role[i] == role_deform) {
         if (!(t[i] >= 0.0 && t[i] <= 1.0))
@@ -175,6 +176,6 @@ void deform_points(PointRange& points, const RoleMap& roles, const Deformation& 
   }
 }
 
-} // namespace ICon
+}  // namespace ICon
 
-#endif // ICON_DEFORM_POINTS_H
+#endif  // ICON_DEFORM_POINTS_H

@@ -25,7 +25,7 @@ namespace ICon {
 namespace internal {
 /// Default number of OAPCA passes (thesis Appendix B: one pass).
 constexpr std::size_t oapca_default_passes = 1;
-} // namespace internal
+}  // namespace internal
 
 /// \ingroup PkgIconNormals
 /// \brief Re-estimates oriented normals by orientation-aware PCA (OAPCA, thesis Appendix B).
@@ -57,8 +57,7 @@ constexpr std::size_t oapca_default_passes = 1;
 template <typename ConcurrencyTag = CGAL::Parallel_if_available_tag, typename PointRange,
           typename NamedParameters = parameters::Default_named_parameters>
 void estimate_orientation_aware_normals(PointRange& points, unsigned int k,
-                                        const NamedParameters& np = parameters::default_values())
-{
+                                        const NamedParameters& np = parameters::default_values()) {
   using namespace internal;
   constexpr const char* fn = "estimate_orientation_aware_normals";
   using Access = Point_range_access<PointRange, NamedParameters>;
@@ -75,7 +74,7 @@ void estimate_orientation_aware_normals(PointRange& points, unsigned int k,
 
   Sorted_input sorted(in, ConcurrencyTag());
   Vec3_array old;
-  for(std::size_t pass = 0; pass < passes; ++pass) {
+  for (std::size_t pass = 0; pass < passes; ++pass) {
     old = sorted.normals;
     Progress sub(progress, double(pass) / double(passes), double(pass + 1) / double(passes));
     const bool done = for_each_chunk(
@@ -84,11 +83,11 @@ void estimate_orientation_aware_normals(PointRange& points, unsigned int k,
           orientation_aware_pca_normals_in_range<ConcurrencyTag>(sorted.points, sorted.tree, k, old, sorted.normals,
                                                                  sorted.permutation.identity, first, last);
         });
-    if(!done) throw_cancelled(fn);
+    if (!done) throw_cancelled(fn);
   }
   access.write_normals(sorted.permutation.scatter(sorted.normals));
 }
 
-} // namespace ICon
+}  // namespace ICon
 
-#endif // ICON_ESTIMATE_ORIENTATION_AWARE_NORMALS_H
+#endif  // ICON_ESTIMATE_ORIENTATION_AWARE_NORMALS_H

@@ -58,27 +58,27 @@ namespace ICon {
 template <typename ConcurrencyTag = CGAL::Parallel_if_available_tag, typename PointRange,
           typename NamedParameters = parameters::Default_named_parameters>
 void estimate_pca_normals(PointRange& points, unsigned int k,
-                          const NamedParameters& np = parameters::default_values())
-{
+                          const NamedParameters& np = parameters::default_values()) {
   using namespace internal;
   constexpr const char* fn = "estimate_pca_normals";
   using Access = Point_range_access<PointRange, NamedParameters>;
   static_assert(Access::may_have_normals(), "estimate_pca_normals needs a normal_map");
   Access access(points, np);
   constexpr bool use_radius = is_given<NamedParameters, CGAL::internal_np::neighbor_radius_t>();
-  const double radius = real_option(fn, "neighbor_radius", np, CGAL::internal_np::neighbor_radius, 0.0,
-                                    positive_reals());
+  const double radius =
+      real_option(fn, "neighbor_radius", np, CGAL::internal_np::neighbor_radius, 0.0, positive_reals());
   Progress progress(np);
 
   require(use_radius || k >= 2, fn, "k must be at least 2, got " + std::to_string(k));
   const Operator_input in = read_operator_input(
-      fn, access, Input_requirements{use_radius ? std::size_t(3) : std::size_t(k) + 1, 1, true, true}, Normal_use::NONE);
-  if(!access.has_normals()) throw_invalid(fn, "the point set has no normal map to write the normals to");
+      fn, access, Input_requirements{use_radius ? std::size_t(3) : std::size_t(k) + 1, 1, true, true},
+      Normal_use::NONE);
+  if (!access.has_normals()) throw_invalid(fn, "the point set has no normal map to write the normals to");
   report_or_throw(progress, 0.0, fn);
 
   const Sorted_input sorted(in, ConcurrencyTag());
   Vec3_array normals(sorted.points.size());
-  if(use_radius) {
+  if (use_radius) {
     Uniform_grid grid(sorted.points.data(), sorted.points.size(), radius);
     pca_normals_in_ball<ConcurrencyTag>(sorted.points, grid, sorted.tree, radius, k, normals);
     report_or_throw(progress, 1.0, fn);
@@ -86,14 +86,14 @@ void estimate_pca_normals(PointRange& points, unsigned int k,
     const bool done = for_each_chunk(
         sorted.points.size(), [&](double f) { return progress.report(f); },
         [&](std::size_t first, std::size_t last) {
-          pca_normals_in_range<ConcurrencyTag>(sorted.points, sorted.tree, k, normals,
-                                               sorted.permutation.identity, first, last);
+          pca_normals_in_range<ConcurrencyTag>(sorted.points, sorted.tree, k, normals, sorted.permutation.identity,
+                                               first, last);
         });
-    if(!done) throw_cancelled(fn);
+    if (!done) throw_cancelled(fn);
   }
   access.write_normals(sorted.permutation.scatter(normals));
 }
 
-} // namespace ICon
+}  // namespace ICon
 
-#endif // ICON_ESTIMATE_PCA_NORMALS_H
+#endif  // ICON_ESTIMATE_PCA_NORMALS_H

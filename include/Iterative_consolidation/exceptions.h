@@ -16,7 +16,7 @@ namespace ICon {
 /// `what()` names the function and the problem, e.g.
 /// `"ICon::wlop_simplify_and_regularize: point 17 has a non-finite coordinate"`.
 class Invalid_input : public std::invalid_argument {
-public:
+ public:
   explicit Invalid_input(const std::string& message) : std::invalid_argument(message) {}
 };
 
@@ -24,7 +24,7 @@ public:
 /// Thrown by the point-set readers and writers when a file cannot be opened, is empty, or is not
 /// a well-formed file of the format named by its extension. Nothing is written on failure.
 class Io_error : public std::runtime_error {
-public:
+ public:
   explicit Io_error(const std::string& message) : std::runtime_error(message) {}
 };
 
@@ -34,10 +34,10 @@ public:
 /// change: the caller's data is left exactly as it was before the call. `what()` names the function,
 /// e.g. `"ICon::orient_normals: cancelled by the callback"`.
 class Operation_cancelled : public std::runtime_error {
-public:
+ public:
   explicit Operation_cancelled(const std::string& message) : std::runtime_error(message) {}
 };
 
-} // namespace ICon
+}  // namespace ICon
 
-#endif // ICON_EXCEPTIONS_H
+#endif  // ICON_EXCEPTIONS_H

@@ -25,7 +25,7 @@ namespace internal {
 /// Default support of fit_algebraic_sphere(): h = this * the largest distance from the query to a
 /// given point, so that every point given takes part (the farthest with weight (1 - 1/4)^4 = 0.32).
 constexpr double fit_default_support_over_max_distance = 2.0;
-} // namespace internal
+}  // namespace internal
 
 /// \ingroup PkgIconRef
 /// \brief Fits an algebraic sphere with normals at `query` to the oriented `points` (typically the
@@ -49,16 +49,16 @@ constexpr double fit_default_support_over_max_distance = 2.0;
 ///   normal is zero or missing, or `neighbor_radius` is not positive and finite (also when it
 ///   cannot be derived: every point at the query).
 template <typename PointRange, typename NamedParameters = parameters::Default_named_parameters>
-Algebraic_sphere<typename internal::Point_range_access<PointRange, NamedParameters>::Geom_traits>
-fit_algebraic_sphere(const typename internal::Point_range_access<PointRange, NamedParameters>::Point_3& query,
-                     PointRange& points, const NamedParameters& np = parameters::default_values()) {
+Algebraic_sphere<typename internal::Point_range_access<PointRange, NamedParameters>::Geom_traits> fit_algebraic_sphere(
+    const typename internal::Point_range_access<PointRange, NamedParameters>::Point_3& query, PointRange& points,
+    const NamedParameters& np = parameters::default_values()) {
   using namespace internal;
   const char* fn = "fit_algebraic_sphere";
   using Access = Point_range_access<PointRange, NamedParameters>;
   static_assert(Access::may_have_normals(), "fit_algebraic_sphere needs oriented normals: give a normal_map");
   constexpr bool radius_given = is_given<NamedParameters, CGAL::internal_np::neighbor_radius_t>();
-  const double given_h = real_option(fn, "neighbor_radius", np, CGAL::internal_np::neighbor_radius, 0.0,
-                                     positive_reals());
+  const double given_h =
+      real_option(fn, "neighbor_radius", np, CGAL::internal_np::neighbor_radius, 0.0, positive_reals());
   Access access(points, np);
   const Operator_input in =
       read_operator_input(fn, access, Input_requirements{1, 1, false, false}, Normal_use::REQUIRED);
@@ -78,6 +78,6 @@ fit_algebraic_sphere(const typename internal::Point_range_access<PointRange, Nam
   return Algebraic_sphere<typename Access::Geom_traits>(f);
 }
 
-} // namespace ICon
+}  // namespace ICon
 
-#endif // ICON_FIT_ALGEBRAIC_SPHERE_H
+#endif  // ICON_FIT_ALGEBRAIC_SPHERE_H

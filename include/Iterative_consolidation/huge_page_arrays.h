@@ -14,7 +14,7 @@ inline std::atomic<bool>& huge_page_arrays_flag() {
   static std::atomic<bool> flag{false};
   return flag;
 }
-} // namespace internal
+}  // namespace internal
 
 /// \ingroup PkgIconRef
 /// \brief Asks that the working arrays the operators allocate from now on (points, normals, search
@@ -24,11 +24,15 @@ inline std::atomic<bool>& huge_page_arrays_flag() {
 /// on Linux with transparent huge pages in `madvise` or `always` mode; elsewhere a no-op. Default:
 /// off. Thread-safe; each array keeps the choice in force when it was created, so arrays created
 /// before and after a change coexist and are each freed the way they were allocated.
-inline void set_huge_page_arrays(bool enabled) { internal::huge_page_arrays_flag().store(enabled); }
+inline void set_huge_page_arrays(bool enabled) {
+  internal::huge_page_arrays_flag().store(enabled);
+}
 
 /// Whether new working arrays use huge pages (see set_huge_page_arrays()).
-inline bool huge_page_arrays() { return internal::huge_page_arrays_flag().load(); }
+inline bool huge_page_arrays() {
+  return internal::huge_page_arrays_flag().load();
+}
 
-} // namespace ICon
+}  // namespace ICon
 
-#endif // ICON_HUGE_PAGE_ARRAYS_H
+#endif  // ICON_HUGE_PAGE_ARRAYS_H

@@ -87,6 +87,6 @@ OutputIterator insert_points_after_deformation(const PointRange& points, const I
   return output;
 }
 
-} // namespace ICon
+}  // namespace ICon
 
-#endif // ICON_INSERT_POINTS_AFTER_DEFORMATION_H
+#endif  // ICON_INSERT_POINTS_AFTER_DEFORMATION_H

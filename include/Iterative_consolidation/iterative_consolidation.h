@@ -121,23 +121,23 @@ Consolidation_report iterative_consolidation(PointRange& points,
   s.mean_shift_factor = real_option(fn, "mean_shift_factor", np, ICon::internal_np::mean_shift_factor,
                                     mean_shift_default_factor, positive_reals());
   s.remove_sample_noise = value_option(np, ICon::internal_np::remove_sample_noise, true);
-  s.repulsion_passes = unsigned(count_option(fn, "number_of_repulsion_passes", np,
-                                             ICon::internal_np::number_of_repulsion_passes,
-                                             apss_default_repulsion_passes, 0, 1000));
-  s.max_iterations = count_option(fn, "maximum_number_of_iterations", np,
-                                  ICon::internal_np::maximum_number_of_iterations,
-                                  consolidation_default_max_iterations, 1, 1000);
+  s.repulsion_passes =
+      unsigned(count_option(fn, "number_of_repulsion_passes", np, ICon::internal_np::number_of_repulsion_passes,
+                            apss_default_repulsion_passes, 0, 1000));
+  s.max_iterations =
+      count_option(fn, "maximum_number_of_iterations", np, ICon::internal_np::maximum_number_of_iterations,
+                   consolidation_default_max_iterations, 1, 1000);
   s.drop_ratio = real_option(fn, "termination_drop_ratio", np, ICon::internal_np::termination_drop_ratio,
                              consolidation_default_drop_ratio, Real_range{0.0, 1.0});
-  s.min_new_fraction = real_option(fn, "termination_min_new_fraction", np,
-                                   ICon::internal_np::termination_min_new_fraction,
-                                   consolidation_default_min_new_fraction, Real_range{0.0, 1.0});
-  s.selection_radius = real_option(fn, "selection_radius", np, ICon::internal_np::selection_radius, 0.0,
-                                   positive_reals());
+  s.min_new_fraction =
+      real_option(fn, "termination_min_new_fraction", np, ICon::internal_np::termination_min_new_fraction,
+                  consolidation_default_min_new_fraction, Real_range{0.0, 1.0});
+  s.selection_radius =
+      real_option(fn, "selection_radius", np, ICon::internal_np::selection_radius, 0.0, positive_reals());
   s.spacing = real_option(fn, "target_spacing", np, ICon::internal_np::target_spacing, 0.0, positive_reals());
   s.radius = real_option(fn, "neighbor_radius", np, CGAL::internal_np::neighbor_radius, 0.0, positive_reals());
-  s.noise_threshold = real_option(fn, "threshold_distance", np, CGAL::internal_np::threshold_distance, 0.0,
-                                  positive_reals());
+  s.noise_threshold =
+      real_option(fn, "threshold_distance", np, CGAL::internal_np::threshold_distance, 0.0, positive_reals());
   s.seed = random_seed(np);
 
   // ---- read and validate everything before computing
@@ -223,6 +223,6 @@ Consolidation_report iterative_consolidation(PointRange& points,
   return rep;
 }
 
-} // namespace ICon
+}  // namespace ICon
 
-#endif // ICON_ITERATIVE_CONSOLIDATION_DRIVER_H
+#endif  // ICON_ITERATIVE_CONSOLIDATION_DRIVER_H

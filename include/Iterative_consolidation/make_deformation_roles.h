@@ -49,6 +49,6 @@ std::vector<Deformation_role> make_deformation_roles(std::size_t number_of_point
   return roles;
 }
 
-} // namespace ICon
+}  // namespace ICon
 
-#endif // ICON_MAKE_DEFORMATION_ROLES_H
+#endif  // ICON_MAKE_DEFORMATION_ROLES_H

@@ -34,7 +34,7 @@ namespace internal_np {
 #define ICON_add_named_parameter(X, Y, Z) enum X { Y };
 #include <Iterative_consolidation/internal/parameters_interface.h>
 #undef ICON_add_named_parameter
-} // namespace internal_np
+}  // namespace internal_np
 
 /// \ingroup PkgIconRef
 /// A named-parameter pack: CGAL's pack with the package's options added to its chaining members.
@@ -52,25 +52,23 @@ struct Named_function_parameters : CGAL::Named_function_parameters<T, Tag, Base>
 
   // CGAL's options. CGAL 6.0 lists some with four more macros (Mesh_3 options kept compatible
   // with their Boost.Parameter names); each gets the member function CGAL gives it.
-#define CGAL_add_named_parameter(X, Y, Z)                                            \
-  template <typename K>                                                              \
-  Named_function_parameters<K, CGAL::internal_np::X, self> Z(const K& k) const {     \
-    return Named_function_parameters<K, CGAL::internal_np::X, self>(k, *this);       \
+#define CGAL_add_named_parameter(X, Y, Z)                                        \
+  template <typename K>                                                          \
+  Named_function_parameters<K, CGAL::internal_np::X, self> Z(const K& k) const { \
+    return Named_function_parameters<K, CGAL::internal_np::X, self>(k, *this);   \
   }
 #define CGAL_add_named_parameter_with_compatibility(X, Y, Z) CGAL_add_named_parameter(X, Y, Z)
 #define CGAL_add_extra_named_parameter_with_compatibility(X, Y, Z) CGAL_add_named_parameter(X, Y, Z)
-#define CGAL_add_named_parameter_with_compatibility_cref_only(X, Y, Z)                       \
-  template <typename K>                                                                      \
-  Named_function_parameters<std::reference_wrapper<const K>, CGAL::internal_np::X, self> Z(  \
-      const K& k) const {                                                                    \
-    return Named_function_parameters<std::reference_wrapper<const K>, CGAL::internal_np::X,  \
-                                     self>(std::cref(k), *this);                             \
+#define CGAL_add_named_parameter_with_compatibility_cref_only(X, Y, Z)                                          \
+  template <typename K>                                                                                         \
+  Named_function_parameters<std::reference_wrapper<const K>, CGAL::internal_np::X, self> Z(const K& k) const {  \
+    return Named_function_parameters<std::reference_wrapper<const K>, CGAL::internal_np::X, self>(std::cref(k), \
+                                                                                                  *this);       \
   }
-#define CGAL_add_named_parameter_with_compatibility_ref_only(X, Y, Z)                             \
-  template <typename K>                                                                           \
-  Named_function_parameters<std::reference_wrapper<K>, CGAL::internal_np::X, self> Z(K& k) const { \
-    return Named_function_parameters<std::reference_wrapper<K>, CGAL::internal_np::X, self>(        \
-        std::ref(k), *this);                                                                      \
+#define CGAL_add_named_parameter_with_compatibility_ref_only(X, Y, Z)                                            \
+  template <typename K>                                                                                          \
+  Named_function_parameters<std::reference_wrapper<K>, CGAL::internal_np::X, self> Z(K& k) const {               \
+    return Named_function_parameters<std::reference_wrapper<K>, CGAL::internal_np::X, self>(std::ref(k), *this); \
   }
 #include <CGAL/STL_Extension/internal/parameters_interface.h>
 #undef CGAL_add_named_parameter
@@ -79,10 +77,10 @@ struct Named_function_parameters : CGAL::Named_function_parameters<T, Tag, Base>
 #undef CGAL_add_named_parameter_with_compatibility_cref_only
 #undef CGAL_add_named_parameter_with_compatibility_ref_only
 
-#define ICON_add_named_parameter(X, Y, Z)                                            \
-  template <typename K>                                                              \
-  Named_function_parameters<K, ICon::internal_np::X, self> Z(const K& k) const {     \
-    return Named_function_parameters<K, ICon::internal_np::X, self>(k, *this);       \
+#define ICON_add_named_parameter(X, Y, Z)                                        \
+  template <typename K>                                                          \
+  Named_function_parameters<K, ICon::internal_np::X, self> Z(const K& k) const { \
+    return Named_function_parameters<K, ICon::internal_np::X, self>(k, *this);   \
   }
 #include <Iterative_consolidation/internal/parameters_interface.h>
 #undef ICON_add_named_parameter
@@ -95,35 +93,33 @@ namespace parameters {
 using Default_named_parameters = ICon::Named_function_parameters<bool, CGAL::internal_np::all_default_t>;
 
 /// The empty pack: every option takes its default.
-inline Default_named_parameters default_values() { return Default_named_parameters(); }
+inline Default_named_parameters default_values() {
+  return Default_named_parameters();
+}
 
 /// Turns a CGAL pack (for instance `CGAL::Point_set_3::parameters()`) into one of ours, onto
 /// which the package's options can be chained. The CGAL options it holds are kept.
 template <typename T, typename Tag, typename Base>
-ICon::Named_function_parameters<T, Tag, Base>
-extend(const CGAL::Named_function_parameters<T, Tag, Base>& pack) {
+ICon::Named_function_parameters<T, Tag, Base> extend(const CGAL::Named_function_parameters<T, Tag, Base>& pack) {
   return ICon::Named_function_parameters<T, Tag, Base>(pack);
 }
 
-#define CGAL_add_named_parameter(X, Y, Z)                                            \
-  template <typename K>                                                              \
-  ICon::Named_function_parameters<K, CGAL::internal_np::X> Z(const K& k) {           \
-    return ICon::Named_function_parameters<K, CGAL::internal_np::X>(k);              \
+#define CGAL_add_named_parameter(X, Y, Z)                                  \
+  template <typename K>                                                    \
+  ICon::Named_function_parameters<K, CGAL::internal_np::X> Z(const K& k) { \
+    return ICon::Named_function_parameters<K, CGAL::internal_np::X>(k);    \
   }
 #define CGAL_add_named_parameter_with_compatibility(X, Y, Z) CGAL_add_named_parameter(X, Y, Z)
 #define CGAL_add_extra_named_parameter_with_compatibility(X, Y, Z) CGAL_add_named_parameter(X, Y, Z)
-#define CGAL_add_named_parameter_with_compatibility_cref_only(X, Y, Z)                         \
-  template <typename K>                                                                        \
-  ICon::Named_function_parameters<std::reference_wrapper<const K>, CGAL::internal_np::X> Z(    \
-      const K& k) {                                                                            \
-    return ICon::Named_function_parameters<std::reference_wrapper<const K>, CGAL::internal_np::X>( \
-        std::cref(k));                                                                         \
+#define CGAL_add_named_parameter_with_compatibility_cref_only(X, Y, Z)                                           \
+  template <typename K>                                                                                          \
+  ICon::Named_function_parameters<std::reference_wrapper<const K>, CGAL::internal_np::X> Z(const K& k) {         \
+    return ICon::Named_function_parameters<std::reference_wrapper<const K>, CGAL::internal_np::X>(std::cref(k)); \
   }
-#define CGAL_add_named_parameter_with_compatibility_ref_only(X, Y, Z)                          \
-  template <typename K>                                                                        \
-  ICon::Named_function_parameters<std::reference_wrapper<K>, CGAL::internal_np::X> Z(K& k) {   \
-    return ICon::Named_function_parameters<std::reference_wrapper<K>, CGAL::internal_np::X>(     \
-        std::ref(k));                                                                          \
+#define CGAL_add_named_parameter_with_compatibility_ref_only(X, Y, Z)                                     \
+  template <typename K>                                                                                   \
+  ICon::Named_function_parameters<std::reference_wrapper<K>, CGAL::internal_np::X> Z(K& k) {              \
+    return ICon::Named_function_parameters<std::reference_wrapper<K>, CGAL::internal_np::X>(std::ref(k)); \
   }
 #include <CGAL/STL_Extension/internal/parameters_interface.h>
 #undef CGAL_add_named_parameter
@@ -132,10 +128,10 @@ extend(const CGAL::Named_function_parameters<T, Tag, Base>& pack) {
 #undef CGAL_add_named_parameter_with_compatibility_cref_only
 #undef CGAL_add_named_parameter_with_compatibility_ref_only
 
-#define ICON_add_named_parameter(X, Y, Z)                                            \
-  template <typename K>                                                              \
-  ICon::Named_function_parameters<K, ICon::internal_np::X> Z(const K& k) {           \
-    return ICon::Named_function_parameters<K, ICon::internal_np::X>(k);              \
+#define ICON_add_named_parameter(X, Y, Z)                                  \
+  template <typename K>                                                    \
+  ICon::Named_function_parameters<K, ICon::internal_np::X> Z(const K& k) { \
+    return ICon::Named_function_parameters<K, ICon::internal_np::X>(k);    \
   }
 #include <Iterative_consolidation/internal/parameters_interface.h>
 #undef ICON_add_named_parameter
@@ -146,7 +142,7 @@ using CGAL::parameters::get_parameter;
 using CGAL::parameters::get_parameter_reference;
 using CGAL::parameters::is_default_parameter;
 
-} // namespace parameters
-} // namespace ICon
+}  // namespace parameters
+}  // namespace ICon
 
-#endif // ICON_NAMED_PARAMETERS_H
+#endif  // ICON_NAMED_PARAMETERS_H

@@ -84,8 +84,7 @@ namespace ICon {
 template <typename ConcurrencyTag = CGAL::Parallel_if_available_tag, typename PointRange,
           typename NamedParameters = parameters::Default_named_parameters>
 Orientation_report orient_normals(PointRange& points, unsigned int k,
-                                  const NamedParameters& np = parameters::default_values())
-{
+                                  const NamedParameters& np = parameters::default_values()) {
   using namespace internal;
   constexpr const char* fn = "orient_normals";
   using Access = Point_range_access<PointRange, NamedParameters>;
@@ -105,29 +104,29 @@ Orientation_report orient_normals(PointRange& points, unsigned int k,
 
   Sorted_input sorted(in, ConcurrencyTag());
   Orientation_report rep;
-  if(policy == Orientation_policy::PRIORITY_PROPAGATION) {
+  if (policy == Orientation_policy::PRIORITY_PROPAGATION) {
     Progress sub(progress, 0.0, 0.95);
     bool completed = true;
     rep = orient_normals_priority<ConcurrencyTag>(sorted.points, sorted.tree, k, rounds, sorted.normals, &sub,
                                                   &completed);
-    if(!completed) throw_cancelled(fn);
+    if (!completed) throw_cancelled(fn);
   } else {
     rep = orient_normals_mst<ConcurrencyTag>(sorted.points, sorted.tree, k, sorted.normals);
   }
   Vec3_array normals = sorted.permutation.scatter(sorted.normals);
-  if(policy == Orientation_policy::MINIMUM_SPANNING_TREE) {  // only signs change: keep the user's vectors
+  if (policy == Orientation_policy::MINIMUM_SPANNING_TREE) {  // only signs change: keep the user's vectors
     Vec3_array original;
     access.read_normals(original);
-    for(std::size_t i = 0; i < normals.size(); ++i)
+    for (std::size_t i = 0; i < normals.size(); ++i)
       normals[i] = normals[i].dot(original[i]) < 0.0 ? Vec3(-original[i]) : original[i];
   }
-  if(flip)
-    for(Vec3& v : normals) v = -v;
+  if (flip)
+    for (Vec3& v : normals) v = -v;
   report_or_throw(progress, 1.0, fn);
   access.write_normals(normals);
   return rep;
 }
 
-} // namespace ICon
+}  // namespace ICon
 
-#endif // ICON_ORIENT_NORMALS_H
+#endif  // ICON_ORIENT_NORMALS_H

@@ -31,12 +31,11 @@ namespace internal {
 /// L_avg of `points` (tree built on them): mean distance to the 20 nearest (thesis section 6.2;
 /// the WLOP support is h = 2 L_avg).
 template <class ConcurrencyTag>
-double derived_l_avg(const Vec3_array& points, const Kd_tree& tree)
-{
+double derived_l_avg(const Vec3_array& points, const Kd_tree& tree) {
   return mean_knn_spacing<ConcurrencyTag>(points, tree, l_avg_neighbors);
 }
 
-} // namespace internal
+}  // namespace internal
 
 /// \ingroup PkgIconNormals
 /// \brief Estimates the normals of `particles` and orients them from the oriented normals of a
@@ -73,13 +72,12 @@ double derived_l_avg(const Vec3_array& points, const Kd_tree& tree)
 ///   reference normal is zero, the particles coincide, are collinear or have an extent outside
 ///   [1e-140, 1e150], the reference is empty, or a range (a `CGAL::Point_set_3`) lacks its normals.
 /// \throws ICon::Operation_cancelled when the callback cancels; the normals are then unchanged.
-template <typename ConcurrencyTag = CGAL::Parallel_if_available_tag, typename ParticleRange,
-          typename ReferenceRange, typename NamedParameters = parameters::Default_named_parameters,
+template <typename ConcurrencyTag = CGAL::Parallel_if_available_tag, typename ParticleRange, typename ReferenceRange,
+          typename NamedParameters = parameters::Default_named_parameters,
           typename ReferenceNamedParameters = parameters::Default_named_parameters>
 void orient_normals_from_reference(ParticleRange& particles, ReferenceRange& reference, unsigned int k,
                                    const NamedParameters& np = parameters::default_values(),
-                                   const ReferenceNamedParameters& reference_np = parameters::default_values())
-{
+                                   const ReferenceNamedParameters& reference_np = parameters::default_values()) {
   using namespace internal;
   constexpr const char* fn = "orient_normals_from_reference";
   using Access = Point_range_access<ParticleRange, NamedParameters>;
@@ -91,19 +89,19 @@ void orient_normals_from_reference(ParticleRange& particles, ReferenceRange& ref
   const std::size_t k_ref = count_option(fn, "orientation_neighbors", np, internal_np::orientation_neighbors,
                                          reference_orientation_neighbors, 1, std::numeric_limits<Index>::max());
   constexpr bool radius_given = is_given<NamedParameters, CGAL::internal_np::neighbor_radius_t>();
-  const double radius = real_option(fn, "neighbor_radius", np, CGAL::internal_np::neighbor_radius, 0.0,
-                                    positive_reals());
+  const double radius =
+      real_option(fn, "neighbor_radius", np, CGAL::internal_np::neighbor_radius, 0.0, positive_reals());
   Progress progress(np);
 
   require(k >= 2, fn, "k must be at least 2, got " + std::to_string(k));
   Operator_input in =
       read_operator_input(fn, access, Input_requirements{std::size_t(k) + 1, 1, true, true}, Normal_use::NONE);
-  if(!access.has_normals()) throw_invalid(fn, "the particles have no normal map to write the normals to");
+  if (!access.has_normals()) throw_invalid(fn, "the particles have no normal map to write the normals to");
   Vec3_array ref_pts, ref_normals;
   ref_access.read_points(ref_pts);
   require(!ref_pts.empty(), fn, "the reference range is empty");
   check_finite(fn, ref_pts, "reference point");
-  if(!ref_access.has_normals()) throw_invalid(fn, "the reference has no normal map");
+  if (!ref_access.has_normals()) throw_invalid(fn, "the reference has no normal map");
   ref_access.read_normals(ref_normals);
   validate_and_normalize_normals(fn, ref_normals, "reference normal");
   // One local frame for both sets (the particles'), so that distances between them are exact.
@@ -126,6 +124,6 @@ void orient_normals_from_reference(ParticleRange& particles, ReferenceRange& ref
   access.write_normals(normals);
 }
 
-} // namespace ICon
+}  // namespace ICon
 
-#endif // ICON_ORIENT_NORMALS_FROM_REFERENCE_H
+#endif  // ICON_ORIENT_NORMALS_FROM_REFERENCE_H

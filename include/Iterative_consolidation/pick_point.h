@@ -87,6 +87,6 @@ std::optional<std::size_t> pick_point(const PointRange& points, const std::array
   return best;
 }
 
-} // namespace ICon
+}  // namespace ICon
 
-#endif // ICON_PICK_POINT_H
+#endif  // ICON_PICK_POINT_H

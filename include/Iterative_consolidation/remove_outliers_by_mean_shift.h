@@ -78,19 +78,18 @@ template <typename ConcurrencyTag = CGAL::Parallel_if_available_tag, typename Po
           typename NamedParameters = parameters::Default_named_parameters>
 auto remove_outliers_by_mean_shift(PointRange& points, unsigned int k,
                                    const NamedParameters& np = parameters::default_values())
-    -> decltype(std::begin(points))
-{
+    -> decltype(std::begin(points)) {
   using namespace internal;
   const char* fn = "remove_outliers_by_mean_shift";
   constexpr bool has_outlier_map = is_given<NamedParameters, ICon::internal_np::outlier_map_t>();
 
   // ---- options (counts range-checked before any conversion: a -1 is refused, not wrapped)
   Mean_shift_settings s;
-  s.iterations = static_cast<unsigned>(count_option(fn, "number_of_iterations", np,
-                                                    CGAL::internal_np::number_of_iterations,
-                                                    mean_shift_default_iterations, 1, max_iterations));
-  s.factor = real_option(fn, "mean_shift_factor", np, ICon::internal_np::mean_shift_factor,
-                         mean_shift_default_factor, positive_reals());
+  s.iterations =
+      static_cast<unsigned>(count_option(fn, "number_of_iterations", np, CGAL::internal_np::number_of_iterations,
+                                         mean_shift_default_iterations, 1, max_iterations));
+  s.factor = real_option(fn, "mean_shift_factor", np, ICon::internal_np::mean_shift_factor, mean_shift_default_factor,
+                         positive_reals());
 
   // ---- read and validate everything before computing (local frame)
   using Access = Point_range_access<PointRange, NamedParameters>;
@@ -106,7 +105,7 @@ auto remove_outliers_by_mean_shift(PointRange& points, unsigned int k,
   Progress progress(np);
   const Sorted_input sorted(in, ConcurrencyTag());
   Mean_shift_result result;
-  if(!mean_shift_outliers<ConcurrencyTag>(sorted.points, sorted.tree, nullptr, s, result, progress))
+  if (!mean_shift_outliers<ConcurrencyTag>(sorted.points, sorted.tree, nullptr, s, result, progress))
     throw_cancelled(fn);
   const std::vector<std::uint8_t> outlier = sorted.permutation.scatter(result.outlier);
 
@@ -119,6 +118,6 @@ auto remove_outliers_by_mean_shift(PointRange& points, unsigned int k,
   }
 }
 
-} // namespace ICon
+}  // namespace ICon
 
-#endif // ICON_REMOVE_OUTLIERS_BY_MEAN_SHIFT_H
+#endif  // ICON_REMOVE_OUTLIERS_BY_MEAN_SHIFT_H

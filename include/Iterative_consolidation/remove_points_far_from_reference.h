@@ -70,14 +70,13 @@ namespace ICon {
 ///         coordinate of either is NaN or infinite, `threshold_distance` is not positive and finite,
 ///         or it is not given and cannot be derived (the reference has fewer than 2 distinct points).
 /// \throws ICon::Operation_cancelled when the callback returned false (the range is unchanged).
-template <typename ConcurrencyTag = CGAL::Parallel_if_available_tag, typename PointRange,
-          typename ReferenceRange, typename NamedParameters = parameters::Default_named_parameters,
+template <typename ConcurrencyTag = CGAL::Parallel_if_available_tag, typename PointRange, typename ReferenceRange,
+          typename NamedParameters = parameters::Default_named_parameters,
           typename ReferenceNamedParameters = parameters::Default_named_parameters>
 auto remove_points_far_from_reference(PointRange& points, const ReferenceRange& reference,
                                       const NamedParameters& np = parameters::default_values(),
                                       const ReferenceNamedParameters& reference_np = parameters::default_values())
-    -> decltype(std::begin(points))
-{
+    -> decltype(std::begin(points)) {
   using namespace internal;
   const char* fn = "remove_points_far_from_reference";
   constexpr bool has_outlier_map = is_given<NamedParameters, ICon::internal_np::outlier_map_t>();
@@ -85,8 +84,8 @@ auto remove_points_far_from_reference(PointRange& points, const ReferenceRange& 
   constexpr bool threshold_given = is_given<NamedParameters, CGAL::internal_np::threshold_distance_t>();
 
   // ---- options
-  double threshold = real_option(fn, "threshold_distance", np, CGAL::internal_np::threshold_distance, 0.0,
-                                 positive_reals());
+  double threshold =
+      real_option(fn, "threshold_distance", np, CGAL::internal_np::threshold_distance, 0.0, positive_reals());
 
   // ---- read and validate everything before computing; one local frame (the points') for both sets
   using Access = Point_range_access<PointRange, NamedParameters>;
@@ -103,7 +102,8 @@ auto remove_points_far_from_reference(PointRange& points, const ReferenceRange& 
   if constexpr (has_constraints) {
     const auto constrained = parameters::get_parameter(np, CGAL::internal_np::point_is_constrained);
     test.reserve(in.points.size());
-    for(auto it = std::begin(points); it != std::end(points); ++it) test.push_back(bool(get(constrained, *it)) ? 0 : 1);
+    for (auto it = std::begin(points); it != std::end(points); ++it)
+      test.push_back(bool(get(constrained, *it)) ? 0 : 1);
   }
   if constexpr (!threshold_given) {
     Kd_tree tree;
@@ -118,8 +118,8 @@ auto remove_points_far_from_reference(PointRange& points, const ReferenceRange& 
   const Uniform_grid grid(ref.data(), ref.size(), threshold);
   const std::vector<Index> order = spatial_order<ConcurrencyTag>(in.points);
   std::vector<std::uint8_t> far;
-  if(!points_far_from<ConcurrencyTag>(in.points, grid, threshold, test.empty() ? nullptr : test.data(),
-                                      order.data(), far, progress))
+  if (!points_far_from<ConcurrencyTag>(in.points, grid, threshold, test.empty() ? nullptr : test.data(), order.data(),
+                                       far, progress))
     throw_cancelled(fn);
 
   // ---- hand back
@@ -131,6 +131,6 @@ auto remove_points_far_from_reference(PointRange& points, const ReferenceRange& 
   }
 }
 
-} // namespace ICon
+}  // namespace ICon
 
-#endif // ICON_REMOVE_POINTS_FAR_FROM_REFERENCE_H
+#endif  // ICON_REMOVE_POINTS_FAR_FROM_REFERENCE_H

@@ -49,12 +49,13 @@ OutputIterator select_points_in_ball(const PointRange& points, const Point_3& ce
   require(std::isfinite(radius) && radius >= 0.0, fn, "radius must be finite and >= 0");
   const double r2 = radius * radius;
   std::vector<std::uint8_t> in(pts.size(), 0);
-  for_each_index<ConcurrencyTag>(pts.size(), [&](std::size_t i) { in[i] = squared_distance(pts[i], c) <= r2; }, 4096);
+  for_each_index<ConcurrencyTag>(
+      pts.size(), [&](std::size_t i) { in[i] = squared_distance(pts[i], c) <= r2; }, 4096);
   for (std::size_t i = 0; i < in.size(); ++i)
     if (in[i]) *indices++ = i;
   return indices;
 }
 
-} // namespace ICon
+}  // namespace ICon
 
-#endif // ICON_SELECT_POINTS_IN_BALL_H
+#endif  // ICON_SELECT_POINTS_IN_BALL_H

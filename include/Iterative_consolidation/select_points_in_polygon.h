@@ -85,17 +85,20 @@ OutputIterator select_points_in_polygon(const PointRange& points, const std::arr
     }
   }
   std::vector<std::uint8_t> selected(pts.size(), 0);
-  for_each_index<ConcurrencyTag>(pts.size(), [&](std::size_t i) {
-    if (has_view && !front_facing(normals[i], view)) return;
-    Vec3 ndc;
-    if (!vp.project(pts[i], ndc)) return;
-    selected[i] = tester.inside(ndc.x(), ndc.y()) ? 1 : 0;
-  }, 1024);
+  for_each_index<ConcurrencyTag>(
+      pts.size(),
+      [&](std::size_t i) {
+        if (has_view && !front_facing(normals[i], view)) return;
+        Vec3 ndc;
+        if (!vp.project(pts[i], ndc)) return;
+        selected[i] = tester.inside(ndc.x(), ndc.y()) ? 1 : 0;
+      },
+      1024);
   for (std::size_t i = 0; i < selected.size(); ++i)
     if (selected[i]) *indices++ = i;
   return indices;
 }
 
-} // namespace ICon
+}  // namespace ICon
 
-#endif // ICON_SELECT_POINTS_IN_POLYGON_H
+#endif  // ICON_SELECT_POINTS_IN_POLYGON_H

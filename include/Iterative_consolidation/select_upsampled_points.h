@@ -143,6 +143,6 @@ typename boost::range_iterator<UpsampledRange>::type select_upsampled_points(
   return first_removed;
 }
 
-} // namespace ICon
+}  // namespace ICon
 
-#endif // ICON_SELECT_UPSAMPLED_POINTS_H
+#endif  // ICON_SELECT_UPSAMPLED_POINTS_H

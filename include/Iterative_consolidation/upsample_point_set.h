@@ -40,7 +40,7 @@ constexpr double upsample_count_min_shrink = 0.8;
 /// (a target far below the input spacing would otherwise exhaust memory).
 constexpr std::size_t upsample_max_growth = 1000;
 
-} // namespace internal
+}  // namespace internal
 
 /// \ingroup PkgIconRef
 /// \brief Interpolatory up-sampling: inserts new oriented points where the local density of
@@ -111,8 +111,9 @@ OutputIterator upsample_point_set(PointRange& points, OutputIterator output,
   s.gap_neighbors = refinement_gap_neighbors_factor * s.neighbors;
   const double given_spacing =
       real_option(fn, "target_spacing", np, ICon::internal_np::target_spacing, 0.0, positive_reals());
-  const std::size_t requested = count_option(fn, "number_of_output_points", np, CGAL::internal_np::number_of_output_points,
-                                             std::size_t(0), std::size_t(1), std::size_t(1) << 40);
+  const std::size_t requested =
+      count_option(fn, "number_of_output_points", np, CGAL::internal_np::number_of_output_points, std::size_t(0),
+                   std::size_t(1), std::size_t(1) << 40);
   require(!(spacing_given && count_given), fn, "give either target_spacing or number_of_output_points, not both");
 
   // ---- read and validate everything before computing
@@ -169,6 +170,6 @@ OutputIterator upsample_point_set(PointRange& points, OutputIterator output,
   return output;
 }
 
-} // namespace ICon
+}  // namespace ICon
 
-#endif // ICON_UPSAMPLE_POINT_SET_H
+#endif  // ICON_UPSAMPLE_POINT_SET_H

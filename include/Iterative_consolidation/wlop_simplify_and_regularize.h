@@ -106,8 +106,8 @@ namespace ICon {
 /// than 2 distinct particles), `orientation_aware` is requested or the output takes pairs without
 /// normals.
 /// \throws ICon::Operation_cancelled when the callback cancels: nothing is written to `output`.
-template <typename ConcurrencyTag = CGAL::Parallel_if_available_tag, typename PointRange,
-          typename OutputIterator, typename NamedParameters = parameters::Default_named_parameters>
+template <typename ConcurrencyTag = CGAL::Parallel_if_available_tag, typename PointRange, typename OutputIterator,
+          typename NamedParameters = parameters::Default_named_parameters>
 OutputIterator wlop_simplify_and_regularize(PointRange& points, OutputIterator output,
                                             const NamedParameters& np = parameters::default_values()) {
   using namespace internal;
@@ -116,8 +116,7 @@ OutputIterator wlop_simplify_and_regularize(PointRange& points, OutputIterator o
   using Access = Point_range_access<PointRange, NamedParameters>;
   constexpr bool has_initial = is_given<NamedParameters, ICon::internal_np::initial_particles_t>();
   constexpr bool has_static = is_given<NamedParameters, ICon::internal_np::particle_is_static_map_t>();
-  static_assert(!has_static || has_initial,
-                "particle_is_static_map needs initial_particles (it flags their elements)");
+  static_assert(!has_static || has_initial, "particle_is_static_map needs initial_particles (it flags their elements)");
 
   Access access(points, np);
 
@@ -128,20 +127,19 @@ OutputIterator wlop_simplify_and_regularize(PointRange& points, OutputIterator o
                                    wlop_default_repulsion_weight, Real_range{0.0, 0.5, false, true});
   s.iterations = unsigned(count_option(fn, "number_of_iterations", np, CGAL::internal_np::number_of_iterations,
                                        wlop_default_iterations, 0, max_iterations));
-  s.normal_update_period = unsigned(count_option(fn, "normal_update_period", np,
-                                                 ICon::internal_np::normal_update_period,
-                                                 wlop_default_normal_update_period, 1, max_iterations));
+  s.normal_update_period =
+      unsigned(count_option(fn, "normal_update_period", np, ICon::internal_np::normal_update_period,
+                            wlop_default_normal_update_period, 1, max_iterations));
   s.input_density = value_option(np, CGAL::internal_np::require_uniform_sampling, s.kernel == Wlop_kernel::WLOP);
-  const double select_percentage =
-      real_option(fn, "select_percentage", np, CGAL::internal_np::select_percentage, wlop_default_select_percentage,
-                  Real_range{0.0, 100.0, true, false});
+  const double select_percentage = real_option(fn, "select_percentage", np, CGAL::internal_np::select_percentage,
+                                               wlop_default_select_percentage, Real_range{0.0, 100.0, true, false});
   constexpr bool radius_given = is_given<NamedParameters, CGAL::internal_np::neighbor_radius_t>();
   const double given_radius =
       real_option(fn, "neighbor_radius", np, CGAL::internal_np::neighbor_radius, 0.0, positive_reals());
 
   // ---- read and validate everything before computing
-  const Operator_input in = read_operator_input(fn, access, Input_requirements{3, 1, true, false},
-                                                Normal_use::IF_AVAILABLE);
+  const Operator_input in =
+      read_operator_input(fn, access, Input_requirements{3, 1, true, false}, Normal_use::IF_AVAILABLE);
   const bool has_normals = in.has_normals();
   // The output iterator's value type decides what is written (CGAL::value_type_traits: the container's
   // value type for a back_insert_iterator): (point, normal) pairs, or points.
@@ -175,8 +173,9 @@ OutputIterator wlop_simplify_and_regularize(PointRange& points, OutputIterator o
     to_local(in.frame, particles);
   } else {
     const std::size_t m = static_cast<std::size_t>(double(N) * (select_percentage / 100.0));
-    require(m >= 1, fn, "select_percentage " + std::to_string(select_percentage) + " of " + std::to_string(N) +
-                            " points selects zero particles");
+    require(m >= 1, fn,
+            "select_percentage " + std::to_string(select_percentage) + " of " + std::to_string(N) +
+                " points selects zero particles");
     Random rng(random_seed(np));
     selected = random_subset(N, m, rng);
     particles.reserve(m);
@@ -214,12 +213,14 @@ OutputIterator wlop_simplify_and_regularize(PointRange& points, OutputIterator o
   // ---- output
   for (std::size_t i = 0; i < particles.size(); ++i) {
     const Vec3 p = (!is_static.empty() && is_static[i]) ? static_world_particles[i] : in.frame.to_world(particles[i]);
-    if constexpr (writes_normals) *output++ = Output_pair(Access::to_point(p), Access::to_vector(particle_normals[i]));
-    else *output++ = Access::to_point(p);
+    if constexpr (writes_normals)
+      *output++ = Output_pair(Access::to_point(p), Access::to_vector(particle_normals[i]));
+    else
+      *output++ = Access::to_point(p);
   }
   return output;
 }
 
-} // namespace ICon
+}  // namespace ICon
 
-#endif // ICON_WLOP_SIMPLIFY_AND_REGULARIZE_H
+#endif  // ICON_WLOP_SIMPLIFY_AND_REGULARIZE_H

@@ -37,65 +37,63 @@ using ICon::internal::Vec3;
 using ICon_test::detail::any_orthogonal;
 using ICon_test::detail::normalized;
 
-auto pwn_np() { return ICon::parameters::point_map(Pmap()).normal_map(Nmap()); }
+auto pwn_np() {
+  return ICon::parameters::point_map(Pmap()).normal_map(Nmap());
+}
 
-Vec3 vec(const Point_3& p) { return Vec3(p.x(), p.y(), p.z()); }
-Vec3 vec(const Vector_3& v) { return Vec3(v.x(), v.y(), v.z()); }
+Vec3 vec(const Point_3& p) {
+  return Vec3(p.x(), p.y(), p.z());
+}
+Vec3 vec(const Vector_3& v) {
+  return Vec3(v.x(), v.y(), v.z());
+}
 
-bool finite_fit(const ICon::internal::Sphere_fit& f)
-{
+bool finite_fit(const ICon::internal::Sphere_fit& f) {
   return std::isfinite(f.uc) && f.ul.allFinite() && std::isfinite(f.uq) && f.basis.allFinite();
 }
 
 /// n points on the cap of `sphere` within angle `half_angle` of the direction `d`, exact normals
 /// (outward, or inward when `inward`).
 Point_with_normal_vector sphere_cap(const Sphere& sphere, const Vector_3& d, double half_angle, std::size_t n,
-                                    std::uint64_t seed, bool inward = false)
-{
+                                    std::uint64_t seed, bool inward = false) {
   Random rng(seed);
   Point_with_normal_vector out;
   const double cmin = std::cos(half_angle);
-  while(out.size() < n) {
+  while (out.size() < n) {
     const Vector_3 u = rng.unit_vector();
-    if(u * d < cmin)
-      continue;
+    if (u * d < cmin) continue;
     out.emplace_back(sphere.center + sphere.radius * u, inward ? -u : u);
   }
   return out;
 }
 
-double bits_equal(const std::vector<Point_with_normal>& a, const std::vector<Point_with_normal>& b)
-{
-  if(a.size() != b.size())
-    return false;
-  for(std::size_t i = 0; i < a.size(); ++i)
-    if(a[i].first != b[i].first || a[i].second != b[i].second)
-      return false;
+double bits_equal(const std::vector<Point_with_normal>& a, const std::vector<Point_with_normal>& b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    if (a[i].first != b[i].first || a[i].second != b[i].second) return false;
   return true;
 }
 
-double angle_degrees(const Vector_3& a, const Vector_3& b)
-{
+double angle_degrees(const Vector_3& a, const Vector_3& b) {
   const double c = (a * b) / std::sqrt(a.squared_length() * b.squared_length());
   return std::acos(std::clamp(c, -1.0, 1.0)) * 180.0 / pi;
 }
 
-} // namespace
+}  // namespace
 
 // ------------------------------------------------------------------------------------------------
 // Fit
 
-TEST_CASE("apss fit: exact on analytic spheres of several radii, outward and inward, at +1e6", "[apss]")
-{
-  for(double R : {1e-3, 1.0, 250.0})
-    for(double offset : {0.0, 1e6})
-      for(bool inward : {false, true}) {
+TEST_CASE("apss fit: exact on analytic spheres of several radii, outward and inward, at +1e6", "[apss]") {
+  for (double R : {1e-3, 1.0, 250.0})
+    for (double offset : {0.0, 1e6})
+      for (bool inward : {false, true}) {
         const Sphere sphere(Point_3(offset + 0.1 * R, offset - 0.2 * R, offset + 0.3 * R), R);
         const Vector_3 d = normalized(Vector_3(1, 2, -0.5));
         const auto pts = sphere_cap(sphere, d, 0.4, 300, 7);
         auto oriented = pts;
-        if(inward)
-          for(auto& p : oriented) p.second = -p.second;
+        if (inward)
+          for (auto& p : oriented) p.second = -p.second;
         const Point_3 q = sphere.center + 1.01 * R * d;  // just off the surface
         const auto fit = ICon::fit_algebraic_sphere(q, oriented, pwn_np().neighbor_radius(0.5 * R));
         INFO("R " << R << " offset " << offset << " inward " << inward);
@@ -116,16 +114,14 @@ TEST_CASE("apss fit: exact on analytic spheres of several radii, outward and inw
       }
 }
 
-TEST_CASE("apss fit: planes give the plane limit without NaN, also at +1e6", "[apss]")
-{
-  for(double offset : {0.0, 1e6}) {
+TEST_CASE("apss fit: planes give the plane limit without NaN, also at +1e6", "[apss]") {
+  for (double offset : {0.0, 1e6}) {
     Random rng(3);
     Point_with_normal_vector pts;
     const Vector_3 n = normalized(Vector_3(0.2, -0.3, 1.0));
     const Vector_3 t1 = any_orthogonal(n), t2 = CGAL::cross_product(n, t1);
     const Point_3 o(offset, offset, offset);
-    for(int i = 0; i < 200; ++i)
-      pts.emplace_back(o + rng.uniform(-1, 1) * t1 + rng.uniform(-1, 1) * t2, n);
+    for (int i = 0; i < 200; ++i) pts.emplace_back(o + rng.uniform(-1, 1) * t1 + rng.uniform(-1, 1) * t2, n);
     const Point_3 q = o + 0.05 * n + 0.1 * t1;
     const auto fit = ICon::fit_algebraic_sphere(q, pts, pwn_np().neighbor_radius(0.8));
     INFO("offset " << offset);
@@ -140,8 +136,7 @@ TEST_CASE("apss fit: planes give the plane limit without NaN, also at +1e6", "[a
   }
 }
 
-TEST_CASE("apss fit: degenerate cases are flagged and never NaN", "[apss]")
-{
+TEST_CASE("apss fit: degenerate cases are flagged and never NaN", "[apss]") {
   const Vector_3 z(0, 0, 1);
   // Two points: undefined.
   Point_with_normal_vector two = {{Point_3(0, 0, 0), z}, {Point_3(0.1, 0, 0), z}};
@@ -161,18 +156,17 @@ TEST_CASE("apss fit: degenerate cases are flagged and never NaN", "[apss]")
   CHECK(finite_fit(f.fit()));
   CHECK(angle_degrees(f.normal(Point_3(1, 1, 1)), Vector_3(1, 1, 0)) < 1e-9);
   // Coincident points with cancelling normals: undefined.
-  Point_with_normal_vector cancel = {{Point_3(0, 0, 0), z}, {Point_3(0, 0, 0), -z}, {Point_3(0, 0, 0), z},
-                                     {Point_3(0, 0, 0), -z}};
+  Point_with_normal_vector cancel = {
+      {Point_3(0, 0, 0), z}, {Point_3(0, 0, 0), -z}, {Point_3(0, 0, 0), z}, {Point_3(0, 0, 0), -z}};
   f = ICon::fit_algebraic_sphere(Point_3(0, 0, 0), cancel, pwn_np().neighbor_radius(1.0));
   CHECK(!f.is_defined());
   CHECK(finite_fit(f.fit()));
   // Random normals (an inconsistent neighbourhood, possibly an imaginary sphere): defined or not,
   // always finite.
   Random rng(11);
-  for(int trial = 0; trial < 200; ++trial) {
+  for (int trial = 0; trial < 200; ++trial) {
     Point_with_normal_vector pts;
-    for(int i = 0; i < 6; ++i)
-      pts.emplace_back(rng.in_ball(Point_3(0, 0, 0), 0.5), rng.unit_vector());
+    for (int i = 0; i < 6; ++i) pts.emplace_back(rng.in_ball(Point_3(0, 0, 0), 0.5), rng.unit_vector());
     f = ICon::fit_algebraic_sphere(Point_3(0, 0, 0), pts, pwn_np().neighbor_radius(1.0));
     CHECK(finite_fit(f.fit()));
     const Point_3 p = f.project(Point_3(0.1, 0.2, 0.3));
@@ -188,24 +182,22 @@ namespace {
 /// problem is translation-covariant); solved with Eigen's column-pivoting QR of W^1/2 D, then
 /// Pratt-normalised. Returns (u_c, u_l, u_q) relative to q.
 Eigen::Matrix<double, 5, 1> explicit_fit(const Point_with_normal_vector& pts, const Point_3& q, double h,
-                                         double beta_over_h2)
-{
+                                         double beta_over_h2) {
   std::vector<std::size_t> used;
-  for(std::size_t i = 0; i < pts.size(); ++i)
-    if(CGAL::squared_distance(pts[i].first, q) < h * h)
-      used.push_back(i);
+  for (std::size_t i = 0; i < pts.size(); ++i)
+    if (CGAL::squared_distance(pts[i].first, q) < h * h) used.push_back(i);
   const std::size_t n = used.size();
   const double beta = beta_over_h2 * h * h;
   Eigen::MatrixXd A = Eigen::MatrixXd::Zero(4 * n, 5);
   Eigen::VectorXd b = Eigen::VectorXd::Zero(4 * n);
-  for(std::size_t r = 0; r < n; ++r) {
+  for (std::size_t r = 0; r < n; ++r) {
     const auto& p = pts[used[r]];
     const Vec3 x = vec(p.first) - vec(q);
     const Vec3 nn = vec(p.second).normalized();
     const double w = std::pow(1.0 - x.squaredNorm() / (h * h), 4);
     const double sw = std::sqrt(w), sbw = std::sqrt(beta * w);
     A.row(4 * r) << sw, sw * x.x(), sw * x.y(), sw * x.z(), sw * x.squaredNorm();
-    for(int k = 0; k < 3; ++k) {
+    for (int k = 0; k < 3; ++k) {
       A(4 * r + 1 + k, 1 + k) = sbw;
       A(4 * r + 1 + k, 4) = sbw * 2.0 * x[k];
       b(4 * r + 1 + k) = sbw * nn[k];
@@ -216,21 +208,20 @@ Eigen::Matrix<double, 5, 1> explicit_fit(const Point_with_normal_vector& pts, co
   return u / pratt;
 }
 
-} // namespace
+}  // namespace
 
-TEST_CASE("apss fit: the closed form agrees with the explicit 4n x 5 system of Eqs. 3.5-3.8", "[apss]")
-{
+TEST_CASE("apss fit: the closed form agrees with the explicit 4n x 5 system of Eqs. 3.5-3.8", "[apss]") {
   // Random oriented patches: points near a random sphere or saddle-like quadric, normals from the
   // true surface plus 10 degrees of noise, a query near the patch.
   Random rng(2026);
   double worst_1e6 = 0.0, worst_1e10 = 0.0;
-  for(int trial = 0; trial < 40; ++trial) {
+  for (int trial = 0; trial < 40; ++trial) {
     const double R = std::exp(rng.uniform(std::log(0.3), std::log(30.0)));
     const Sphere sphere(Point_3(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)), R);
     const Vector_3 d = rng.unit_vector();
     auto pts = sphere_cap(sphere, d, std::min(0.5, 0.4 / R), 80, 100 + trial, trial % 2 == 1);
     add_normal_noise(pts, 10.0, 200 + trial);
-    for(auto& p : pts)  // position noise 1% of the patch size
+    for (auto& p : pts)  // position noise 1% of the patch size
       p.first = p.first + 0.004 * rng.unit_vector();
     const double h = 0.5;
     const Point_3 q = sphere.center + R * d + 0.05 * rng.unit_vector();
@@ -246,13 +237,13 @@ TEST_CASE("apss fit: the closed form agrees with the explicit 4n x 5 system of E
       e(4) *= h;
       return e.cwiseAbs().maxCoeff();
     };
-    worst_1e6 = std::max(worst_1e6, diff(explicit_fit(pts, q, h, 1e6)));    // the thesis' beta = 1e6 h^2
+    worst_1e6 = std::max(worst_1e6, diff(explicit_fit(pts, q, h, 1e6)));  // the thesis' beta = 1e6 h^2
     worst_1e10 = std::max(worst_1e10, diff(explicit_fit(pts, q, h, 1e10)));
   }
-  std::cout << "[apss] closed form vs explicit system: max dimensionless coefficient difference "
-            << worst_1e6 << " (beta = 1e6 h^2), " << worst_1e10 << " (beta = 1e10 h^2)\n";
-  CHECK(worst_1e6 < 1e-4);          // the beta = 1e6 h^2 system is O(1/beta) from the limit
-  CHECK(worst_1e10 < 1e-7);         // and converges to the closed form as beta grows
+  std::cout << "[apss] closed form vs explicit system: max dimensionless coefficient difference " << worst_1e6
+            << " (beta = 1e6 h^2), " << worst_1e10 << " (beta = 1e10 h^2)\n";
+  CHECK(worst_1e6 < 1e-4);   // the beta = 1e6 h^2 system is O(1/beta) from the limit
+  CHECK(worst_1e10 < 1e-7);  // and converges to the closed form as beta grows
   CHECK(worst_1e10 < worst_1e6 / 100.0);
 }
 
@@ -267,15 +258,13 @@ struct Projection_figures {
 
 template <class Shape>
 Projection_figures project_noisy(const Shape& shape, std::size_t n, double noise, double normal_noise_deg,
-                                 std::uint64_t seed)
-{
+                                 std::uint64_t seed) {
   auto pts = sample_shape(shape, n, seed);
   Random rng(seed + 1);
-  for(auto& p : pts)
-    p.first = p.first + rng.normal(0.0, noise) * p.second;  // normal displacement: the error measured
+  for (auto& p : pts) p.first = p.first + rng.normal(0.0, noise) * p.second;  // normal displacement: the error measured
   add_normal_noise(pts, normal_noise_deg, seed + 2);
   Projection_figures f;
-  for(const auto& p : pts) {
+  for (const auto& p : pts) {
     f.before += shape.distance(p.first);
     f.normal_before += angle_degrees(p.second, shape.normal(p.first));
   }
@@ -284,7 +273,7 @@ Projection_figures project_noisy(const Shape& shape, std::size_t n, double noise
   const std::size_t undefined = ICon::apss_project(pts, pwn_np());
   f.unchanged = double(undefined);
   std::vector<double> angles;
-  for(const auto& p : pts) {
+  for (const auto& p : pts) {
     f.after += shape.distance(p.first);
     angles.push_back(angle_degrees(p.second, shape.normal(p.first)));
   }
@@ -295,16 +284,17 @@ Projection_figures project_noisy(const Shape& shape, std::size_t n, double noise
   return f;
 }
 
-} // namespace
+}  // namespace
 
-TEST_CASE("apss_project: noisy sphere and torus end closer to the true surface, normals accurate", "[apss]")
-{
+TEST_CASE("apss_project: noisy sphere and torus end closer to the true surface, normals accurate", "[apss]") {
   const auto s = project_noisy(Sphere(Point_3(0, 0, 0), 1.0), 20000, 0.005, 5.0, 1);
   const auto t = project_noisy(Torus(Point_3(0, 0, 0), Vector_3(0, 0, 1), 1.0, 0.35), 20000, 0.005, 5.0, 2);
   std::cout << "[apss] sphere: mean distance " << s.before << " -> " << s.after << " (x" << s.before / s.after
-            << "), normal error mean " << s.normal_before << " -> " << s.normal_mean << " deg, p95 " << s.normal_p95 << " deg\n";
+            << "), normal error mean " << s.normal_before << " -> " << s.normal_mean << " deg, p95 " << s.normal_p95
+            << " deg\n";
   std::cout << "[apss] torus: mean distance " << t.before << " -> " << t.after << " (x" << t.before / t.after
-            << "), normal error mean " << t.normal_before << " -> " << t.normal_mean << " deg, p95 " << t.normal_p95 << " deg\n";
+            << "), normal error mean " << t.normal_before << " -> " << t.normal_mean << " deg, p95 " << t.normal_p95
+            << " deg\n";
   CHECK(s.unchanged == 0.0);
   CHECK(t.unchanged == 0.0);
   CHECK(s.after < s.before / 3.0);
@@ -316,13 +306,12 @@ TEST_CASE("apss_project: noisy sphere and torus end closer to the true surface, 
   CHECK(t.normal_p95 < 5.0);
 }
 
-TEST_CASE("apss_project: queries off a clean sphere land on it, order of the points is irrelevant", "[apss]")
-{
+TEST_CASE("apss_project: queries off a clean sphere land on it, order of the points is irrelevant", "[apss]") {
   const Sphere sphere(Point_3(0.3, -0.2, 0.1), 1.0);
   auto pts = sample_shape(sphere, 5000, 4);
   std::vector<Point_3> queries;
   Random rng(5);
-  for(int i = 0; i < 2000; ++i) {
+  for (int i = 0; i < 2000; ++i) {
     const Vector_3 u = rng.unit_vector();
     queries.push_back(sphere.center + (1.0 + rng.uniform(-0.03, 0.03)) * u);
   }
@@ -330,7 +319,7 @@ TEST_CASE("apss_project: queries off a clean sphere land on it, order of the poi
   ICon::apss_project(pts, queries, std::back_inserter(out), pwn_np());
   REQUIRE(out.size() == queries.size());
   double worst = 0.0, worst_normal = 0.0;
-  for(std::size_t i = 0; i < out.size(); ++i) {
+  for (std::size_t i = 0; i < out.size(); ++i) {
     worst = std::max(worst, sphere.distance(out[i].first));
     worst_normal = std::max(worst_normal, angle_degrees(out[i].second, sphere.normal(out[i].first)));
   }
@@ -353,18 +342,17 @@ TEST_CASE("apss_project: queries off a clean sphere land on it, order of the poi
   std::vector<std::size_t> perm(a.size());
   std::iota(perm.begin(), perm.end(), std::size_t(0));
   Random prng(12);
-  for(std::size_t i = perm.size(); i > 1; --i) std::swap(perm[i - 1], perm[prng.index(i)]);
+  for (std::size_t i = perm.size(); i > 1; --i) std::swap(perm[i - 1], perm[prng.index(i)]);
   std::vector<Point_with_normal> b(a.size());
-  for(std::size_t i = 0; i < a.size(); ++i) b[i] = a[perm[i]];
+  for (std::size_t i = 0; i < a.size(); ++i) b[i] = a[perm[i]];
   ICon::apss_project(a, pwn_np());
   ICon::apss_project(b, pwn_np());
   bool same = true;
-  for(std::size_t i = 0; i < a.size(); ++i) same = same && b[i] == a[perm[i]];
+  for (std::size_t i = 0; i < a.size(); ++i) same = same && b[i] == a[perm[i]];
   CHECK(same);
 }
 
-TEST_CASE("apss_project: deterministic across tags, scale and offset invariant", "[apss]")
-{
+TEST_CASE("apss_project: deterministic across tags, scale and offset invariant", "[apss]") {
   auto pts = sample_shape(Torus(Point_3(0, 0, 0), Vector_3(0, 1, 1), 1.0, 0.3), 8000, 6);
   add_gaussian_noise(pts, 0.01, 7);
   auto seq = pts, par = pts;
@@ -375,10 +363,10 @@ TEST_CASE("apss_project: deterministic across tags, scale and offset invariant",
   const double scale = 1000.0;
   const Vector_3 offset(1e6, -2e6, 3e6);
   auto moved = pts;
-  for(auto& p : moved) p.first = Point_3(p.first.x() * scale, p.first.y() * scale, p.first.z() * scale) + offset;
+  for (auto& p : moved) p.first = Point_3(p.first.x() * scale, p.first.y() * scale, p.first.z() * scale) + offset;
   ICon::apss_project(moved, pwn_np());
   double worst = 0.0, worst_n = 0.0;
-  for(std::size_t i = 0; i < pts.size(); ++i) {
+  for (std::size_t i = 0; i < pts.size(); ++i) {
     const Point_3 back((moved[i].first.x() - offset.x()) / scale, (moved[i].first.y() - offset.y()) / scale,
                        (moved[i].first.z() - offset.z()) / scale);
     worst = std::max(worst, std::sqrt(CGAL::squared_distance(back, seq[i].first)));
@@ -390,8 +378,7 @@ TEST_CASE("apss_project: deterministic across tags, scale and offset invariant",
   CHECK(worst_n < 1e-6);
 }
 
-TEST_CASE("apss_project: bad input throws before anything is modified", "[apss]")
-{
+TEST_CASE("apss_project: bad input throws before anything is modified", "[apss]") {
   auto pts = sample_shape(Sphere(Point_3(0, 0, 0), 1.0), 500, 8);
   const auto original = pts;
   auto expect_throw = [&](auto&& f, const char* what) {
@@ -423,7 +410,7 @@ TEST_CASE("apss_project: bad input throws before anything is modified", "[apss]"
   CHECK(out.empty());
   // Point_set_3 without normals: a clear Invalid_input.
   CGAL::Point_set_3<Point_3, Vector_3> ps;
-  for(const auto& p : pts) ps.insert(p.first);
+  for (const auto& p : pts) ps.insert(p.first);
   CHECK_THROWS_WITH(ICon::apss_project(ps), Catch::Contains("no normal map"));
   // Cancel: nothing changes.
   auto c = pts;
@@ -453,9 +440,10 @@ struct User_point_map {
   using reference = Point_3;
   using category = boost::read_write_property_map_tag;
   friend Point_3 get(const User_point_map&, const User_point& p) { return Point_3(p.xyz[0], p.xyz[1], p.xyz[2]); }
-  friend void put(const User_point_map&, User_point& p, const Point_3& q)
-  {
-    p.xyz[0] = float(q.x()); p.xyz[1] = float(q.y()); p.xyz[2] = float(q.z());
+  friend void put(const User_point_map&, User_point& p, const Point_3& q) {
+    p.xyz[0] = float(q.x());
+    p.xyz[1] = float(q.y());
+    p.xyz[2] = float(q.z());
   }
 };
 struct User_normal_map {
@@ -464,15 +452,15 @@ struct User_normal_map {
   using reference = Vector_3;
   using category = boost::read_write_property_map_tag;
   friend Vector_3 get(const User_normal_map&, const User_point& p) { return Vector_3(p.n[0], p.n[1], p.n[2]); }
-  friend void put(const User_normal_map&, User_point& p, const Vector_3& v)
-  {
-    p.n[0] = v.x(); p.n[1] = v.y(); p.n[2] = v.z();
+  friend void put(const User_normal_map&, User_point& p, const Vector_3& v) {
+    p.n[0] = v.x();
+    p.n[1] = v.y();
+    p.n[2] = v.z();
   }
 };
-} // namespace
+}  // namespace
 
-TEST_CASE("apss_project: every range type gives the pairs' result", "[apss]")
-{
+TEST_CASE("apss_project: every range type gives the pairs' result", "[apss]") {
   auto pts = sample_shape(Sphere(Point_3(0, 0, 0), 1.0), 3000, 10);
   add_gaussian_noise(pts, 0.01, 11);
   auto expected = pts;
@@ -481,55 +469,55 @@ TEST_CASE("apss_project: every range type gives the pairs' result", "[apss]")
   // Tuples.
   using T = std::tuple<Point_3, Vector_3, int>;
   std::vector<T> tup;
-  for(const auto& p : pts) tup.emplace_back(p.first, p.second, 1);
+  for (const auto& p : pts) tup.emplace_back(p.first, p.second, 1);
   ICon::apss_project(tup, ICon::parameters::point_map(CGAL::Nth_of_tuple_property_map<0, T>())
                               .normal_map(CGAL::Nth_of_tuple_property_map<1, T>()));
   bool same = true;
-  for(std::size_t i = 0; i < pts.size(); ++i)
+  for (std::size_t i = 0; i < pts.size(); ++i)
     same = same && std::get<0>(tup[i]) == expected[i].first && std::get<1>(tup[i]) == expected[i].second;
   CHECK(same);
 
   // Point_set_3 with normals.
   CGAL::Point_set_3<Point_3, Vector_3> ps;
   ps.add_normal_map();
-  for(const auto& p : pts) ps.insert(p.first, p.second);
+  for (const auto& p : pts) ps.insert(p.first, p.second);
   ICon::apss_project(ps);
   same = true;
   std::size_t i = 0;
-  for(auto it = ps.begin(); it != ps.end(); ++it, ++i)
+  for (auto it = ps.begin(); it != ps.end(); ++it, ++i)
     same = same && ps.point(*it) == expected[i].first && ps.normal(*it) == expected[i].second;
   CHECK(same);
 
   // A vector of Point_3 with normals from a function property map (the sphere's radial direction).
   std::vector<Point_3> plain;
-  for(const auto& p : pts) plain.push_back(p.first);
+  for (const auto& p : pts) plain.push_back(p.first);
   auto radial = boost::make_function_property_map<Point_3, Vector_3>(
       [](const Point_3& p) { return normalized(p - CGAL::ORIGIN); });
   std::vector<Point_with_normal> from_plain;
   ICon::apss_project(plain, plain, std::back_inserter(from_plain), ICon::parameters::normal_map(radial));
   Point_with_normal_vector radial_pairs;
-  for(const auto& p : plain) radial_pairs.emplace_back(p, get(radial, p));
+  for (const auto& p : plain) radial_pairs.emplace_back(p, get(radial, p));
   ICon::apss_project(radial_pairs, pwn_np());
   CHECK(bits_equal(from_plain, radial_pairs));
 
   // A user struct with float coordinates: same as the pairs made of the same floats.
   std::vector<User_point> user;
   Point_with_normal_vector as_float;
-  for(const auto& p : pts) {
-    User_point u{{float(p.first.x()), float(p.first.y()), float(p.first.z())}, {p.second.x(), p.second.y(), p.second.z()}, 0};
+  for (const auto& p : pts) {
+    User_point u{
+        {float(p.first.x()), float(p.first.y()), float(p.first.z())}, {p.second.x(), p.second.y(), p.second.z()}, 0};
     user.push_back(u);
     as_float.emplace_back(Point_3(u.xyz[0], u.xyz[1], u.xyz[2]), p.second);
   }
   ICon::apss_project(user, ICon::parameters::point_map(User_point_map()).normal_map(User_normal_map()));
   ICon::apss_project(as_float, pwn_np());
   same = true;
-  for(std::size_t k = 0; k < user.size(); ++k)
+  for (std::size_t k = 0; k < user.size(); ++k)
     same = same && user[k].xyz[0] == float(as_float[k].first.x()) && user[k].n[2] == as_float[k].second.z();
   CHECK(same);
 }
 
-TEST_CASE("apss_project: the documented defaults are the code's", "[apss]")
-{
+TEST_CASE("apss_project: the documented defaults are the code's", "[apss]") {
   auto pts = sample_shape(Torus(Point_3(0, 0, 0), Vector_3(0, 0, 1), 1.0, 0.3), 3000, 21);
   add_gaussian_noise(pts, 0.01, 22);
   auto a = pts, b = pts;
@@ -538,7 +526,7 @@ TEST_CASE("apss_project: the documented defaults are the code's", "[apss]")
   CHECK(bits_equal(a, b));
   // Default h = 2 L_avg (20 nearest points): the same bits as giving it.
   ICon::internal::Vec3_array local;
-  for(const auto& p : pts) local.emplace_back(p.first.x(), p.first.y(), p.first.z());
+  for (const auto& p : pts) local.emplace_back(p.first.x(), p.first.y(), p.first.z());
   const auto frame = ICon::internal::make_local_frame(local);
   ICon::internal::to_local(frame, local);
   const double h = 2.0 * ICon::internal::order_independent_mean_knn_spacing<CGAL::Sequential_tag>(local, 20);

@@ -20,7 +20,9 @@ using ICon::Deformation_role;
 
 namespace {
 
-auto pmap() { return ICon::parameters::point_map(CGAL::First_of_pair_property_map<Point_with_normal>()); }
+auto pmap() {
+  return ICon::parameters::point_map(CGAL::First_of_pair_property_map<Point_with_normal>());
+}
 
 // Brute force: kmd and the undirected edges from each point of D to its k nearest other points of
 // the whole cloud (ties by index).
@@ -45,13 +47,13 @@ std::pair<double, std::set<std::pair<std::uint32_t, std::uint32_t>>> brute_table
   return {sum / double(d.size()), edges};
 }
 
-} // namespace
+}  // namespace
 
 TEST_CASE("build_insertion_table: kmd and undirected 6-NN edges equal brute force", "[deformation]") {
   const Region_cloud c = cylinder_cloud(2500);
   for (std::size_t k : {6u, 3u}) {
-    const ICon::Insertion_table t = ICon::build_insertion_table(c.pwn, CGAL::make_property_map(c.roles),
-                                                                pmap().number_of_neighbors(int(k)));
+    const ICon::Insertion_table t =
+        ICon::build_insertion_table(c.pwn, CGAL::make_property_map(c.roles), pmap().number_of_neighbors(int(k)));
     const auto ref = brute_table(c, k);
     INFO("k = " << k << ": kmd " << t.mean_distance() << " (brute force " << ref.first << "), edges "
                 << t.edges().size() << " (brute force " << ref.second.size() << ")");
@@ -64,7 +66,8 @@ TEST_CASE("build_insertion_table: kmd and undirected 6-NN edges equal brute forc
     CHECK(std::is_sorted(t.edges().begin(), t.edges().end()));
     for (const auto& e : t.edges()) {
       CHECK(e.first < e.second);
-      CHECK((c.roles[e.first] == Deformation_role::DEFORM_REGION || c.roles[e.second] == Deformation_role::DEFORM_REGION));
+      CHECK((c.roles[e.first] == Deformation_role::DEFORM_REGION ||
+             c.roles[e.second] == Deformation_role::DEFORM_REGION));
     }
   }
 }

@@ -19,14 +19,16 @@ using namespace ICon_test;
 using ICon::Deformation_role;
 
 namespace {
-auto pmap() { return ICon::parameters::point_map(CGAL::First_of_pair_property_map<Point_with_normal>()); }
+auto pmap() {
+  return ICon::parameters::point_map(CGAL::First_of_pair_property_map<Point_with_normal>());
+}
 
 std::vector<double> scale(const Region_cloud& c) {
   std::vector<double> t;
   ICon::compute_deformation_scale(c.pwn, CGAL::make_property_map(c.roles), std::back_inserter(t), pmap());
   return t;
 }
-} // namespace
+}  // namespace
 
 TEST_CASE("compute_deformation_scale: Eq. 4.1 against brute force, in [0, 1], continuous", "[deformation]") {
   const Region_cloud c = cylinder_cloud(6000);
@@ -34,7 +36,10 @@ TEST_CASE("compute_deformation_scale: Eq. 4.1 against brute force, in [0, 1], co
   REQUIRE(t.size() == c.pwn.size());
   std::vector<std::size_t> s, h, d;
   for (std::size_t i = 0; i < c.roles.size(); ++i)
-    (c.roles[i] == Deformation_role::STATIC_REGION ? s : c.roles[i] == Deformation_role::HANDLE_REGION ? h : d).push_back(i);
+    (c.roles[i] == Deformation_role::STATIC_REGION   ? s
+     : c.roles[i] == Deformation_role::HANDLE_REGION ? h
+                                                     : d)
+        .push_back(i);
   auto nearest = [&](const Point_3& p, const std::vector<std::size_t>& set) {
     double best = std::numeric_limits<double>::infinity();
     for (std::size_t j : set) best = std::min(best, CGAL::squared_distance(p, c.pwn[j].first));
@@ -79,18 +84,23 @@ TEST_CASE("compute_deformation_scale: deterministic, bad input, range types", "[
 
   std::vector<double> out;
   std::vector<Deformation_role> no_h = c.roles, no_s = c.roles, bad = c.roles;
-  for (auto& r : no_h) if (r == Deformation_role::HANDLE_REGION) r = Deformation_role::STATIC_REGION;
-  for (auto& r : no_s) if (r == Deformation_role::STATIC_REGION) r = Deformation_role::HANDLE_REGION;
+  for (auto& r : no_h)
+    if (r == Deformation_role::HANDLE_REGION) r = Deformation_role::STATIC_REGION;
+  for (auto& r : no_s)
+    if (r == Deformation_role::STATIC_REGION) r = Deformation_role::HANDLE_REGION;
   bad[3] = static_cast<Deformation_role>(3);
-  CHECK_THROWS_AS(ICon::compute_deformation_scale(c.pwn, CGAL::make_property_map(no_h), std::back_inserter(out), pmap()),
-                  ICon::Invalid_input);
-  CHECK_THROWS_AS(ICon::compute_deformation_scale(c.pwn, CGAL::make_property_map(no_s), std::back_inserter(out), pmap()),
-                  ICon::Invalid_input);
+  CHECK_THROWS_AS(
+      ICon::compute_deformation_scale(c.pwn, CGAL::make_property_map(no_h), std::back_inserter(out), pmap()),
+      ICon::Invalid_input);
+  CHECK_THROWS_AS(
+      ICon::compute_deformation_scale(c.pwn, CGAL::make_property_map(no_s), std::back_inserter(out), pmap()),
+      ICon::Invalid_input);
   CHECK_THROWS_AS(ICon::compute_deformation_scale(c.pwn, CGAL::make_property_map(bad), std::back_inserter(out), pmap()),
                   ICon::Invalid_input);
   Point_with_normal_vector nan_pts = c.pwn;
   nan_pts[0].first = Point_3(0, 0, std::numeric_limits<double>::quiet_NaN());
-  CHECK_THROWS_AS(ICon::compute_deformation_scale(nan_pts, roles, std::back_inserter(out), pmap()), ICon::Invalid_input);
+  CHECK_THROWS_AS(ICon::compute_deformation_scale(nan_pts, roles, std::back_inserter(out), pmap()),
+                  ICon::Invalid_input);
   CHECK(out.empty());
 
   auto run = [&](const auto& range, const auto& np) {

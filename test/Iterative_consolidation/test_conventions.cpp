@@ -36,7 +36,9 @@ using namespace ICon_test;
 using Pmap = CGAL::First_of_pair_property_map<Point_with_normal>;
 using Nmap = CGAL::Second_of_pair_property_map<Point_with_normal>;
 
-auto pn() { return ICon::parameters::point_map(Pmap()).normal_map(Nmap()); }
+auto pn() {
+  return ICon::parameters::point_map(Pmap()).normal_map(Nmap());
+}
 
 std::vector<Point_3> points_of(const Point_with_normal_vector& pwn) {
   std::vector<Point_3> out;
@@ -67,8 +69,9 @@ struct Sample_map {  // get() takes the element by non-const reference, as some 
 
 }  // namespace
 
-TEST_CASE("conventions: a CGAL::Point_set_3 without normals works where positions suffice, and is refused clearly elsewhere",
-          "[conventions]") {
+TEST_CASE(
+    "conventions: a CGAL::Point_set_3 without normals works where positions suffice, and is refused clearly elsewhere",
+    "[conventions]") {
   const Point_with_normal_vector pwn = sample_shape(Sphere(), 3000, 3);
   CGAL::Point_set_3<Point_3> ps;  // no normal property, as IO::read_points gives for an .xyz
   for (const auto& p : pwn) ps.insert(p.first);
@@ -79,7 +82,8 @@ TEST_CASE("conventions: a CGAL::Point_set_3 without normals works where position
   ICon::wlop_simplify_and_regularize(ps, std::back_inserter(particles));
   REQUIRE(particles.size() == 150);
   double worst = 0.0;
-  for (const Point_3& p : particles) worst = std::max(worst, std::abs(std::sqrt(CGAL::to_double((p - CGAL::ORIGIN).squared_length())) - 1.0));
+  for (const Point_3& p : particles)
+    worst = std::max(worst, std::abs(std::sqrt(CGAL::to_double((p - CGAL::ORIGIN).squared_length())) - 1.0));
   CHECK(worst < 0.02);  // on the unit sphere (spacing about 0.06)
   // The same particles as from a vector of the same points.
   std::vector<Point_3> from_vector, plain = points_of(pwn);
@@ -105,8 +109,7 @@ TEST_CASE("conventions: a CGAL::Point_set_3 without normals works where position
   ICon::estimate_pca_normals(ps, 12);
   ICon::orient_normals(ps, 12);
   std::size_t outward = 0;
-  for (auto it = ps.begin(); it != ps.end(); ++it)
-    outward += (ps.normal(*it) * (ps.point(*it) - CGAL::ORIGIN) > 0);
+  for (auto it = ps.begin(); it != ps.end(); ++it) outward += (ps.normal(*it) * (ps.point(*it) - CGAL::ORIGIN) > 0);
   CHECK(outward == ps.size());
 }
 
@@ -118,7 +121,8 @@ TEST_CASE("conventions: counts are range-checked before any conversion (no hang 
     CHECK_THROWS_AS(ICon::wlop_simplify_and_regularize(points, std::back_inserter(out),
                                                        ICon::parameters::number_of_iterations(bad)),
                     ICon::Invalid_input);
-    CHECK_THROWS_AS(ICon::estimate_orientation_aware_normals(pwn, 12, pn().number_of_iterations(bad)), ICon::Invalid_input);
+    CHECK_THROWS_AS(ICon::estimate_orientation_aware_normals(pwn, 12, pn().number_of_iterations(bad)),
+                    ICon::Invalid_input);
     CHECK_THROWS_AS(ICon::orient_normals(pwn, 12, pn().number_of_iterations(bad)), ICon::Invalid_input);
     CHECK_THROWS_AS(ICon::wlop_simplify_and_regularize(points, std::back_inserter(out),
                                                        ICon::parameters::normal_update_period(bad)),
@@ -131,16 +135,16 @@ TEST_CASE("conventions: counts are range-checked before any conversion (no hang 
   // Real options: NaN, infinity and values outside the documented interval.
   const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
   for (const double bad : {nan, inf, -0.1, 0.5})
-    CHECK_THROWS_AS(ICon::wlop_simplify_and_regularize(points, std::back_inserter(out),
-                                                       ICon::parameters::repulsion_weight(bad)),
-                    ICon::Invalid_input);
+    CHECK_THROWS_AS(
+        ICon::wlop_simplify_and_regularize(points, std::back_inserter(out), ICon::parameters::repulsion_weight(bad)),
+        ICon::Invalid_input);
   for (const double bad : {nan, inf, -1.0, 0.0}) {
     CHECK_THROWS_AS(ICon::estimate_pca_normals(pwn, 12, pn().neighbor_radius(bad)), ICon::Invalid_input);
     CHECK_THROWS_AS(ICon::orient_normals_from_reference(pwn, before, 12, pn().neighbor_radius(bad), pn()),
                     ICon::Invalid_input);
-    CHECK_THROWS_AS(ICon::wlop_simplify_and_regularize(points, std::back_inserter(out),
-                                                       ICon::parameters::neighbor_radius(bad)),
-                    ICon::Invalid_input);
+    CHECK_THROWS_AS(
+        ICon::wlop_simplify_and_regularize(points, std::back_inserter(out), ICon::parameters::neighbor_radius(bad)),
+        ICon::Invalid_input);
   }
   CHECK(out.empty());
   CHECK(pwn == before);
@@ -166,8 +170,9 @@ TEST_CASE("conventions: normals are validated the same way everywhere (all-zero 
   Point_with_normal_vector one = sample_shape(Sphere(), 2000, 5);
   one[7].second = CGAL::NULL_VECTOR;
   CHECK(message_of([&] { ICon::orient_normals(one, 12, pn()); }).find("normal 7 is zero") != std::string::npos);
-  CHECK(message_of([&] { ICon::wlop_simplify_and_regularize(one, std::back_inserter(out), pn()); })
-            .find("normal 7 is zero") != std::string::npos);
+  CHECK(message_of([&] {
+          ICon::wlop_simplify_and_regularize(one, std::back_inserter(out), pn());
+        }).find("normal 7 is zero") != std::string::npos);
   CHECK(out.empty());
   CHECK(zero == before);
 }
@@ -210,8 +215,8 @@ TEST_CASE("conventions: every long operator reports a cancel with Operation_canc
   CHECK_THROWS_AS(ICon::estimate_pca_normals(pwn, 12, pn().callback(stop)), ICon::Operation_cancelled);
   CHECK_THROWS_AS(ICon::estimate_orientation_aware_normals(pwn, 12, pn().callback(stop)), ICon::Operation_cancelled);
   CHECK_THROWS_AS(ICon::orient_normals(pwn, 12, pn().callback(stop)), ICon::Operation_cancelled);
-  CHECK_THROWS_AS(ICon::orient_normals(pwn, 12, pn().callback(stop).orientation_policy(
-                                                    ICon::Orientation_policy::PRIORITY_PROPAGATION)),
+  CHECK_THROWS_AS(ICon::orient_normals(
+                      pwn, 12, pn().callback(stop).orientation_policy(ICon::Orientation_policy::PRIORITY_PROPAGATION)),
                   ICon::Operation_cancelled);
   CHECK_THROWS_AS(ICon::orient_normals_from_reference(particles, pwn, 12, pn().callback(stop), pn()),
                   ICon::Operation_cancelled);
@@ -219,7 +224,10 @@ TEST_CASE("conventions: every long operator reports a cancel with Operation_canc
                   ICon::Operation_cancelled);
   // Cancels late in the run too (after the last report but one).
   int calls = 0;
-  const std::function<bool(double)> late = [&calls](double f) { ++calls; return f < 1.0; };
+  const std::function<bool(double)> late = [&calls](double f) {
+    ++calls;
+    return f < 1.0;
+  };
   CHECK_THROWS_AS(ICon::wlop_simplify_and_regularize(pwn, std::back_inserter(out), pn().callback(late)),
                   ICon::Operation_cancelled);
   CHECK(calls > 30);
@@ -233,7 +241,8 @@ TEST_CASE("conventions: every long operator reports a cancel with Operation_canc
   }
 }
 
-TEST_CASE("conventions: the documented defaults are the code's (explicit defaults give the same bits)", "[conventions]") {
+TEST_CASE("conventions: the documented defaults are the code's (explicit defaults give the same bits)",
+          "[conventions]") {
   Point_with_normal_vector pwn = sample_shape(Torus(), 4000, 9);
   add_gaussian_noise_relative(pwn, 0.002, 10);
   ICon::estimate_pca_normals(pwn, 18, pn());
@@ -272,8 +281,9 @@ TEST_CASE("conventions: the documented defaults are the code's (explicit default
   ICon::estimate_orientation_aware_normals(d, 12, pn().number_of_iterations(1));
   CHECK(c == d);
   ICon::orient_normals(c, 12, pn());
-  ICon::orient_normals(d, 12, pn().number_of_iterations(1).flip_orientation(false).orientation_policy(
-                                  ICon::Orientation_policy::MINIMUM_SPANNING_TREE));
+  ICon::orient_normals(d, 12,
+                       pn().number_of_iterations(1).flip_orientation(false).orientation_policy(
+                           ICon::Orientation_policy::MINIMUM_SPANNING_TREE));
   CHECK(c == d);
 }
 
@@ -289,7 +299,8 @@ TEST_CASE("conventions: the seeded random subset is fixed (golden values)", "[co
 TEST_CASE("conventions: a hand-written lvalue property map with a non-const key works on a non-const range",
           "[conventions]") {
   std::vector<Sample> samples;
-  for (const auto& p : sample_shape(Sphere(), 2000, 11)) samples.push_back(Sample{{p.first.x(), p.first.y(), p.first.z()}});
+  for (const auto& p : sample_shape(Sphere(), 2000, 11))
+    samples.push_back(Sample{{p.first.x(), p.first.y(), p.first.z()}});
   std::vector<Point_3> out;
   ICon::wlop_simplify_and_regularize(samples, std::back_inserter(out), ICon::parameters::point_map(Sample_map()));
   CHECK(out.size() == 100);
@@ -306,7 +317,8 @@ TEST_CASE("conventions: the later operators report a cancel the same way and cha
                   ICon::Operation_cancelled);
   CHECK_THROWS_AS(ICon::apss_project(pwn, pn().callback(stop)), ICon::Operation_cancelled);
   CHECK_THROWS_AS(ICon::apss_repulse(pwn, pn().callback(stop)), ICon::Operation_cancelled);
-  CHECK_THROWS_AS(ICon::upsample_point_set(pwn, std::back_inserter(out), pn().callback(stop)), ICon::Operation_cancelled);
+  CHECK_THROWS_AS(ICon::upsample_point_set(pwn, std::back_inserter(out), pn().callback(stop)),
+                  ICon::Operation_cancelled);
   CHECK(out.empty());
   CHECK(pwn == before);
   // And a count given as -1 is refused, never converted.

@@ -50,7 +50,7 @@ double axis_distance(const Point_3& p, const Point_3& c, const Vector_3& a_unit)
   return std::sqrt(r.squared_length());
 }
 
-} // namespace
+}  // namespace
 
 TEST_CASE("deform_points: S bit for bit, H rigid by exactly (v, alpha), D by the formula", "[deformation]") {
   const Region_cloud cloud = cylinder_cloud(6000);
@@ -157,8 +157,7 @@ TEST_CASE("deform_points: shape functions scale the motion of D by beta(t)", "[d
   check(sine, sine);
 }
 
-TEST_CASE("deform_points: the screen-plane constraint removes the motion along the view direction",
-          "[deformation]") {
+TEST_CASE("deform_points: the screen-plane constraint removes the motion along the view direction", "[deformation]") {
   const Region_cloud cloud = cylinder_cloud(2000);
   const Deformation d = Deformation::translation_by(Vector_3(0.4, 0.3, 1.0));
   Point_with_normal_vector out = cloud.pwn;
@@ -206,7 +205,7 @@ TEST_CASE("deform_points: re-estimated normals are PCA normals signed like the r
     unit = std::max(unit, std::abs(std::sqrt(reestimated[i].second.squared_length()) - 1.0));
   }
   INFO("largest angle between rotated and re-estimated normals in D: " << max_angle * 180 / pi << " deg");
-  CHECK(max_angle < pi / 2);  // same sign everywhere
+  CHECK(max_angle < pi / 2);           // same sign everywhere
   CHECK(max_angle * 180 / pi < 30.0);  // measured 19.8 deg: the largest at the bend, where PCA sees the curvature
   CHECK(unit <= 1e-14);
 }
@@ -263,8 +262,10 @@ TEST_CASE("deform_points: bad input throws Invalid_input and changes nothing", "
   };
   const Deformation good = bend_and_stretch();
   std::vector<Deformation_role> no_h = cloud.roles, no_s = cloud.roles, bad_value = cloud.roles;
-  for (auto& r : no_h) if (r == Deformation_role::HANDLE_REGION) r = Deformation_role::DEFORM_REGION;
-  for (auto& r : no_s) if (r == Deformation_role::STATIC_REGION) r = Deformation_role::DEFORM_REGION;
+  for (auto& r : no_h)
+    if (r == Deformation_role::HANDLE_REGION) r = Deformation_role::DEFORM_REGION;
+  for (auto& r : no_s)
+    if (r == Deformation_role::STATIC_REGION) r = Deformation_role::DEFORM_REGION;
   bad_value[17] = static_cast<Deformation_role>(5);
   expect_throw(no_h, good, pwn_np(), cloud.pwn);
   expect_throw(no_s, good, pwn_np(), cloud.pwn);
@@ -288,18 +289,21 @@ TEST_CASE("deform_points: bad input throws Invalid_input and changes nothing", "
   expect_throw(cloud.roles, good, pwn_np().view_direction(Vector_3(0, 0, 0)), cloud.pwn);
   expect_throw(cloud.roles, good, pwn_np().shape_function([](double x) { return 0.5 * x; }), cloud.pwn);
   expect_throw(cloud.roles, good, pwn_np().shape_function([](double x) { return x + 0.1; }), cloud.pwn);
-  expect_throw(cloud.roles, good,
-               pwn_np().shape_function([](double x) { return (x > 0 && x < 1) ? std::log(-x) : x; }), cloud.pwn);
+  expect_throw(cloud.roles, good, pwn_np().shape_function([](double x) { return (x > 0 && x < 1) ? std::log(-x) : x; }),
+               cloud.pwn);
   const std::vector<double> short_t(10, 0.5);
   expect_throw(cloud.roles, good, pwn_np().deformation_scale(short_t), cloud.pwn);
   std::vector<double> out_of_range = scale_of(cloud.pwn, cloud.roles);
   for (std::size_t i = 0; i < out_of_range.size(); ++i)
-    if (cloud.roles[i] == Deformation_role::DEFORM_REGION) { out_of_range[i] = 1.5; break; }
+    if (cloud.roles[i] == Deformation_role::DEFORM_REGION) {
+      out_of_range[i] = 1.5;
+      break;
+    }
   expect_throw(cloud.roles, good, pwn_np().deformation_scale(out_of_range), cloud.pwn);
-  expect_throw(cloud.roles, good,
-               pwn_np().normal_update(ICon::Deformation_normals::REESTIMATE).number_of_neighbors(-1), cloud.pwn);
-  expect_throw(cloud.roles, good,
-               pwn_np().normal_update(ICon::Deformation_normals::REESTIMATE).number_of_neighbors(1), cloud.pwn);
+  expect_throw(cloud.roles, good, pwn_np().normal_update(ICon::Deformation_normals::REESTIMATE).number_of_neighbors(-1),
+               cloud.pwn);
+  expect_throw(cloud.roles, good, pwn_np().normal_update(ICon::Deformation_normals::REESTIMATE).number_of_neighbors(1),
+               cloud.pwn);
   std::vector<Point_3> empty;
   const std::vector<Deformation_role> no_roles;
   CHECK_THROWS_AS(ICon::deform_points(empty, CGAL::make_property_map(no_roles), good), ICon::Invalid_input);

@@ -66,7 +66,7 @@ Stretched_strip stretch_strip() {
   return s;
 }
 
-} // namespace
+}  // namespace
 
 TEST_CASE("insert_points_after_deformation: a strip stretched by 3 gets its gaps under 2 kmd", "[deformation]") {
   const Stretched_strip s = stretch_strip();
@@ -85,7 +85,8 @@ TEST_CASE("insert_points_after_deformation: a strip stretched by 3 gets its gaps
   for (std::size_t a = 0; a < s.inserted.size(); ++a) {
     for (std::size_t b = a + 1; b < s.inserted.size(); ++b)
       closest_inserted = std::min(closest_inserted, CGAL::squared_distance(s.inserted[a].first, s.inserted[b].first));
-    for (const auto& p : s.after) closest_old = std::min(closest_old, CGAL::squared_distance(s.inserted[a].first, p.first));
+    for (const auto& p : s.after)
+      closest_old = std::min(closest_old, CGAL::squared_distance(s.inserted[a].first, p.first));
   }
   closest_inserted = std::sqrt(closest_inserted);
   closest_old = std::sqrt(closest_old);
@@ -122,7 +123,8 @@ TEST_CASE("insert_points_after_deformation: the output equals a brute-force Algo
       bool near = false;
       for (const auto& p : s.after) near = near || CGAL::squared_distance(p.first, c) <= 0.25 * kmd * kmd;
       for (const auto& p : ref) near = near || CGAL::squared_distance(p.first, c) <= 0.25 * kmd * kmd;
-      if (!near) ref.emplace_back(c, detail::normalized((1 - t) * s.after[e.first].second + t * s.after[e.second].second));
+      if (!near)
+        ref.emplace_back(c, detail::normalized((1 - t) * s.after[e.first].second + t * s.after[e.second].second));
     }
   }
   REQUIRE(ref.size() == s.inserted.size());
@@ -137,8 +139,7 @@ TEST_CASE("insert_points_after_deformation: the output equals a brute-force Algo
   CHECK(nerr <= 1e-14);
 }
 
-TEST_CASE("insert_points_after_deformation: bent cylinder, interpolated unit normals, determinism",
-          "[deformation]") {
+TEST_CASE("insert_points_after_deformation: bent cylinder, interpolated unit normals, determinism", "[deformation]") {
   const Region_cloud c = cylinder_cloud(6000, 3.0, 1.0, 2.0);
   const auto roles = CGAL::make_property_map(c.roles);
   const auto table = ICon::build_insertion_table(c.pwn, roles, pwn_np());
@@ -178,7 +179,10 @@ TEST_CASE("insert_points_after_deformation: bad input throws Invalid_input and w
   nan_pt[7].first = Point_3(0, std::numeric_limits<double>::quiet_NaN(), 0);
   zero_n[7].second = Vector_3(0, 0, 0);
   for (std::size_t i = 0; i < far.size(); ++i)
-    if (s.before.roles[i] == Deformation_role::DEFORM_REGION) { far[i].first = Point_3(1e9, 0, 0); break; }
+    if (s.before.roles[i] == Deformation_role::DEFORM_REGION) {
+      far[i].first = Point_3(1e9, 0, 0);
+      break;
+    }
   expect_throw(nan_pt);
   expect_throw(zero_n);
   expect_throw(far);

@@ -77,7 +77,7 @@ std::vector<PV> tricky_points() {
   std::vector<PV> pts = {
       {Point(1e6 + 1e-7, -(1e6 + 1e-7), third), Vector(third, -2.0 / 3.0, 2.0 / 3.0)},
       {Point(0.1, 0.2, 0.30000000000000004), Vector(0.0, 0.0, 1.0)},
-      {Point(-0.0, 1e-300, -1.7976931348623157e308), Vector(0.0, 0.0, 0.0)}, // zero normal allowed
+      {Point(-0.0, 1e-300, -1.7976931348623157e308), Vector(0.0, 0.0, 0.0)},  // zero normal allowed
       {Point(4.9406564584124654e-324, 2.2250738585072014e-308, 123456789.12345679),
        Vector(std::sqrt(0.5), -std::sqrt(0.5), 0.0)},
       {Point(6378137.123456789, 4.5e-7, -3.141592653589793), Vector(1e-17, 1.0, -1e-17)},
@@ -89,7 +89,9 @@ std::vector<PV> tricky_points() {
   return pts;
 }
 
-bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
+bool same_bits(double a, double b) {
+  return std::memcmp(&a, &b, sizeof(double)) == 0;
+}
 
 void require_same_points(const std::vector<PV>& expected, const std::vector<PV>& got, bool normals) {
   REQUIRE(got.size() == expected.size());
@@ -149,12 +151,11 @@ std::string binary_ply(const std::vector<std::array<double, 6>>& rows, bool norm
      << "\nproperty double x\nproperty double y\nproperty double z\n";
   if (normals) os << "property double nx\nproperty double ny\nproperty double nz\n";
   os << "end_header\n";
-  for (const auto& r : rows)
-    os.write(reinterpret_cast<const char*>(r.data()), sizeof(double) * (normals ? 6 : 3));
+  for (const auto& r : rows) os.write(reinterpret_cast<const char*>(r.data()), sizeof(double) * (normals ? 6 : 3));
   return os.str();
 }
 
-} // namespace
+}  // namespace
 
 TEST_CASE("io: write-read round trips are bit exact", "[io]") {
   Temp_dir tmp("round_trip");
@@ -167,17 +168,15 @@ TEST_CASE("io: write-read round trips are bit exact", "[io]") {
     bool normals;
     bool binary;
   };
-  const Case cases[] = {{"a.xyz", false, true},      {"b.xyz", true, true},        {"c.pwn", true, true},
-                        {"d_ascii.ply", false, false}, {"e_ascii.ply", true, false},
-                        {"f_bin.ply", false, true},   {"g_bin.ply", true, true},    {"H.XYZ", true, true},
-                        {"i.Ply", true, true}};
+  const Case cases[] = {{"a.xyz", false, true},        {"b.xyz", true, true},        {"c.pwn", true, true},
+                        {"d_ascii.ply", false, false}, {"e_ascii.ply", true, false}, {"f_bin.ply", false, true},
+                        {"g_bin.ply", true, true},     {"H.XYZ", true, true},        {"i.Ply", true, true}};
   for (const auto& c : cases) {
     SECTION(c.file) {
       const std::string path = tmp / c.file;
       if (c.normals)
-        ICon::IO::write_points(path, pts,
-                               CGAL::parameters::point_map(Point_map()).normal_map(Normal_map())
-                                   .use_binary_mode(c.binary));
+        ICon::IO::write_points(
+            path, pts, CGAL::parameters::point_map(Point_map()).normal_map(Normal_map()).use_binary_mode(c.binary));
       else
         ICon::IO::write_points(path, positions, CGAL::parameters::use_binary_mode(c.binary));
       // no temporary file left behind
@@ -189,8 +188,8 @@ TEST_CASE("io: write-read round trips are bit exact", "[io]") {
         CHECK(text.find(c.binary ? "format binary_little_endian 1.0" : "format ascii 1.0") != std::string::npos);
 
       std::vector<PV> back;
-      const bool has_normals = ICon::IO::read_points(
-          path, std::back_inserter(back), CGAL::parameters::point_map(Point_map()).normal_map(Normal_map()));
+      const bool has_normals = ICon::IO::read_points(path, std::back_inserter(back),
+                                                     CGAL::parameters::point_map(Point_map()).normal_map(Normal_map()));
       CHECK(has_normals == c.normals);
       require_same_points(pts, back, c.normals);
       if (!c.normals)
@@ -287,7 +286,9 @@ TEST_CASE("io: CGAL data files", "[io]") {
 #endif
   const std::string p3 = data + "/points_3/";
   if (data.empty() || !fs::exists(p3 + "oni.pwn")) {
-    FAIL("CGAL data directory not found ('" << p3 << "')" << " (CGAL's data set: libcgal-demo, installed by scripts/install-dependencies.sh)");
+    FAIL("CGAL data directory not found ('"
+         << p3 << "')"
+         << " (CGAL's data set: libcgal-demo, installed by scripts/install-dependencies.sh)");
     return;
   }
   auto count_lines = [](const std::string& path) {
@@ -419,20 +420,22 @@ TEST_CASE("io: read errors on malformed PLY", "[io]") {
   require_read_error(tmp / "no_end.ply", {"end_header"});
   write_text(tmp / "not_ply.ply", "1 2 3\n");
   require_read_error(tmp / "not_ply.ply", {"not a PLY file"});
-  write_text(tmp / "no_z.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty double x\nproperty double y\n"
-                               "end_header\n1 2\n");
+  write_text(tmp / "no_z.ply",
+             "ply\nformat ascii 1.0\nelement vertex 1\nproperty double x\nproperty double y\n"
+             "end_header\n1 2\n");
   require_read_error(tmp / "no_z.ply", {"'z'"});
-  write_text(tmp / "int_x.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty int x\nproperty double y\n"
-                                "property double z\nend_header\n1 2 3\n");
+  write_text(tmp / "int_x.ply",
+             "ply\nformat ascii 1.0\nelement vertex 1\nproperty int x\nproperty double y\n"
+             "property double z\nend_header\n1 2 3\n");
   require_read_error(tmp / "int_x.ply", {"'x'", "float or double"});
-  write_text(tmp / "bad_type.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty int64 x\n" + xyz_props +
-                                       "end_header\n1 2 3\n");
+  write_text(tmp / "bad_type.ply",
+             "ply\nformat ascii 1.0\nelement vertex 1\nproperty int64 x\n" + xyz_props + "end_header\n1 2 3\n");
   require_read_error(tmp / "bad_type.ply", {"unknown property type"});
-  write_text(tmp / "partial_normal.ply", "ply\nformat ascii 1.0\nelement vertex 1\n" + xyz_props +
-                                             "property double nx\nend_header\n1 2 3 4\n");
+  write_text(tmp / "partial_normal.ply",
+             "ply\nformat ascii 1.0\nelement vertex 1\n" + xyz_props + "property double nx\nend_header\n1 2 3 4\n");
   require_read_error(tmp / "partial_normal.ply", {"nx, ny, nz"});
-  write_text(tmp / "garbage.ply", "ply\nformat ascii 1.0\nelement vertex 2\n" + xyz_props +
-                                      "end_header\n1 2 3\n4 five 6\n");
+  write_text(tmp / "garbage.ply",
+             "ply\nformat ascii 1.0\nelement vertex 2\n" + xyz_props + "end_header\n1 2 3\n4 five 6\n");
   require_read_error(tmp / "garbage.ply", {"malformed PLY"});
   write_text(tmp / "nan_ascii.ply", "ply\nformat ascii 1.0\nelement vertex 1\n" + xyz_props + "end_header\nnan 2 3\n");
   require_read_error(tmp / "nan_ascii.ply", {"malformed PLY"});
@@ -466,7 +469,7 @@ TEST_CASE("io: read errors on malformed PLY", "[io]") {
   CHECK(ICon::IO::read_points(tmp / "good_bin.ply", std::back_inserter(good),
                               CGAL::parameters::point_map(Point_map()).normal_map(Normal_map())));
   REQUIRE(good.size() == 2);
-  CHECK(good[1].second == CGAL::NULL_VECTOR); // zero-length normal passed through
+  CHECK(good[1].second == CGAL::NULL_VECTOR);  // zero-length normal passed through
 }
 
 TEST_CASE("io: read errors on malformed OFF", "[io]") {
@@ -509,7 +512,7 @@ TEST_CASE("io: failed writes leave no file and keep an existing target", "[io]")
     CHECK(read_text(tmp / "keep.xyz") == original);
   };
   require_io_error(tmp / "no_such_dir/out.xyz", "does not exist");
-  require_io_error(tmp / "keep.xyz/out.ply", "not a directory"); // parent is a regular file
+  require_io_error(tmp / "keep.xyz/out.ply", "not a directory");  // parent is a regular file
   require_io_error(tmp / "out.txt", "unknown file extension");
   require_io_error(tmp / "out", "unknown file extension");
   require_io_error(tmp / "out.pwn", "needs normals");

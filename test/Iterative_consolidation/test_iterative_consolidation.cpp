@@ -34,7 +34,9 @@ namespace {
 using Pmap = CGAL::First_of_pair_property_map<Point_with_normal>;
 using Nmap = CGAL::Second_of_pair_property_map<Point_with_normal>;
 
-auto maps() { return ICon::parameters::point_map(Pmap()).normal_map(Nmap()); }
+auto maps() {
+  return ICon::parameters::point_map(Pmap()).normal_map(Nmap());
+}
 
 struct Scanned {
   Surface_mesh mesh;
@@ -78,7 +80,7 @@ bool same(const std::vector<Point_with_normal>& a, const std::vector<Point_with_
   return true;
 }
 
-} // namespace
+}  // namespace
 
 TEST_CASE("iterative_consolidation against ground truth and CGAL's WLOP consolidation on scans of cow and bear",
           "[consolidation]") {
@@ -97,13 +99,14 @@ TEST_CASE("iterative_consolidation against ground truth and CGAL's WLOP consolid
     std::vector<Point_with_normal> ours = s.points;
     const ICon::Consolidation_report rep = ICon::iterative_consolidation(ours, maps());
     const Cloud_report r = evaluate(ours, ref);
-    std::printf("%s (%zu points, diag %.3f): completeness@1%% raw %.4f CON %.4f ours %.4f | far > 1%% raw %.3f%% "
-                "ours %.3f%% | mean distance raw inliers %.4f%% ours %.4f%% | outward %.4f | %zu iterations, "
-                "%zu removed, %zu added, %.2f s\n",
-                name.c_str(), s.points.size(), diag, raw.completeness.at_one_percent, con.completeness.at_one_percent,
-                r.completeness.at_one_percent, 100 * raw.outlier_fraction, 100 * r.outlier_fraction,
-                100 * raw_inlier_accuracy.mean, 100 * r.accuracy.mean, r.normals.orientation_consistency,
-                rep.iterations.size(), rep.removed_input_points, rep.added_points, rep.time_total);
+    std::printf(
+        "%s (%zu points, diag %.3f): completeness@1%% raw %.4f CON %.4f ours %.4f | far > 1%% raw %.3f%% "
+        "ours %.3f%% | mean distance raw inliers %.4f%% ours %.4f%% | outward %.4f | %zu iterations, "
+        "%zu removed, %zu added, %.2f s\n",
+        name.c_str(), s.points.size(), diag, raw.completeness.at_one_percent, con.completeness.at_one_percent,
+        r.completeness.at_one_percent, 100 * raw.outlier_fraction, 100 * r.outlier_fraction,
+        100 * raw_inlier_accuracy.mean, 100 * r.accuracy.mean, r.normals.orientation_consistency, rep.iterations.size(),
+        rep.removed_input_points, rep.added_points, rep.time_total);
     CHECK(rep.output_points == ours.size());
     CHECK(rep.output_points == s.points.size() - rep.removed_input_points + rep.added_points);
     CHECK(rep.added_points > 0);
@@ -214,7 +217,9 @@ struct Anchored_normal_map {
   using value_type = Vector_3;
   using reference = Vector_3;
   using category = boost::read_write_property_map_tag;
-  friend Vector_3 get(const Anchored_normal_map&, const Anchored& a) { return Vector_3(a.nxyz[0], a.nxyz[1], a.nxyz[2]); }
+  friend Vector_3 get(const Anchored_normal_map&, const Anchored& a) {
+    return Vector_3(a.nxyz[0], a.nxyz[1], a.nxyz[2]);
+  }
   friend void put(const Anchored_normal_map&, Anchored& a, const Vector_3& n) {
     a.nxyz[0] = n.x(), a.nxyz[1] = n.y(), a.nxyz[2] = n.z();
   }
@@ -226,7 +231,7 @@ struct Anchor_flag_map {
   using category = boost::readable_property_map_tag;
   friend bool get(const Anchor_flag_map&, const Anchored& a) { return a.anchor; }
 };
-} // namespace
+}  // namespace
 
 TEST_CASE("iterative_consolidation: a user struct with anchors, which are kept and get no new point nearby",
           "[consolidation]") {
@@ -244,10 +249,9 @@ TEST_CASE("iterative_consolidation: a user struct with anchors, which are kept a
     if (a.anchor) anchors.push_back(p.first);
     pts.push_back(a);
   }
-  const auto rep = ICon::iterative_consolidation(
-      pts, ICon::parameters::point_map(Anchored_point_map())
-               .normal_map(Anchored_normal_map())
-               .point_is_constrained_map(Anchor_flag_map()));
+  const auto rep = ICon::iterative_consolidation(pts, ICon::parameters::point_map(Anchored_point_map())
+                                                          .normal_map(Anchored_normal_map())
+                                                          .point_is_constrained_map(Anchor_flag_map()));
   std::size_t kept_anchors = 0;
   for (const Anchored& a : pts) kept_anchors += a.anchor;
   CHECK(kept_anchors == anchors.size());  // no anchor removed
@@ -271,11 +275,12 @@ TEST_CASE("iterative_consolidation: a user struct with anchors, which are kept a
     tree.knn(ICon::internal::Vec3(pts[i].xyz[0], pts[i].xyz[1], pts[i].xyz[2]), 1, b);
     next_to_anchor += input[b[0].index].x() > cut;
   }
-  std::printf("anchors: %zu anchored, %zu added, %zu of them nearest to an anchor\n", anchors.size(),
-              rep.added_points, next_to_anchor);
+  std::printf("anchors: %zu anchored, %zu added, %zu of them nearest to an anchor\n", anchors.size(), rep.added_points,
+              next_to_anchor);
   CHECK(rep.added_points > 0);
   CHECK(next_to_anchor == 0);
-  for (const Anchored& a : pts) CHECK(std::abs(std::sqrt(a.nxyz[0] * a.nxyz[0] + a.nxyz[1] * a.nxyz[1] + a.nxyz[2] * a.nxyz[2]) - 1.0) < 1e-9);
+  for (const Anchored& a : pts)
+    CHECK(std::abs(std::sqrt(a.nxyz[0] * a.nxyz[0] + a.nxyz[1] * a.nxyz[1] + a.nxyz[2] * a.nxyz[2]) - 1.0) < 1e-9);
 }
 
 TEST_CASE("iterative_consolidation on CGAL::Point_set_3, with and without normals", "[consolidation]") {

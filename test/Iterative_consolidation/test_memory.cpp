@@ -18,8 +18,7 @@ using ICon::internal::huge_page_threshold;
 using ICon::internal::Vec3;
 using ICon::internal::Vec3_array;
 
-TEST_CASE("memory: huge pages are opt-in, large arrays are huge-page aligned and behave as vectors", "[memory]")
-{
+TEST_CASE("memory: huge pages are opt-in, large arrays are huge-page aligned and behave as vectors", "[memory]") {
   REQUIRE_FALSE(ICon::huge_page_arrays());  // the default: off
   {
     Array<double> plain(huge_page_threshold / sizeof(double) + 3);
@@ -37,7 +36,7 @@ TEST_CASE("memory: huge pages are opt-in, large arrays are huge-page aligned and
 #endif
   // Growth crosses the threshold and copies the contents (allocate/deallocate pairs by size).
   Array<double> c;
-  for(std::size_t i = 0; i < large; ++i) c.push_back(double(i));
+  for (std::size_t i = 0; i < large; ++i) c.push_back(double(i));
   CHECK(c == b);
   c.shrink_to_fit();
   c.resize(10);

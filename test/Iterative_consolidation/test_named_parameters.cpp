@@ -52,9 +52,12 @@ Seen read_options(const NamedParameters& pack) {
   return s;
 }
 
-} // namespace
+}  // namespace
 
-TEST_CASE("named_parameters: an empty pack holds no option (every read falls back, the code defaults are checked in test_conventions.cpp)", "[named_parameters]") {
+TEST_CASE(
+    "named_parameters: an empty pack holds no option (every read falls back, the code defaults are checked in "
+    "test_conventions.cpp)",
+    "[named_parameters]") {
   const Seen s = read_options(ICon::parameters::default_values());
   CHECK(s.repulsion_weight == 0.45);
   CHECK(s.orientation_aware);
@@ -135,6 +138,7 @@ TEST_CASE("named_parameters: CGAL's own functions accept our packs", "[named_par
 TEST_CASE("named_parameters: geom_traits given by the caller is the one resolved", "[named_parameters]") {
   using SC = CGAL::Simple_cartesian<double>;
   const auto pack = ICon::parameters::orientation_aware(true).geom_traits(SC());
-  using GT = typename CGAL::internal_np::Lookup_named_param_def<inp::geom_traits_t, std::decay_t<decltype(pack)>, K>::type;
+  using GT =
+      typename CGAL::internal_np::Lookup_named_param_def<inp::geom_traits_t, std::decay_t<decltype(pack)>, K>::type;
   STATIC_REQUIRE(std::is_same<GT, SC>::value);
 }

@@ -97,7 +97,10 @@ TEST_CASE("random: random_subset draws distinct sorted indices, seeded", "[rando
 
 TEST_CASE("callback: progress is reported in order and a cancel sticks", "[callback]") {
   std::vector<double> seen;
-  std::function<bool(double)> cb = [&](double p) { seen.push_back(p); return p < 0.5; };
+  std::function<bool(double)> cb = [&](double p) {
+    seen.push_back(p);
+    return p < 0.5;
+  };
   Progress progress(ICon::parameters::callback(cb));
   CHECK(progress.report(0.25));
   CHECK_FALSE(progress.report(0.75));

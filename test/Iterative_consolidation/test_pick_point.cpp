@@ -32,18 +32,21 @@ std::optional<std::size_t> brute_pick(const std::vector<Point_3>& pts, double cx
     if (!(w > 0)) continue;
     const double x = pts[i].x() / w, y = pts[i].y() / w, z = (a33 * pts[i].z() + a34 - 5 * a33) / w;
     if ((x - cx) * (x - cx) + (y - cy) * (y - cy) > r * r) continue;
-    if (!best || z < best_depth) { best = i; best_depth = z; }
+    if (!best || z < best_depth) {
+      best = i;
+      best_depth = z;
+    }
   }
   return best;
 }
-} // namespace
+}  // namespace
 
 TEST_CASE("pick_point: the front-most point near the cursor equals brute force", "[deformation]") {
   const Point_with_normal_vector sphere = sample_shape(Sphere(), 20000, 9);
   const std::vector<Point_3> pts = points_only(sphere);
   std::size_t found = 0;
-  for (const auto& c : {std::make_pair(0.0, 0.0), std::make_pair(0.1, -0.05), std::make_pair(-0.17, 0.12),
-                        std::make_pair(0.9, 0.9)}) {
+  for (const auto& c :
+       {std::make_pair(0.0, 0.0), std::make_pair(0.1, -0.05), std::make_pair(-0.17, 0.12), std::make_pair(0.9, 0.9)}) {
     const auto got = ICon::pick_point(pts, camera, Point_2(c.first, c.second), 0.01);
     const auto ref = brute_pick(pts, c.first, c.second, 0.01);
     CHECK(got == ref);

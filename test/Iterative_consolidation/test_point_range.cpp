@@ -39,7 +39,9 @@ struct Scan_point_map {
   using category = boost::read_write_property_map_tag;
   friend Point get(const Scan_point_map&, const Scan_point& p) { return Point(p.xyz[0], p.xyz[1], p.xyz[2]); }
   friend void put(const Scan_point_map&, Scan_point& p, const Point& q) {
-    p.xyz[0] = float(q.x()); p.xyz[1] = float(q.y()); p.xyz[2] = float(q.z());
+    p.xyz[0] = float(q.x());
+    p.xyz[1] = float(q.y());
+    p.xyz[2] = float(q.z());
   }
 };
 struct Scan_normal_map {
@@ -49,7 +51,9 @@ struct Scan_normal_map {
   using category = boost::read_write_property_map_tag;
   friend Vector get(const Scan_normal_map&, const Scan_point& p) { return Vector(p.nxyz[0], p.nxyz[1], p.nxyz[2]); }
   friend void put(const Scan_normal_map&, Scan_point& p, const Vector& n) {
-    p.nxyz[0] = float(n.x()); p.nxyz[1] = float(n.y()); p.nxyz[2] = float(n.z());
+    p.nxyz[0] = float(n.x());
+    p.nxyz[1] = float(n.y());
+    p.nxyz[2] = float(n.z());
   }
 };
 
@@ -76,7 +80,7 @@ void check_round_trip(Range& range, const NP& np) {
   STATIC_REQUIRE(std::is_same<typename GT::FT, double>::value);
 }
 
-} // namespace
+}  // namespace
 
 TEST_CASE("point_range: std::vector<Point_3>, identity map, kernel deduced", "[point_range]") {
   std::vector<Point> v;
@@ -166,8 +170,8 @@ TEST_CASE("point_range: the local frame removes large offsets exactly", "[point_
   const auto frame = ICon::internal::make_local_frame(pts);
   ICon::internal::to_local(frame, pts);
   for (std::size_t i = 0; i < pts.size(); ++i) {
-    CHECK(pts[i].norm() < 10.0);                    // local coordinates are small
-    CHECK(frame.to_world(pts[i]) == original[i]);   // and the round trip is exact
+    CHECK(pts[i].norm() < 10.0);                   // local coordinates are small
+    CHECK(frame.to_world(pts[i]) == original[i]);  // and the round trip is exact
     CHECK(pts[i] + frame.origin == original[i]);
   }
   // differences are preserved exactly

@@ -58,13 +58,14 @@ const std::vector<Point_2> square = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
 // Concave: an L (vertices on a dyadic grid so boundary points are exact).
 const std::vector<Point_2> ell = {{0, 0}, {2, 0}, {2, 1}, {1, 1}, {1, 2}, {0, 2}};
 // Concave star with slanted edges.
-const std::vector<Point_2> star = {{0, -1}, {0.25, -0.25}, {1, 0}, {0.25, 0.25}, {0, 1}, {-0.25, 0.25}, {-1, 0}, {-0.25, -0.25}};
+const std::vector<Point_2> star = {{0, -1}, {0.25, -0.25}, {1, 0},  {0.25, 0.25},
+                                   {0, 1},  {-0.25, 0.25}, {-1, 0}, {-0.25, -0.25}};
 // Self-touching: two squares sharing the vertex (1, 1), one ring visiting it twice.
 const std::vector<Point_2> touching = {{0, 0}, {1, 0}, {1, 1}, {2, 1}, {2, 2}, {1, 2}, {1, 1}, {0, 1}};
 // Self-intersecting bow tie.
 const std::vector<Point_2> bowtie = {{0, 0}, {2, 2}, {2, 0}, {0, 2}};
 
-} // namespace
+}  // namespace
 
 TEST_CASE("select_points_in_polygon: points on edges and vertices follow the half-open rule", "[deformation]") {
   // Left and lower edges in, right and upper edges out; lower-left vertex in, the others out.
@@ -83,7 +84,8 @@ TEST_CASE("select_points_in_polygon: points on edges and vertices follow the hal
   std::size_t boundary_points = 0;
   for (double x = 0; x <= 2; x += 0.25)
     for (double y = 0; y <= 2; y += 0.25) {
-      const bool on_boundary = CGAL::bounded_side_2(ell.begin(), ell.end(), Point_2(x, y), Kernel()) == CGAL::ON_BOUNDARY;
+      const bool on_boundary =
+          CGAL::bounded_side_2(ell.begin(), ell.end(), Point_2(x, y), Kernel()) == CGAL::ON_BOUNDARY;
       if (!on_boundary) continue;
       ++boundary_points;
       const bool expected =
@@ -95,9 +97,8 @@ TEST_CASE("select_points_in_polygon: points on edges and vertices follow the hal
   // On the slanted edges of the star (exact midpoints of its edges).
   for (std::size_t i = 0, j = star.size() - 1; i < star.size(); j = i++) {
     const Point_2 m((star[i].x() + star[j].x()) / 2, (star[i].y() + star[j].y()) / 2);
-    const bool expected =
-        CGAL::bounded_side_2(star.begin(), star.end(), Point_2(m.x() + e, m.y() + e * e), Kernel()) ==
-        CGAL::ON_BOUNDED_SIDE;
+    const bool expected = CGAL::bounded_side_2(star.begin(), star.end(), Point_2(m.x() + e, m.y() + e * e), Kernel()) ==
+                          CGAL::ON_BOUNDED_SIDE;
     CHECK(selected(m, star) == expected);
   }
   // Two polygons sharing an edge: each point on it is selected by exactly one of them.
@@ -140,8 +141,8 @@ TEST_CASE("select_points_in_polygon: perspective projection and the front-facing
   // A perspective camera at (0, 0, 5) looking down -z (OpenGL frustum, n = 1, f = 10, fov 90 deg),
   // as one row-major matrix projection * view.
   const double n = 1, f = 10;
-  const std::array<double, 16> m = {1, 0, 0, 0,  0, 1, 0, 0,  0, 0, -(f + n) / (f - n), -2 * f * n / (f - n) - 5 * (-(f + n) / (f - n)),
-                                    0, 0, -1, 5};
+  const std::array<double, 16> m = {
+      1, 0, 0, 0, 0, 1, 0, 0, 0, 0, -(f + n) / (f - n), -2 * f * n / (f - n) - 5 * (-(f + n) / (f - n)), 0, 0, -1, 5};
   const Point_with_normal_vector sphere = sample_shape(Sphere(), 5000, 5);
   std::vector<Point_3> pts = points_only(sphere);
   pts.emplace_back(0, 0, 6);  // behind the eye: never selected
@@ -174,9 +175,9 @@ TEST_CASE("select_points_in_polygon: bad input throws Invalid_input", "[deformat
   const std::vector<Point_3> pts = random_points(100, 0, 1, 2);
   const double nan = std::numeric_limits<double>::quiet_NaN();
   std::vector<std::size_t> out;
-  CHECK_THROWS_AS(ICon::select_points_in_polygon(pts, identity, std::vector<Point_2>{{0, 0}, {1, 1}},
-                                                 std::back_inserter(out)),
-                  ICon::Invalid_input);
+  CHECK_THROWS_AS(
+      ICon::select_points_in_polygon(pts, identity, std::vector<Point_2>{{0, 0}, {1, 1}}, std::back_inserter(out)),
+      ICon::Invalid_input);
   CHECK_THROWS_AS(ICon::select_points_in_polygon(pts, identity, std::vector<Point_2>{{0, 0}, {1, nan}, {0, 1}},
                                                  std::back_inserter(out)),
                   ICon::Invalid_input);
@@ -185,7 +186,8 @@ TEST_CASE("select_points_in_polygon: bad input throws Invalid_input", "[deformat
   CHECK_THROWS_AS(ICon::select_points_in_polygon(pts, bad, square, std::back_inserter(out)), ICon::Invalid_input);
   std::vector<Point_3> nan_pts = pts;
   nan_pts[4] = Point_3(nan, 0, 0);
-  CHECK_THROWS_AS(ICon::select_points_in_polygon(nan_pts, identity, square, std::back_inserter(out)), ICon::Invalid_input);
+  CHECK_THROWS_AS(ICon::select_points_in_polygon(nan_pts, identity, square, std::back_inserter(out)),
+                  ICon::Invalid_input);
   CHECK_THROWS_AS(ICon::select_points_in_polygon(pts, identity, square, std::back_inserter(out),
                                                  ICon::parameters::view_direction(Vector_3(0, 0, 1))),
                   ICon::Invalid_input);  // no normals

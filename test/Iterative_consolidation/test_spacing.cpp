@@ -36,7 +36,7 @@ std::vector<double> brute_sorted_distances(const Vec3_array& pts, std::size_t i)
   std::sort(d.begin(), d.end());
   return d;
 }
-} // namespace
+}  // namespace
 
 TEST_CASE("spacing: mean kNN spacing equals brute force", "[spacing]") {
   const Vec3_array pts = sphere_points(800, 3);

@@ -7,12 +7,12 @@
 #include <cmath>
 #include <limits>
 
+using Catch::Matchers::Contains;
 using ICon::Invalid_input;
 using ICon::internal::check_points;
 using ICon::internal::Input_requirements;
 using ICon::internal::Vec3;
 using ICon::internal::Vec3_array;
-using Catch::Matchers::Contains;
 
 namespace {
 Vec3_array grid(int n, double z = 0.0) {
@@ -21,7 +21,7 @@ Vec3_array grid(int n, double z = 0.0) {
     for (int j = 0; j < n; ++j) pts.emplace_back(i, j, z + 0.01 * ((i * 7 + j * 3) % 5));
   return pts;
 }
-} // namespace
+}  // namespace
 
 TEST_CASE("validation: a good point set passes every check", "[validation]") {
   Input_requirements req;
@@ -37,8 +37,7 @@ TEST_CASE("validation: a good point set passes every check", "[validation]") {
 }
 
 TEST_CASE("validation: empty range", "[validation]") {
-  CHECK_THROWS_WITH(check_points("wlop", Vec3_array{}, Input_requirements{}),
-                    "ICon::wlop: the point range is empty");
+  CHECK_THROWS_WITH(check_points("wlop", Vec3_array{}, Input_requirements{}), "ICon::wlop: the point range is empty");
 }
 
 TEST_CASE("validation: too few points", "[validation]") {

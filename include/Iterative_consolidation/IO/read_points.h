@@ -62,7 +62,7 @@ namespace reader {
 /// The file's content in doubles, before anything is written to the caller's destination.
 struct Raw_points {
   std::vector<std::array<double, 3>> points;
-  std::vector<std::array<double, 3>> normals; ///< empty unless has_normals
+  std::vector<std::array<double, 3>> normals;  ///< empty unless has_normals
   bool has_normals = false;
 };
 
@@ -72,7 +72,7 @@ struct Raw_points {
 
 /// A token quoted for an error message, cut to a readable length.
 inline std::string quote(const std::string& token) {
-  constexpr std::size_t max_shown = 40; // long garbage lines are cut in messages
+  constexpr std::size_t max_shown = 40;  // long garbage lines are cut in messages
   if (token.size() <= max_shown) return "'" + token + "'";
   return "'" + token.substr(0, max_shown) + "...'";
 }
@@ -116,7 +116,9 @@ inline void check_finite(const Raw_points& raw, const std::string& path) {
   }
 }
 
-inline bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
+inline bool is_blank(char c) {
+  return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f';
+}
 
 /// XYZ / PWN: every non-blank line that does not start with '#' must be exactly 3 (position) or
 /// 6 (position + normal) numbers, the same count on every line; the first data line may instead be
@@ -129,8 +131,8 @@ inline Raw_points read_xyz(const std::string& path, bool require_normals) {
   if (in.bad()) fail(path, "read error");
 
   Raw_points raw;
-  int columns = 0;                 // 3 or 6 once the first point is seen
-  long long declared_count = -1;   // from an optional count line
+  int columns = 0;                // 3 or 6 once the first point is seen
+  long long declared_count = -1;  // from an optional count line
   bool seen_data_line = false;
   std::size_t line_no = 0;
   std::size_t pos = 0;
@@ -153,10 +155,12 @@ inline Raw_points read_xyz(const std::string& path, bool require_normals) {
       const char* t = p;
       while (p < e && !is_blank(*p)) ++p;
       if (count == 0) first_tok_end = p;
-      if (count >= 7) { ++count; break; }
+      if (count >= 7) {
+        ++count;
+        break;
+      }
       if (!parse_double(t, p, v[count]))
-        fail(path, "line " + std::to_string(line_no) + ": " + quote(std::string(t, p)) +
-                       " is not a number");
+        fail(path, "line " + std::to_string(line_no) + ": " + quote(std::string(t, p)) + " is not a number");
       ++count;
       while (p < e && is_blank(*p)) ++p;
     }
@@ -166,8 +170,7 @@ inline Raw_points read_xyz(const std::string& path, bool require_normals) {
       const auto r = std::from_chars(first_tok, first_tok_end, c);
       if (r.ec != std::errc() || r.ptr != first_tok_end || c < 0)
         fail(path, "line " + std::to_string(line_no) + ": a single value " +
-                       quote(std::string(first_tok, first_tok_end)) +
-                       " is neither a point nor a point count");
+                       quote(std::string(first_tok, first_tok_end)) + " is neither a point nor a point count");
       declared_count = c;
       seen_data_line = true;
       continue;
@@ -179,8 +182,8 @@ inline Raw_points read_xyz(const std::string& path, bool require_normals) {
     if (columns == 0) {
       columns = count;
       if (require_normals && columns != 6)
-        fail(path, "line " + std::to_string(line_no) +
-                       ": a .pwn file needs 6 numbers per line (x y z nx ny nz), found 3");
+        fail(path,
+             "line " + std::to_string(line_no) + ": a .pwn file needs 6 numbers per line (x y z nx ny nz), found 3");
       raw.has_normals = (columns == 6);
     } else if (count != columns) {
       fail(path, "line " + std::to_string(line_no) + ": " + std::to_string(count) +
@@ -250,7 +253,8 @@ inline Raw_points read_off(const std::string& path) {
         fail(path, "not an OFF file (first keyword " + quote(kw) + ", expected OFF, NOFF, COFF, ...)");
       std::string next;
       if (ls >> next) {
-        if (next == "BINARY") binary = true;
+        if (next == "BINARY")
+          binary = true;
         else {
           // counts on the header line
           long long nv = -1;
@@ -282,17 +286,17 @@ inline Raw_points read_off(const std::string& path) {
   std::vector<K::Vector_3> normals;
   std::istringstream is(std::move(data));
   const bool ok = CGAL::IO::read_OFF(
-      is, points, faces,
-      CGAL::parameters::vertex_normal_output_iterator(std::back_inserter(normals)).verbose(false));
+      is, points, faces, CGAL::parameters::vertex_normal_output_iterator(std::back_inserter(normals)).verbose(false));
   if (!ok)
-    fail(path, "malformed OFF: fewer vertices or faces than the header declares, or a value that is "
-               "not a number (CGAL::IO::read_OFF failed" +
-                   (declared_vertices ? ", header declares " + std::to_string(declared_vertices) + " vertices"
-                                      : std::string()) + ")");
+    fail(path,
+         "malformed OFF: fewer vertices or faces than the header declares, or a value that is "
+         "not a number (CGAL::IO::read_OFF failed" +
+             (declared_vertices ? ", header declares " + std::to_string(declared_vertices) + " vertices"
+                                : std::string()) +
+             ")");
   if (!binary && !only_blank_or_comments_left(is))
-    fail(path, "malformed OFF: unexpected content after the " + std::to_string(points.size()) +
-                   " vertices and " + std::to_string(faces.size()) +
-                   " faces the header declares (the header counts are too small?)");
+    fail(path, "malformed OFF: unexpected content after the " + std::to_string(points.size()) + " vertices and " +
+                   std::to_string(faces.size()) + " faces the header declares (the header counts are too small?)");
   if (points.empty()) fail(path, "contains no points (OFF header declares 0 vertices)");
 
   Raw_points raw;
@@ -300,8 +304,8 @@ inline Raw_points read_off(const std::string& path) {
   for (const auto& p : points) raw.points.push_back({p.x(), p.y(), p.z()});
   if (!normals.empty()) {
     if (normals.size() != points.size())
-      fail(path, "malformed OFF: " + std::to_string(normals.size()) + " normals for " +
-                     std::to_string(points.size()) + " vertices");
+      fail(path, "malformed OFF: " + std::to_string(normals.size()) + " normals for " + std::to_string(points.size()) +
+                     " vertices");
     raw.has_normals = true;
     raw.normals.reserve(normals.size());
     for (const auto& v : normals) raw.normals.push_back({v.x(), v.y(), v.z()});
@@ -323,12 +327,12 @@ struct Ply_header {
 inline Ply_header check_ply_header(const std::string& path) {
   std::ifstream hs(path, std::ios::binary);
   if (!hs) fail(path, "cannot be opened for reading");
-  static const char* const scalar_types[] = {"char",  "int8",  "uchar", "uint8",  "short",   "int16",
-                                             "ushort", "uint16", "int",   "int32",  "uint",    "uint32",
-                                             "float", "float32", "double", "float64"};
+  static const char* const scalar_types[] = {"char",   "int8",    "uchar",  "uint8",  "short", "int16",
+                                             "ushort", "uint16",  "int",    "int32",  "uint",  "uint32",
+                                             "float",  "float32", "double", "float64"};
   auto is_scalar = [](const std::string& t) {
-    return std::find_if(std::begin(scalar_types), std::end(scalar_types),
-                        [&](const char* s) { return t == s; }) != std::end(scalar_types);
+    return std::find_if(std::begin(scalar_types), std::end(scalar_types), [&](const char* s) { return t == s; }) !=
+           std::end(scalar_types);
   };
   auto is_float = [](const std::string& t) {
     return t == "float" || t == "float32" || t == "double" || t == "float64";
@@ -355,14 +359,20 @@ inline Ply_header check_ply_header(const std::string& path) {
       std::string fmt, version;
       if (kw != "format" || !(ls >> fmt >> version))
         fail(path, "malformed PLY header: line 2 must be 'format <ascii|binary_little_endian|binary_big_endian> 1.0'");
-      if (fmt == "ascii") h.ascii = true;
-      else if (fmt == "binary_little_endian" || fmt == "binary_big_endian") h.ascii = false;
-      else fail(path, "malformed PLY header: unknown format " + quote(fmt));
+      if (fmt == "ascii")
+        h.ascii = true;
+      else if (fmt == "binary_little_endian" || fmt == "binary_big_endian")
+        h.ascii = false;
+      else
+        fail(path, "malformed PLY header: unknown format " + quote(fmt));
       continue;
     }
     const std::string where = "malformed PLY header, line " + std::to_string(line_no) + ": ";
     if (kw.empty() || kw == "comment" || kw == "obj_info") continue;
-    if (kw == "end_header") { ended = true; break; }
+    if (kw == "end_header") {
+      ended = true;
+      break;
+    }
     if (kw == "element") {
       std::string name, count;
       if (!(ls >> name >> count)) fail(path, where + "expected 'element <name> <count>'");
@@ -409,8 +419,7 @@ inline Ply_header check_ply_header(const std::string& path) {
   if (!has_vertex) fail(path, "PLY file has no vertex element");
   for (int k = 0; k < 3; ++k) {
     if (xyz[k] == 0) fail(path, std::string("PLY vertex element has no '") + xyz_names[k] + "' property");
-    if (xyz[k] == 2)
-      fail(path, std::string("PLY vertex property '") + xyz_names[k] + "' must be float or double");
+    if (xyz[k] == 2) fail(path, std::string("PLY vertex property '") + xyz_names[k] + "' must be float or double");
   }
   const int nn = (nxyz[0] != 0) + (nxyz[1] != 0) + (nxyz[2] != 0);
   if (nn != 0 && nn != 3) fail(path, "PLY vertex element has some but not all of nx, ny, nz");
@@ -439,10 +448,11 @@ inline Raw_points read_ply(const std::string& path) {
                             CGAL::parameters::point_map(CGAL::First_of_pair_property_map<PV>()));
   if (!ok)
     fail(path, std::string("malformed PLY: ") +
-                   (h.ascii ? "fewer values than the header declares, or a value that is not a number (NaN and inf are not accepted in ascii PLY)"
+                   (h.ascii ? "fewer values than the header declares, or a value that is not a number (NaN and inf are "
+                              "not accepted in ascii PLY)"
                             : "the binary data is truncated (fewer bytes than the header declares)") +
-                   " (header declares " + std::to_string(h.vertex_count) + " vertices, CGAL::IO::read_PLY failed after " +
-                   std::to_string(pv.size()) + ")");
+                   " (header declares " + std::to_string(h.vertex_count) +
+                   " vertices, CGAL::IO::read_PLY failed after " + std::to_string(pv.size()) + ")");
   if (pv.size() != h.vertex_count)
     fail(path, "malformed PLY: header declares " + std::to_string(h.vertex_count) + " vertices, " +
                    std::to_string(pv.size()) + " read");
@@ -475,8 +485,8 @@ inline Raw_points read_raw(const std::string& path) {
   return read_ply(path);
 }
 
-} // namespace reader
-} // namespace internal
+}  // namespace reader
+}  // namespace internal
 
 /// \ingroup PkgIconIO
 /// \brief Reads a point set (positions, and normals when the file has them) from `path`, the format
@@ -532,7 +542,7 @@ bool read_points(const std::string& path, OutputIterator output,
   using Point = typename boost::property_traits<Point_map>::value_type;
   using Vector = typename Kernel::Vector_3;
 
-  const internal::reader::Raw_points raw = internal::reader::read_raw(path); // throws, writes nothing
+  const internal::reader::Raw_points raw = internal::reader::read_raw(path);  // throws, writes nothing
 
   Point_map point_map = Helper::get_point_map(np);
   Normal_map normal_map = Helper::get_normal_map(np);
@@ -576,7 +586,7 @@ bool read_points(const std::string& path, OutputIterator output,
 template <typename Point, typename Vector>
 bool read_points(const std::string& path, CGAL::Point_set_3<Point, Vector>& point_set) {
   using FT = typename CGAL::Kernel_traits<Point>::Kernel::FT;
-  const internal::reader::Raw_points raw = internal::reader::read_raw(path); // throws
+  const internal::reader::Raw_points raw = internal::reader::read_raw(path);  // throws
   CGAL::Point_set_3<Point, Vector> result(raw.has_normals);
   result.reserve(raw.points.size());
   for (std::size_t i = 0; i < raw.points.size(); ++i) {
@@ -593,7 +603,7 @@ bool read_points(const std::string& path, CGAL::Point_set_3<Point, Vector>& poin
   return raw.has_normals;
 }
 
-} // namespace IO
-} // namespace ICon
+}  // namespace IO
+}  // namespace ICon
 
-#endif // ICON_IO_READ_POINTS_H
+#endif  // ICON_IO_READ_POINTS_H

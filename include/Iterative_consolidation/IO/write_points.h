@@ -76,8 +76,7 @@ inline std::filesystem::path temporary_name(const std::filesystem::path& dir,
 inline void write_atomically(const std::string& path, const std::function<void(std::ostream&)>& body) {
   namespace fs = std::filesystem;
   const fs::path target(path);
-  if (target.filename().empty() || target.filename() == "." || target.filename() == "..")
-    fail(path, "not a file name");
+  if (target.filename().empty() || target.filename() == "." || target.filename() == "..") fail(path, "not a file name");
   std::error_code ec;
   if (fs::is_directory(target, ec)) fail(path, "is a directory");
   fs::path dir = target.parent_path();
@@ -95,8 +94,7 @@ inline void write_atomically(const std::string& path, const std::function<void(s
     std::ofstream os(tmp, std::ios::binary | std::ios::trunc);
     if (!os) {
       remove_tmp();
-      fail(path, "cannot create a temporary file in '" + dir.string() + "' (" +
-                     std::strerror(errno) + ")");
+      fail(path, "cannot create a temporary file in '" + dir.string() + "' (" + std::strerror(errno) + ")");
     }
     try {
       body(os);
@@ -120,7 +118,7 @@ inline void write_atomically(const std::string& path, const std::function<void(s
 /// Points and normals in doubles, gathered (and checked) before any file is created.
 struct Raw_points {
   std::vector<std::array<double, 3>> points;
-  std::vector<std::array<double, 3>> normals; ///< empty unless has_normals
+  std::vector<std::array<double, 3>> normals;  ///< empty unless has_normals
   bool has_normals = false;
 };
 
@@ -129,8 +127,7 @@ struct Raw_points {
 inline void append_double(std::string& out, double v, int precision) {
   char buf[64];
   const auto r = precision <= 0 ? std::to_chars(buf, buf + sizeof(buf), v)
-                                : std::to_chars(buf, buf + sizeof(buf), v, std::chars_format::general,
-                                                precision);
+                                : std::to_chars(buf, buf + sizeof(buf), v, std::chars_format::general, precision);
   out.append(buf, r.ptr);
 }
 
@@ -139,18 +136,23 @@ inline void write_xyz(std::ostream& os, const Raw_points& raw, int precision) {
   for (std::size_t i = 0; i < raw.points.size(); ++i) {
     line.clear();
     const auto& p = raw.points[i];
-    append_double(line, p[0], precision); line += ' ';
-    append_double(line, p[1], precision); line += ' ';
+    append_double(line, p[0], precision);
+    line += ' ';
+    append_double(line, p[1], precision);
+    line += ' ';
     append_double(line, p[2], precision);
     if (raw.has_normals) {
       const auto& n = raw.normals[i];
-      line += ' '; append_double(line, n[0], precision);
-      line += ' '; append_double(line, n[1], precision);
-      line += ' '; append_double(line, n[2], precision);
+      line += ' ';
+      append_double(line, n[0], precision);
+      line += ' ';
+      append_double(line, n[1], precision);
+      line += ' ';
+      append_double(line, n[2], precision);
     }
     line += '\n';
     os.write(line.data(), static_cast<std::streamsize>(line.size()));
-    if (!os) return; // checked by write_atomically
+    if (!os) return;  // checked by write_atomically
   }
 }
 
@@ -170,13 +172,13 @@ inline void write_ply(std::ostream& os, const Raw_points& raw, bool binary, int 
   if (raw.has_normals) os << "property double nx\nproperty double ny\nproperty double nz\n";
   os << "end_header\n";
   if (!binary) {
-    write_xyz(os, raw, precision); // the ascii body is the XYZ/PWN line format
+    write_xyz(os, raw, precision);  // the ascii body is the XYZ/PWN line format
     return;
   }
   const bool swap = !host_is_little_endian();
   const std::size_t per_point = raw.has_normals ? 6 : 3;
   std::vector<char> buf;
-  constexpr std::size_t chunk_points = 4096; // bytes are written in chunks of this many points
+  constexpr std::size_t chunk_points = 4096;  // bytes are written in chunks of this many points
   buf.reserve(chunk_points * per_point * sizeof(double));
   auto put = [&](double v) {
     char b[sizeof(double)];
@@ -200,12 +202,10 @@ inline void write_ply(std::ostream& os, const Raw_points& raw, bool binary, int 
 inline void write_raw(const std::string& path, const Raw_points& raw, bool binary, int precision) {
   const std::string ext = lower_extension(path);
   if (ext != ".ply" && ext != ".xyz" && ext != ".pwn")
-    fail(path, "unknown file extension '" + (ext.empty() ? std::string("(none)") : ext) +
-                   "' (expected .ply, .xyz or .pwn)");
-  if (ext == ".pwn" && !raw.has_normals)
-    fail(path, "a .pwn file needs normals: give a normal_map, or write .xyz");
-  if (raw.points.empty())
-    throw Invalid_input("ICon::IO::write_points: '" + path + "': no points to write");
+    fail(path,
+         "unknown file extension '" + (ext.empty() ? std::string("(none)") : ext) + "' (expected .ply, .xyz or .pwn)");
+  if (ext == ".pwn" && !raw.has_normals) fail(path, "a .pwn file needs normals: give a normal_map, or write .xyz");
+  if (raw.points.empty()) throw Invalid_input("ICon::IO::write_points: '" + path + "': no points to write");
   for (std::size_t i = 0; i < raw.points.size(); ++i) {
     const auto& p = raw.points[i];
     if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2]))
@@ -233,11 +233,11 @@ void read_write_options(const NamedParameters& np, bool& binary, int& precision)
   using CGAL::parameters::get_parameter;
   binary = choose_parameter(get_parameter(np, CGAL::internal_np::use_binary_mode), true);
   precision = choose_parameter(get_parameter(np, CGAL::internal_np::stream_precision), shortest_round_trip);
-  if (precision > 17) precision = 17; // more digits than max_digits10 add nothing
+  if (precision > 17) precision = 17;  // more digits than max_digits10 add nothing
 }
 
-} // namespace writer
-} // namespace internal
+}  // namespace writer
+}  // namespace internal
 
 /// \ingroup PkgIconIO
 /// \brief Writes the points of `points` (and their normals when `normal_map` is given) to `path`,
@@ -306,8 +306,7 @@ void write_points(const std::string& path, const PointRange& points,
 ///   `stream_precision` (default: shortest round-trip), as in the property-map form; `point_map` and
 ///   `normal_map` are not read (the point set's own maps are used).
 /// \throws ICon::Io_error, ICon::Invalid_input as the property-map form (`.pwn` needs a normal map).
-template <typename Point, typename Vector,
-          typename NamedParameters = parameters::Default_named_parameters>
+template <typename Point, typename Vector, typename NamedParameters = parameters::Default_named_parameters>
 void write_points(const std::string& path, const CGAL::Point_set_3<Point, Vector>& point_set,
                   const NamedParameters& np = parameters::default_values()) {
   bool binary;
@@ -327,7 +326,7 @@ void write_points(const std::string& path, const CGAL::Point_set_3<Point, Vector
   internal::writer::write_raw(path, raw, binary, precision);
 }
 
-} // namespace IO
-} // namespace ICon
+}  // namespace IO
+}  // namespace ICon
 
-#endif // ICON_IO_WRITE_POINTS_H
+#endif  // ICON_IO_WRITE_POINTS_H

@@ -114,11 +114,11 @@ inline double apss_weight(double squared_distance, double inv_h2) {
 /// and |u_l| = 1. All operations are exact for a sphere up to rounding, in the frame of `basis`.
 struct Sphere_fit {
   Algebraic_sphere_status status = Algebraic_sphere_status::UNDEFINED;
-  Vec3 basis = Vec3::Zero();   ///< the evaluation point the coefficients are relative to
+  Vec3 basis = Vec3::Zero();  ///< the evaluation point the coefficients are relative to
   double uc = 0.0;
   Vec3 ul = Vec3::Zero();
   double uq = 0.0;
-  std::size_t neighbors = 0;   ///< points of positive weight in the fit
+  std::size_t neighbors = 0;  ///< points of positive weight in the fit
 
   bool is_defined() const { return status != Algebraic_sphere_status::UNDEFINED; }
   bool is_sphere() const { return status == Algebraic_sphere_status::SPHERE; }
@@ -167,8 +167,12 @@ struct Sphere_sums {
   /// Adds a point at x = p - basis with unit normal n and weight w > 0.
   void add(double x, double y, double z, double ax, double ay, double az, double weight) {
     w += weight;
-    px += weight * x; py += weight * y; pz += weight * z;
-    nx += weight * ax; ny += weight * ay; nz += weight * az;
+    px += weight * x;
+    py += weight * y;
+    pz += weight * z;
+    nx += weight * ax;
+    ny += weight * ay;
+    nz += weight * az;
     pn += weight * (x * ax + y * ay + z * az);
     pp += weight * (x * x + y * y + z * z);
     ++count;
@@ -228,7 +232,8 @@ inline Sphere_fit solve_sphere(const Sphere_sums& S, const Vec3& basis, double h
 
 /// Fit at `q` from explicit oriented points (unit normals), for the single-query public function
 /// and for tests: every point with |p - q| < h enters with weight phi.
-inline Sphere_fit fit_sphere_on_points(const Vec3& q, const Vec3* points, const Vec3* normals, std::size_t n, double h) {
+inline Sphere_fit fit_sphere_on_points(const Vec3& q, const Vec3* points, const Vec3* normals, std::size_t n,
+                                       double h) {
   Sphere_sums S;
   const double inv_h2 = 1.0 / (h * h);
   for (std::size_t i = 0; i < n; ++i) {
@@ -242,16 +247,16 @@ inline Sphere_fit fit_sphere_on_points(const Vec3& q, const Vec3* points, const 
 /// Result of one projection.
 struct Apss_projection {
   Vec3 point = Vec3::Zero();
-  Vec3 normal = Vec3::Zero();   ///< unit, from the last fit's gradient; zero when undefined
-  unsigned fits = 0;            ///< fits computed
-  bool defined = false;         ///< false: no surface near the query (point returned unchanged)
-  bool converged = false;       ///< the last move was below the tolerance
+  Vec3 normal = Vec3::Zero();  ///< unit, from the last fit's gradient; zero when undefined
+  unsigned fits = 0;           ///< fits computed
+  bool defined = false;        ///< false: no surface near the query (point returned unchanged)
+  bool converged = false;      ///< the last move was below the tolerance
 };
 
 /// Settings of a projection.
 struct Apss_projection_settings {
-  double tolerance = apss_default_projection_tolerance;   ///< relative to h
-  unsigned max_steps = apss_default_max_projection_steps; ///< >= 1
+  double tolerance = apss_default_projection_tolerance;    ///< relative to h
+  unsigned max_steps = apss_default_max_projection_steps;  ///< >= 1
 };
 
 /// Per-thread gather and kNN buffers (internal/thread_buffers.h).
@@ -265,7 +270,7 @@ using Apss_knn_buffers = Per_thread<Knn_buffer>;
 /// the order the caller gave the points in; `stored_index(i)` maps a caller index to its slot.
 /// Normals are normalised on build (the callers refuse zero normals). Thread-safe once built.
 class Apss_surface {
-public:
+ public:
   /// Copies `points` and `normals` (same size, finite, non-zero normals) and builds the grid of
   /// cells (1 + margin) h; h > 0. The canonical sort runs in parallel with a parallel tag (same result).
   /// `margin`: the gather margin (apss_gather_margin; 0 gathers at every fit), for measurements.
@@ -291,8 +296,10 @@ public:
       return a < b;
     };
 #ifdef CGAL_LINKED_WITH_TBB
-    if constexpr (is_parallel<ConcurrencyTag>()) tbb::parallel_sort(order.begin(), order.end(), less);
-    else std::sort(order.begin(), order.end(), less);
+    if constexpr (is_parallel<ConcurrencyTag>())
+      tbb::parallel_sort(order.begin(), order.end(), less);
+    else
+      std::sort(order.begin(), order.end(), less);
 #else
     std::sort(order.begin(), order.end(), less);
 #endif
@@ -318,20 +325,38 @@ public:
     grid_.build(points_.data(), n, gather_radius_);  // grid index == stored index now
   }
 
-  double support() const { return h_; }
-  std::size_t size() const { return points_.size(); }
-  const Vec3_array& points() const { return points_; }      ///< stored order
-  const Vec3_array& normals() const { return normals_; }    ///< stored order, unit
-  const Uniform_grid& grid() const { return grid_; }
-  Index stored_index(std::size_t original) const { return stored_[original]; }
-  Index original_index(std::size_t stored) const { return original_[stored]; }
+  double support() const {
+    return h_;
+  }
+  std::size_t size() const {
+    return points_.size();
+  }
+  const Vec3_array& points() const {
+    return points_;
+  }  ///< stored order
+  const Vec3_array& normals() const {
+    return normals_;
+  }  ///< stored order, unit
+  const Uniform_grid& grid() const {
+    return grid_;
+  }
+  Index stored_index(std::size_t original) const {
+    return stored_[original];
+  }
+  Index original_index(std::size_t stored) const {
+    return original_[stored];
+  }
 
   /// Gathers the ball of radius h at q into buf (stored indices).
-  void gather(const Vec3& q, Ball_buffer& buf) const { grid_.gather_in_ball(q, h_, Uniform_grid::no_index, 0.0, buf); }
+  void gather(const Vec3& q, Ball_buffer& buf) const {
+    grid_.gather_in_ball(q, h_, Uniform_grid::no_index, 0.0, buf);
+  }
 
   /// The fit at q on a ball already gathered at q into buf (any gather radius >= h: the distances
   /// are recomputed, points at h or beyond get weight 0).
-  Sphere_fit fit_gathered(const Vec3& q, const Ball_buffer& buf) const { return fit_from_buffer(q, buf); }
+  Sphere_fit fit_gathered(const Vec3& q, const Ball_buffer& buf) const {
+    return fit_from_buffer(q, buf);
+  }
 
   /// The fit at q (gathers into buf).
   Sphere_fit fit(const Vec3& q, Ball_buffer& buf) const {
@@ -361,15 +386,20 @@ public:
     A2 sw = zero, spn = zero, spp = zero, spx = zero, spy = zero, spz = zero, snx = zero, sny = zero, snz = zero;
     std::size_t count = 0;
     const std::size_t n = buf.size();
-    auto body = [&](const A2& px, const A2& py, const A2& pz, const A2& nx, const A2& ny, const A2& nz, const A2& mask) {
+    auto body = [&](const A2& px, const A2& py, const A2& pz, const A2& nx, const A2& ny, const A2& nz,
+                    const A2& mask) {
       const A2 dx = px - qx, dy = py - qy, dz = pz - qz;
       const A2 d2 = dx * dx + dy * dy + dz * dz;
       const A2 t = (one - d2 * inv_h2).max(zero);
       const A2 t2 = t * t;
       const A2 w = t2 * t2 * mask;
       sw += w;
-      spx += w * dx; spy += w * dy; spz += w * dz;
-      snx += w * nx; sny += w * ny; snz += w * nz;
+      spx += w * dx;
+      spy += w * dy;
+      spz += w * dz;
+      snx += w * nx;
+      sny += w * ny;
+      snz += w * nz;
       spn += w * (dx * nx + dy * ny + dz * nz);
       spp += w * d2;
       count += std::size_t(w[0] > 0.0) + std::size_t(w[1] > 0.0);
@@ -386,9 +416,15 @@ public:
            A2(N[j0 + 2], 0.0), A2(1.0, 0.0));
     }
     Sphere_sums S;
-    S.w = sw[0] + sw[1]; S.pn = spn[0] + spn[1]; S.pp = spp[0] + spp[1];
-    S.px = spx[0] + spx[1]; S.py = spy[0] + spy[1]; S.pz = spz[0] + spz[1];
-    S.nx = snx[0] + snx[1]; S.ny = sny[0] + sny[1]; S.nz = snz[0] + snz[1];
+    S.w = sw[0] + sw[1];
+    S.pn = spn[0] + spn[1];
+    S.pp = spp[0] + spp[1];
+    S.px = spx[0] + spx[1];
+    S.py = spy[0] + spy[1];
+    S.pz = spz[0] + spz[1];
+    S.nx = snx[0] + snx[1];
+    S.ny = sny[0] + sny[1];
+    S.nz = snz[0] + snz[1];
     S.count = count;
     return solve_sphere(S, q, h_);
   }
@@ -445,7 +481,7 @@ public:
     return f;
   }
 
-private:
+ private:
   double h_ = 0.0, inv_h2_ = 0.0, gather_radius_ = 0.0, margin_ = apss_gather_margin;
   Vec3_array points_, normals_;
   std::vector<Index> original_, stored_;
@@ -487,14 +523,17 @@ double order_independent_mean_knn_spacing(const Vec3_array& points, std::size_t 
   const std::size_t samples = std::min(n, apss_spacing_samples);
   std::vector<double> s(samples, 0.0);
   Apss_knn_buffers buffers;
-  for_each_index<ConcurrencyTag>(samples, [&](std::size_t j) {
-    const std::size_t i = order[(j * n) / samples];
-    Knn_buffer& buf = buffers.local();
-    tree.knn_excluding(points[i], Index(i), k, buf);
-    double sum = 0.0;
-    for (const Neighbor& nb : buf) sum += std::sqrt(nb.squared_distance);
-    s[j] = buf.empty() ? 0.0 : sum / double(buf.size());
-  }, 64);
+  for_each_index<ConcurrencyTag>(
+      samples,
+      [&](std::size_t j) {
+        const std::size_t i = order[(j * n) / samples];
+        Knn_buffer& buf = buffers.local();
+        tree.knn_excluding(points[i], Index(i), k, buf);
+        double sum = 0.0;
+        for (const Neighbor& nb : buf) sum += std::sqrt(nb.squared_distance);
+        s[j] = buf.empty() ? 0.0 : sum / double(buf.size());
+      },
+      64);
   std::sort(s.begin(), s.end());
   return deterministic_sum<ConcurrencyTag, double>(s.size(), [&](std::size_t i) { return s[i]; }) / double(s.size());
 }
@@ -519,19 +558,22 @@ bool apss_project_all(const Apss_surface& surface, const Vec3_array& queries, co
   Apss_thread_buffers buffers;
   for (std::size_t first = 0; first < n; first += apss_progress_chunk) {
     const std::size_t last = std::min(n, first + apss_progress_chunk);
-    for_each_index<ConcurrencyTag>(last - first, [&](std::size_t k) {
-      const std::size_t i = order[first + k];
-      const Apss_projection r = surface.project(queries[i], s, buffers.local());
-      points_out[i] = r.point;
-      normals_out[i] = r.normal;
-      defined[i] = r.defined ? 1 : 0;
-    }, 64);
+    for_each_index<ConcurrencyTag>(
+        last - first,
+        [&](std::size_t k) {
+          const std::size_t i = order[first + k];
+          const Apss_projection r = surface.project(queries[i], s, buffers.local());
+          points_out[i] = r.point;
+          normals_out[i] = r.normal;
+          defined[i] = r.defined ? 1 : 0;
+        },
+        64);
     if (!report(double(last) / double(n))) return false;
   }
   return true;
 }
 
-} // namespace internal
-} // namespace ICon
+}  // namespace internal
+}  // namespace ICon
 
-#endif // ICON_INTERNAL_APSS_ENGINE_H
+#endif  // ICON_INTERNAL_APSS_ENGINE_H

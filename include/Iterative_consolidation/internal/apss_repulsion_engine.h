@@ -66,10 +66,10 @@ constexpr double apss_parallel_ratio = 1e-12;
 
 /// Settings of apss_repulse_particles().
 struct Apss_repulsion_settings {
-  double h = 0.0;                                    ///< APSS support and WLOP theta support, > 0
-  double l_avg = 0.0;                                ///< L_avg of the clamp (Eq. 3.16), > 0
+  double h = 0.0;                                           ///< APSS support and WLOP theta support, > 0
+  double l_avg = 0.0;                                       ///< L_avg of the clamp (Eq. 3.16), > 0
   double repulsion_weight = wlop_default_repulsion_weight;  ///< mu (T-3.11)
-  double angle_factor = apss_default_angle_factor;   ///< kappa
+  double angle_factor = apss_default_angle_factor;          ///< kappa
   unsigned passes = apss_default_repulsion_passes;
   unsigned projection_steps = apss_repulsion_projection_steps;
   std::size_t normal_neighbors = wlop_normal_neighbors;        ///< k of the particle PCA (20)
@@ -115,7 +115,7 @@ inline Vec3 apss_repulsion_move(const Apss_surface& surface, const std::vector<d
   Vec3 y = x;
   if (b_sum > 0.0 && f.is_defined()) {
     l *= s.repulsion_weight / b_sum;
-    const Vec3 lt = l - l.dot(n_i) * n_i;   // T-3.12 (n_i unit)
+    const Vec3 lt = l - l.dot(n_i) * n_i;  // T-3.12 (n_i unit)
     const double lt_norm = lt.norm();
     if (lt_norm > 0.0) {
       if (f.is_sphere()) {
@@ -125,8 +125,8 @@ inline Vec3 apss_repulsion_move(const Apss_surface& surface, const std::vector<d
         const Vec3 axis = a.cross(lt);
         const double axis_norm = axis.norm();
         if (a_norm > 0.0 && axis_norm > apss_parallel_ratio * a_norm * lt_norm) {
-          const double angle = std::min({s.angle_factor * lt_norm / a_norm, s.angle_factor * s.l_avg / a_norm,
-                                         apss_max_rotation_angle});
+          const double angle =
+              std::min({s.angle_factor * lt_norm / a_norm, s.angle_factor * s.l_avg / a_norm, apss_max_rotation_angle});
           y = c + rotate_about(a, axis / axis_norm, angle);
         }
       } else {
@@ -145,8 +145,9 @@ inline Vec3 apss_repulsion_move(const Apss_surface& surface, const std::vector<d
 
 /// Re-estimates the normals of the alive particles by Algorithm 2 (see the file comment).
 template <typename ConcurrencyTag>
-void apss_repulsion_normals(const Vec3_array& particles, Vec3_array& normals, const std::vector<std::uint8_t>& is_static,
-                            const Apss_repulsion_settings& s, const Apss_orientation_reference& ref) {
+void apss_repulsion_normals(const Vec3_array& particles, Vec3_array& normals,
+                            const std::vector<std::uint8_t>& is_static, const Apss_repulsion_settings& s,
+                            const Apss_orientation_reference& ref) {
   const std::size_t n = particles.size();
   Kd_tree tree;
   tree.build<ConcurrencyTag>(particles.data(), n);
@@ -198,25 +199,31 @@ bool apss_repulse_particles(Vec3_array& particles, Vec3_array& normals, const st
     surface.build<ConcurrencyTag>(cur, cur_normals, s.h);
     const Vec3_array& P = surface.points();
     // Particle densities w_q in stored order (statics included), self excluded (WLOP).
-    for_each_index<ConcurrencyTag>(m, [&](std::size_t q) {
-      Ball_buffer& buf = buffers.local();
-      surface.grid().gather_in_ball(P[q], ball, Index(q), 0.0, buf);
-      double w = 1.0;
-      for (std::size_t e = 0; e < buf.size(); ++e) w += std::exp(c_theta * buf.squared_distances()[e]);
-      density[q] = w;
-    }, 256);
+    for_each_index<ConcurrencyTag>(
+        m,
+        [&](std::size_t q) {
+          Ball_buffer& buf = buffers.local();
+          surface.grid().gather_in_ball(P[q], ball, Index(q), 0.0, buf);
+          double w = 1.0;
+          for (std::size_t e = 0; e < buf.size(); ++e) w += std::exp(c_theta * buf.squared_distances()[e]);
+          density[q] = w;
+        },
+        256);
     // Alive particles in stored (grid) order; results into per-particle slots.
-    for_each_index<ConcurrencyTag>(m, [&](std::size_t k) {
-      const Index i = surface.original_index(k);
-      if (!is_static.empty() && is_static[i]) {
-        next[i] = cur[i];
-        next_normals[i] = cur_normals[i];
-        return;
-      }
-      Ball_buffer& buf = buffers.local();
-      surface.gather(cur[i], buf);
-      next[i] = apss_repulsion_move(surface, density, Index(k), cur[i], cur_normals[i], s, buf, next_normals[i]);
-    }, 64);
+    for_each_index<ConcurrencyTag>(
+        m,
+        [&](std::size_t k) {
+          const Index i = surface.original_index(k);
+          if (!is_static.empty() && is_static[i]) {
+            next[i] = cur[i];
+            next_normals[i] = cur_normals[i];
+            return;
+          }
+          Ball_buffer& buf = buffers.local();
+          surface.gather(cur[i], buf);
+          next[i] = apss_repulsion_move(surface, density, Index(k), cur[i], cur_normals[i], s, buf, next_normals[i]);
+        },
+        64);
     std::swap(cur, next);
     std::swap(cur_normals, next_normals);
     if (!progress.report(double(pass + 1) / total)) return false;
@@ -236,7 +243,7 @@ bool apss_repulse_particles(Vec3_array& particles, Vec3_array& normals, const st
   return true;
 }
 
-} // namespace internal
-} // namespace ICon
+}  // namespace internal
+}  // namespace ICon
 
-#endif // ICON_INTERNAL_APSS_REPULSION_ENGINE_H
+#endif  // ICON_INTERNAL_APSS_REPULSION_ENGINE_H

@@ -22,7 +22,7 @@ namespace ICon {
 namespace internal {
 
 class Progress {
-public:
+ public:
   /// Reads `callback` from `np` (absent: progress is not reported and nothing cancels).
   template <typename NamedParameters>
   explicit Progress(const NamedParameters& np)
@@ -47,7 +47,7 @@ public:
 
   bool cancelled() const { return cancelled_; }
 
-private:
+ private:
   double map(double f) const { return begin_ + (end_ - begin_) * f; }
 
   std::function<bool(double)> callback_;
@@ -83,7 +83,7 @@ bool for_each_chunk(std::size_t n, Report&& report, F&& f) {
   return true;
 }
 
-} // namespace internal
-} // namespace ICon
+}  // namespace internal
+}  // namespace ICon
 
-#endif // ICON_INTERNAL_CALLBACK_H
+#endif  // ICON_INTERNAL_CALLBACK_H

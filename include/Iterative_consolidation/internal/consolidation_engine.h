@@ -89,7 +89,7 @@ struct Consolidation_report {
   double selection_radius = 0.0;         ///< radius of the selection of up-sampled points
   bool input_normals_used = false;       ///< false: normals were estimated (PCA) and oriented (MST)
   Consolidation_termination termination = Consolidation_termination::MAXIMUM_ITERATIONS;
-  double time_normals = 0.0;             ///< normal estimation and orientation (0 when given)
+  double time_normals = 0.0;  ///< normal estimation and orientation (0 when given)
   double time_total = 0.0;
 };
 
@@ -184,8 +184,8 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
   Kd_tree tree;
   tree.build<ConcurrencyTag>(P.data(), P.size());
   const double spacing = s.spacing > 0.0 ? s.spacing : nearest_neighbor_stats<ConcurrencyTag>(P, tree).mean;
-  const double selection_radius = s.selection_radius > 0.0 ? s.selection_radius
-                                                           : selection_default_radius_over_spacing * spacing;
+  const double selection_radius =
+      s.selection_radius > 0.0 ? s.selection_radius : selection_default_radius_over_spacing * spacing;
   rep.spacing = spacing;
   rep.selection_radius = selection_radius;
 
@@ -300,7 +300,8 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
 
     // ---- iteration 0: sample-noise removal (input points far from the up-sampled set; anchors exempt)
     if (it == 0 && s.remove_sample_noise) {
-      const double threshold = s.noise_threshold > 0.0 ? s.noise_threshold : consolidation_noise_threshold_over_h * ir.h;
+      const double threshold =
+          s.noise_threshold > 0.0 ? s.noise_threshold : consolidation_noise_threshold_over_h * ir.h;
       rep.noise_threshold = threshold;
       if (std::isfinite(threshold) && threshold > 0.0) {
         const Uniform_grid grid(st.points.data(), st.points.size(), threshold);
@@ -413,7 +414,7 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
   return true;
 }
 
-} // namespace internal
-} // namespace ICon
+}  // namespace internal
+}  // namespace ICon
 
-#endif // ICON_INTERNAL_CONSOLIDATION_ENGINE_H
+#endif  // ICON_INTERNAL_CONSOLIDATION_ENGINE_H

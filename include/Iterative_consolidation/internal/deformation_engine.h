@@ -57,9 +57,12 @@ Region_counts read_roles(const char* fn, const RoleMap& roles, std::size_t n, Ro
       throw_invalid(fn, "point " + std::to_string(i) + " has role value " + std::to_string(int(r)) +
                             ", not one of STATIC_REGION, DEFORM_REGION, HANDLE_REGION");
     out[i] = r;
-    if (r == role_static) ++c.s;
-    else if (r == role_deform) ++c.d;
-    else ++c.h;
+    if (r == role_static)
+      ++c.s;
+    else if (r == role_deform)
+      ++c.d;
+    else
+      ++c.h;
   }
   return c;
 }
@@ -103,7 +106,7 @@ inline Vec3 safe_normalized(const Vec3& v) {
 /// monotonicity of rounding it never exceeds squared_distance() to a point in the box: the result
 /// is the exact minimum of squared_distance() over the set.
 class Nearest_distance_tree {
-public:
+ public:
   static constexpr std::size_t leaf_size = 8;
 
   void build(const Vec3_array& points) {
@@ -127,7 +130,7 @@ public:
   /// True when some point is within squared distance r2 of q (inclusive); stops at the first.
   bool any_within(const Vec3& q, double r2) const { return !nodes_.empty() && any(0, q, r2); }
 
-private:
+ private:
   struct Node {
     Vec3 lo, hi;
     std::size_t first, last, left, right;  // leaf: left == right == 0
@@ -214,7 +217,7 @@ constexpr double direct_normalisation_max_length = 1e150;
 inline Vec3 unit_of_nonzero(const Vec3& v) {
   const double l = v.norm();
   return (l > direct_normalisation_min_length && l < direct_normalisation_max_length) ? Vec3(v / l)
-                                                                                       : safe_normalized(v);
+                                                                                      : safe_normalized(v);
 }
 
 /// The scale field t of Eq. 4.1 over `points` (local coordinates): 0 on S, 1 on H,
@@ -230,9 +233,15 @@ void deformation_scale_field(const Vec3_array& points, const Role_array& roles, 
   std::vector<Index> d_ids;
   t.assign(n, 0.0);
   for (std::size_t i = 0; i < n; ++i) {
-    if (roles[i] == role_static) s_pts.push_back(points[i]);
-    else if (roles[i] == role_handle) { h_pts.push_back(points[i]); t[i] = 1.0; }
-    else { d_pts.push_back(points[i]); d_ids.push_back(Index(i)); }
+    if (roles[i] == role_static)
+      s_pts.push_back(points[i]);
+    else if (roles[i] == role_handle) {
+      h_pts.push_back(points[i]);
+      t[i] = 1.0;
+    } else {
+      d_pts.push_back(points[i]);
+      d_ids.push_back(Index(i));
+    }
   }
   Nearest_distance_tree s_tree, h_tree;
   s_tree.build(s_pts);
@@ -267,10 +276,15 @@ struct Shape_function_eval<Shape_function> {
   Shape_function beta;
   double operator()(double t) const {
     switch (beta) {
-      case Shape_function::SQUARE: return t * t;
-      case Shape_function::SQUARE_ROOT: return std::sqrt(t);
-      case Shape_function::SMOOTHSTEP: return t * t * (3.0 - 2.0 * t);
-      case Shape_function::LINEAR: default: return t;
+      case Shape_function::SQUARE:
+        return t * t;
+      case Shape_function::SQUARE_ROOT:
+        return std::sqrt(t);
+      case Shape_function::SMOOTHSTEP:
+        return t * t * (3.0 - 2.0 * t);
+      case Shape_function::LINEAR:
+      default:
+        return t;
     }
   }
 };
@@ -298,52 +312,58 @@ void apply_deformation(Vec3_array& points, Vec3_array* normals, const Role_array
                        const std::vector<double>& b_of, const Deformation_setup& d) {
   const bool rotating = d.angle != 0.0;
   const Eigen::Matrix3d R_handle = rotating ? rotation_matrix(d.a, d.angle) : Eigen::Matrix3d::Identity();
-  for_each_index<ConcurrencyTag>(points.size(), [&](std::size_t i) {
-    const std::uint8_t r = roles[i];
-    if (r == role_static) return;
-    if (r == role_handle) {
-      if (rotating) {
-        points[i] = d.c + R_handle * (points[i] - d.c) + d.v;
-        if (normals) {
-          (*normals)[i] = unit_of_nonzero(R_handle * (*normals)[i]);
+  for_each_index<ConcurrencyTag>(
+      points.size(),
+      [&](std::size_t i) {
+        const std::uint8_t r = roles[i];
+        if (r == role_static) return;
+        if (r == role_handle) {
+          if (rotating) {
+            points[i] = d.c + R_handle * (points[i] - d.c) + d.v;
+            if (normals) {
+              (*normals)[i] = unit_of_nonzero(R_handle * (*normals)[i]);
+            }
+          } else {
+            points[i] = points[i] + d.v;
+          }
+          return;
         }
-      } else {
-        points[i] = points[i] + d.v;
-      }
-      return;
-    }
-    const double b = b_of[i];
-    if (rotating) {
-      const Eigen::Matrix3d R = rotation_matrix(d.a, d.angle * b);
-      points[i] = d.c + R * (points[i] - d.c) + b * d.v;
-      if (normals) {
-        (*normals)[i] = unit_of_nonzero(R * (*normals)[i]);
-      }
-    } else {
-      points[i] = points[i] + b * d.v;
-    }
-  }, deformation_grain);
+        const double b = b_of[i];
+        if (rotating) {
+          const Eigen::Matrix3d R = rotation_matrix(d.a, d.angle * b);
+          points[i] = d.c + R * (points[i] - d.c) + b * d.v;
+          if (normals) {
+            (*normals)[i] = unit_of_nonzero(R * (*normals)[i]);
+          }
+        } else {
+          points[i] = points[i] + b * d.v;
+        }
+      },
+      deformation_grain);
 }
 
 /// Re-estimates the normals of D by PCA on the k nearest deformed points (itself included, k + 1
 /// points as estimate_pca_normals), each signed to agree with the normal it had (the rotated one).
 template <typename ConcurrencyTag>
-void reestimate_deform_normals(const Vec3_array& points, Vec3_array& normals, const Role_array& roles,
-                               std::size_t k) {
+void reestimate_deform_normals(const Vec3_array& points, Vec3_array& normals, const Role_array& roles, std::size_t k) {
   Kd_tree tree;
   tree.build<ConcurrencyTag>(points.data(), points.size());
   tbb::enumerable_thread_specific<Knn_buffer> buffers;
-  for_each_index<ConcurrencyTag>(points.size(), [&](std::size_t i) {
-    if (roles[i] != role_deform) return;
-    Knn_buffer& buf = buffers.local();
-    tree.knn(points[i], k + 1, buf);
-    const Plane_normal pn = pca_plane(
-        points, points[i], buf.size(), [&](std::size_t q) { return buf[q].index; }, [](std::size_t) { return true; });
-    normals[i] = pn.normal.dot(normals[i]) < 0.0 ? Vec3(-pn.normal) : pn.normal;
-  }, deformation_grain);
+  for_each_index<ConcurrencyTag>(
+      points.size(),
+      [&](std::size_t i) {
+        if (roles[i] != role_deform) return;
+        Knn_buffer& buf = buffers.local();
+        tree.knn(points[i], k + 1, buf);
+        const Plane_normal pn = pca_plane(
+            points, points[i], buf.size(), [&](std::size_t q) { return buf[q].index; },
+            [](std::size_t) { return true; });
+        normals[i] = pn.normal.dot(normals[i]) < 0.0 ? Vec3(-pn.normal) : pn.normal;
+      },
+      deformation_grain);
 }
 
-} // namespace internal
-} // namespace ICon
+}  // namespace internal
+}  // namespace ICon
 
-#endif // ICON_INTERNAL_DEFORMATION_ENGINE_H
+#endif  // ICON_INTERNAL_DEFORMATION_ENGINE_H

@@ -31,27 +31,28 @@ namespace internal {
 /// Progress from the calling thread between chunks; false when cancelled (discard `far`).
 template <typename ConcurrencyTag>
 bool points_far_from(const Vec3_array& points, const Uniform_grid& reference_grid, double threshold,
-                     const std::uint8_t* test, const Index* order, std::vector<std::uint8_t>& far,
-                     Progress& progress)
-{
+                     const std::uint8_t* test, const Index* order, std::vector<std::uint8_t>& far, Progress& progress) {
   const std::size_t n = points.size();
   far.assign(n, 0);
   Per_thread<Ball_buffer> buffers;
-  if(!progress.report(0.0)) return false;
+  if (!progress.report(0.0)) return false;
   return for_each_chunk(
       n, [&](double f) { return progress.report(f); },
       [&](std::size_t first, std::size_t last) {
-        for_each_index<ConcurrencyTag>(last - first, [&](std::size_t j) {
-          const std::size_t i = order != nullptr ? std::size_t(order[first + j]) : first + j;
-          if(test != nullptr && !test[i]) return;
-          const std::size_t hits =
-              reference_grid.gather_in_ball(points[i], threshold, Uniform_grid::no_index, 0.0, buffers.local());
-          far[i] = hits == 0 ? 1 : 0;
-        }, 256);
+        for_each_index<ConcurrencyTag>(
+            last - first,
+            [&](std::size_t j) {
+              const std::size_t i = order != nullptr ? std::size_t(order[first + j]) : first + j;
+              if (test != nullptr && !test[i]) return;
+              const std::size_t hits =
+                  reference_grid.gather_in_ball(points[i], threshold, Uniform_grid::no_index, 0.0, buffers.local());
+              far[i] = hits == 0 ? 1 : 0;
+            },
+            256);
       });
 }
 
-} // namespace internal
-} // namespace ICon
+}  // namespace internal
+}  // namespace ICon
 
-#endif // ICON_INTERNAL_FAR_POINT_ENGINE_H
+#endif  // ICON_INTERNAL_FAR_POINT_ENGINE_H

@@ -48,23 +48,20 @@ constexpr double fast_exp_max_ulp = 1.0;
 /// Precondition: x in [fast_exp_min_argument, fast_exp_max_argument] (outside, the exponent bits
 /// wrap: garbage). The range is not clamped: any comparison, even a select, keeps GCC from
 /// vectorising the loop under the default -ftrapping-math (a compare may raise FE_INVALID).
-inline double fast_exp(double x)
-{
-  constexpr double log2e = 1.4426950408889634074;         // 1 / ln2
-  constexpr double ln2_hi = 6.93147180369123816490e-01;   // fdlibm: 0x3FE62E42FEE00000
-  constexpr double ln2_lo = 1.90821492927058770002e-10;   // fdlibm: 0x3DEA39EF35793C76
-  constexpr double shifter = 6755399441055744.0;          // 1.5 * 2^52
+inline double fast_exp(double x) {
+  constexpr double log2e = 1.4426950408889634074;        // 1 / ln2
+  constexpr double ln2_hi = 6.93147180369123816490e-01;  // fdlibm: 0x3FE62E42FEE00000
+  constexpr double ln2_lo = 1.90821492927058770002e-10;  // fdlibm: 0x3DEA39EF35793C76
+  constexpr double shifter = 6755399441055744.0;         // 1.5 * 2^52
   constexpr std::uint64_t shifter_bits = 0x4338000000000000ull;
   // 1/n!, n = 2..13 (correctly rounded).
   constexpr double c2 = 0.5, c3 = 1.6666666666666666574e-01, c4 = 4.1666666666666664354e-02,
-                   c5 = 8.3333333333333332177e-03, c6 = 1.3888888888888889419e-03,
-                   c7 = 1.9841269841269841253e-04, c8 = 2.4801587301587301566e-05,
-                   c9 = 2.7557319223985892511e-06, c10 = 2.7557319223985888276e-07,
-                   c11 = 2.5052108385441720224e-08, c12 = 2.0876756987868100187e-09,
-                   c13 = 1.6059043836821613341e-10;
+                   c5 = 8.3333333333333332177e-03, c6 = 1.3888888888888889419e-03, c7 = 1.9841269841269841253e-04,
+                   c8 = 2.4801587301587301566e-05, c9 = 2.7557319223985892511e-06, c10 = 2.7557319223985888276e-07,
+                   c11 = 2.5052108385441720224e-08, c12 = 2.0876756987868100187e-09, c13 = 1.6059043836821613341e-10;
 
-  const double t = x * log2e + shifter;   // rounds x / ln2 to the nearest integer k
-  const double k = t - shifter;            // exact
+  const double t = x * log2e + shifter;  // rounds x / ln2 to the nearest integer k
+  const double k = t - shifter;          // exact
   const double r = (x - k * ln2_hi) - k * ln2_lo;
   double p = c13;
   p = p * r + c12;
@@ -78,7 +75,7 @@ inline double fast_exp(double x)
   p = p * r + c4;
   p = p * r + c3;
   p = p * r + c2;
-  const double e_r = 1.0 + (r + (r * r) * p);   // the small part last: 1 + (r + r^2 p)
+  const double e_r = 1.0 + (r + (r * r) * p);  // the small part last: 1 + (r + r^2 p)
   std::uint64_t t_bits;
   std::memcpy(&t_bits, &t, sizeof t);
   // t_bits - shifter_bits = k (two's complement); exponent field of 2^k is k + 1023.
@@ -90,12 +87,11 @@ inline double fast_exp(double x)
 
 /// out[i] = fast_exp(c * x[i]) for i in [0, n) (same precondition on c * x[i]). `out` may alias
 /// `x`. Vectorises (GCC -O3: 2 lanes with SSE2, 4 with AVX2).
-inline void scaled_exp_array(const double* x, double c, double* out, std::size_t n)
-{
-  for(std::size_t i = 0; i < n; ++i) out[i] = fast_exp(c * x[i]);
+inline void scaled_exp_array(const double* x, double c, double* out, std::size_t n) {
+  for (std::size_t i = 0; i < n; ++i) out[i] = fast_exp(c * x[i]);
 }
 
-} // namespace internal
-} // namespace ICon
+}  // namespace internal
+}  // namespace ICon
 
-#endif // ICON_INTERNAL_FAST_EXP_H
+#endif  // ICON_INTERNAL_FAST_EXP_H

@@ -22,10 +22,14 @@ namespace internal {
 constexpr double theta_exponent = -16.0;
 
 /// c such that theta(r) = exp(c r^2) for support h.
-inline double theta_coefficient(double h) { return theta_exponent / (h * h); }
+inline double theta_coefficient(double h) {
+  return theta_exponent / (h * h);
+}
 
 /// The same for the ball radius R = h / 2 of the WLOP sums: exp(-4 r^2 / R^2) (CGAL's form).
-inline double theta_coefficient_of_radius(double R) { return theta_coefficient(2.0 * R); }
+inline double theta_coefficient_of_radius(double R) {
+  return theta_coefficient(2.0 * R);
+}
 
 /// theta(r) for a squared distance; h <= 0 means unweighted (1).
 inline double theta_weight(double squared_distance, double h) {
@@ -45,7 +49,7 @@ inline double gaussian_weights(Ball_buffer& buf, double c, double init) {
   return sum;
 }
 
-} // namespace internal
-} // namespace ICon
+}  // namespace internal
+}  // namespace ICon
 
-#endif // ICON_INTERNAL_KERNELS_H
+#endif  // ICON_INTERNAL_KERNELS_H

@@ -84,10 +84,10 @@ struct Mean_shift_candidate {
 
 /// Per-thread scratch of the engine (no allocation per point once warm).
 struct Mean_shift_buffers {
-  Knn_chain chain;   // candidate queries in leaf order: each bounded by the previous (exact)
+  Knn_chain chain;  // candidate queries in leaf order: each bounded by the previous (exact)
   Knn_buffer candidates, knn;
-  std::vector<Vec3> positions;   // candidate positions, fetched once per point
-  std::vector<double> distances; // their squared distances to the current query
+  std::vector<Vec3> positions;    // candidate positions, fetched once per point
+  std::vector<double> distances;  // their squared distances to the current query
   std::vector<Mean_shift_candidate> ranked;
   std::size_t tree_queries = 0;  // of the current point
 };
@@ -104,10 +104,8 @@ struct Mean_shift_knn_summary {
 /// when they are all of X) when that is exact, else from the tree bounded by the previous query
 /// (`prev`, `prev_d2`).
 inline Mean_shift_knn_summary mean_shift_knn(const Kd_tree& tree, const Vec3_array& points, const Vec3& x,
-                                             const Vec3& y, std::size_t k, double r2, bool complete,
-                                             const Vec3& prev, double prev_d2, bool with_distances,
-                                             Mean_shift_buffers& buf)
-{
+                                             const Vec3& y, std::size_t k, double r2, bool complete, const Vec3& prev,
+                                             double prev_d2, bool with_distances, Mean_shift_buffers& buf) {
   Mean_shift_knn_summary out;
   const std::size_t m = buf.candidates.size();
   const std::size_t kk = std::min(k, m);
@@ -118,7 +116,7 @@ inline Mean_shift_knn_summary mean_shift_knn(const Kd_tree& tree, const Vec3_arr
   double* d2 = buf.distances.data();
   {
     const double qx = y.x(), qy = y.y(), qz = y.z();
-    for(std::size_t j = 0; j < m; ++j) {
+    for (std::size_t j = 0; j < m; ++j) {
       const double dx = pos[j].x() - qx, dy = pos[j].y() - qy, dz = pos[j].z() - qz;
       d2[j] = dx * dx + dy * dy + dz * dz;
     }
@@ -127,35 +125,34 @@ inline Mean_shift_knn_summary mean_shift_knn(const Kd_tree& tree, const Vec3_arr
   // distance to x and y is near x, so the order barely changes (few, predictable shifts) and most
   // of the candidates beyond the k-th are rejected by one comparison.
   auto less = [](const Mean_shift_candidate& a, const Mean_shift_candidate& b) {
-    return a.squared_distance < b.squared_distance ||
-           (a.squared_distance == b.squared_distance && a.index < b.index);
+    return a.squared_distance < b.squared_distance || (a.squared_distance == b.squared_distance && a.index < b.index);
   };
   std::size_t kept = 0;
-  for(std::size_t j = 0; j < m; ++j) {
+  for (std::size_t j = 0; j < m; ++j) {
     const Mean_shift_candidate v{d2[j], buf.candidates[j].index, Index(j)};
     std::size_t l;
-    if(kept < kk) {
+    if (kept < kk) {
       l = kept++;
     } else {
-      if(!less(v, sel[kk - 1])) continue;
+      if (!less(v, sel[kk - 1])) continue;
       l = kk - 1;
     }
-    for(; l > 0 && less(v, sel[l - 1]); --l) sel[l] = sel[l - 1];
+    for (; l > 0 && less(v, sel[l - 1]); --l) sel[l] = sel[l - 1];
     sel[l] = v;
   }
   const double dk2 = sel[kk - 1].squared_distance;
   bool exact = complete;
-  if(!exact) {
+  if (!exact) {
     const double delta = std::sqrt(squared_distance(x, y));
     const double lhs = (std::sqrt(dk2) + delta) * (1.0 + mean_shift_candidate_margin);
     exact = lhs < std::sqrt(r2) * (1.0 - mean_shift_candidate_margin);
   }
-  if(exact) {
+  if (exact) {
     Vec3 sum = Vec3::Zero();
     double dsum = 0.0;
-    for(std::size_t j = 0; j < kk; ++j) {
+    for (std::size_t j = 0; j < kk; ++j) {
       sum += pos[sel[j].slot];
-      if(with_distances) dsum += std::sqrt(sel[j].squared_distance);
+      if (with_distances) dsum += std::sqrt(sel[j].squared_distance);
     }
     out.mean = sum / double(kk);
     out.mean_distance = dsum / double(kk);
@@ -166,9 +163,9 @@ inline Mean_shift_knn_summary mean_shift_knn(const Kd_tree& tree, const Vec3_arr
   tree.knn_within_bound(y, k, knn_bound_from(prev, prev_d2, y), buf.knn);
   Vec3 sum = Vec3::Zero();
   double dsum = 0.0;
-  for(const Neighbor& q : buf.knn) {
+  for (const Neighbor& q : buf.knn) {
     sum += points[q.index];
-    if(with_distances) dsum += std::sqrt(q.squared_distance);
+    if (with_distances) dsum += std::sqrt(q.squared_distance);
   }
   out.mean = sum / double(buf.knn.size());
   out.mean_distance = dsum / double(buf.knn.size());
@@ -183,8 +180,7 @@ inline Mean_shift_knn_summary mean_shift_knn(const Kd_tree& tree, const Vec3_arr
 /// Preconditions (validated by the callers): finite points, 1 <= k < points.size(), T >= 1.
 template <typename ConcurrencyTag>
 bool mean_shift_outliers(const Vec3_array& points, const Kd_tree& tree, const std::uint8_t* test,
-                         const Mean_shift_settings& s, Mean_shift_result& result, Progress& progress)
-{
+                         const Mean_shift_settings& s, Mean_shift_result& result, Progress& progress) {
   const std::size_t n = points.size();
   result.outlier.assign(n, 0);
   result.shift.assign(n, 0.0);
@@ -198,7 +194,7 @@ bool mean_shift_outliers(const Vec3_array& points, const Kd_tree& tree, const st
 
   auto process = [&](std::size_t j) {
     const std::size_t i = order[j];
-    if(test != nullptr && !test[i]) return;
+    if (test != nullptr && !test[i]) return;
     Mean_shift_buffers& buf = buffers.local();
     buf.tree_queries = 0;
     const Vec3& x = points[i];
@@ -207,21 +203,20 @@ bool mean_shift_outliers(const Vec3_array& points, const Kd_tree& tree, const st
     const std::size_t m = cand.size();
     buf.positions.resize(m);
     buf.distances.resize(m);
-    for(std::size_t c = 0; c < m; ++c) buf.positions[c] = points[cand[c].index];
+    for (std::size_t c = 0; c < m; ++c) buf.positions[c] = points[cand[c].index];
     const bool complete = m == n;
     const double r2 = cand[m - 1].squared_distance;
     // kNN(y^0 = x): the first k candidates.
     const std::size_t kk = std::min(k, m);
     Mean_shift_knn_summary nb;
-    for(std::size_t c = 0; c < kk; ++c) nb.mean += buf.positions[c];
+    for (std::size_t c = 0; c < kk; ++c) nb.mean += buf.positions[c];
     nb.mean /= double(kk);
     nb.kth_squared_distance = cand[kk - 1].squared_distance;
     // y^t = mean of kNN(y^{t-1}); the last query also gives dbar at y^T.
     Vec3 y = x;
-    for(unsigned t = 1; t <= s.iterations; ++t) {
+    for (unsigned t = 1; t <= s.iterations; ++t) {
       const Vec3 y_next = nb.mean;
-      nb = mean_shift_knn(tree, points, x, y_next, k, r2, complete, y, nb.kth_squared_distance,
-                          t == s.iterations, buf);
+      nb = mean_shift_knn(tree, points, x, y_next, k, r2, complete, y, nb.kth_squared_distance, t == s.iterations, buf);
       y = y_next;
     }
     const double dbar = nb.mean_distance;
@@ -233,21 +228,22 @@ bool mean_shift_outliers(const Vec3_array& points, const Kd_tree& tree, const st
   };
 
   // Chunks of points between progress reports (from this thread only).
-  if(!progress.report(0.0)) return false;
+  if (!progress.report(0.0)) return false;
   const bool done = for_each_chunk(
       n, [&](double f) { return progress.report(f); },
       [&](std::size_t first, std::size_t last) {
-        for_each_index<ConcurrencyTag>(last - first, [&](std::size_t j) { process(first + j); }, 64);
+        for_each_index<ConcurrencyTag>(
+            last - first, [&](std::size_t j) { process(first + j); }, 64);
       });
-  if(!done) return false;
-  for(std::size_t i = 0; i < n; ++i) {
+  if (!done) return false;
+  for (std::size_t i = 0; i < n; ++i) {
     result.tree_queries += fallbacks[i];
-    if(test == nullptr || test[i]) result.queries += s.iterations;
+    if (test == nullptr || test[i]) result.queries += s.iterations;
   }
   return true;
 }
 
-} // namespace internal
-} // namespace ICon
+}  // namespace internal
+}  // namespace ICon
 
-#endif // ICON_INTERNAL_MEAN_SHIFT_ENGINE_H
+#endif  // ICON_INTERNAL_MEAN_SHIFT_ENGINE_H

@@ -62,34 +62,32 @@ struct Large_array_allocator {
 
   bool huge;  ///< large blocks on huge pages
 
-  T* allocate(std::size_t n)
-  {
-    if(n > std::numeric_limits<std::size_t>::max() / sizeof(T)) throw std::bad_array_new_length();
+  T* allocate(std::size_t n) {
+    if (n > std::numeric_limits<std::size_t>::max() / sizeof(T)) throw std::bad_array_new_length();
     const std::size_t bytes = n * sizeof(T);
 #ifdef ICON_HAS_HUGE_PAGE_ADVICE
-    if(huge && bytes >= huge_page_threshold) {
+    if (huge && bytes >= huge_page_threshold) {
       // A mapping of its own (not malloc's heap, whose mappings the advice would split), trimmed to
       // a 2 MiB-aligned window of the rounded size.
       const std::size_t size = rounded(bytes);
       void* raw = ::mmap(nullptr, size + huge_page_size, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
-      if(raw == MAP_FAILED) throw std::bad_alloc();
+      if (raw == MAP_FAILED) throw std::bad_alloc();
       char* const base = static_cast<char*>(raw);
       const std::uintptr_t misalign = reinterpret_cast<std::uintptr_t>(base) % huge_page_size;
       char* const start = misalign == 0 ? base : base + (huge_page_size - misalign);
-      if(start != base) ::munmap(base, std::size_t(start - base));
+      if (start != base) ::munmap(base, std::size_t(start - base));
       char* const end = base + size + huge_page_size;
-      if(end != start + size) ::munmap(start + size, std::size_t(end - (start + size)));
-      ::madvise(start, size, MADV_HUGEPAGE);   // advice only: failure leaves normal pages
+      if (end != start + size) ::munmap(start + size, std::size_t(end - (start + size)));
+      ::madvise(start, size, MADV_HUGEPAGE);  // advice only: failure leaves normal pages
       return reinterpret_cast<T*>(start);
     }
 #endif
     return std::allocator<T>().allocate(n);
   }
 
-  void deallocate(T* p, std::size_t n) noexcept
-  {
+  void deallocate(T* p, std::size_t n) noexcept {
 #ifdef ICON_HAS_HUGE_PAGE_ADVICE
-    if(huge && n * sizeof(T) >= huge_page_threshold) {
+    if (huge && n * sizeof(T) >= huge_page_threshold) {
       ::munmap(static_cast<void*>(p), rounded(n * sizeof(T)));
       return;
     }
@@ -98,22 +96,25 @@ struct Large_array_allocator {
   }
 
   /// A large block's size rounded up to whole huge pages.
-  static std::size_t rounded(std::size_t bytes)
-  {
+  static std::size_t rounded(std::size_t bytes) {
     return (bytes + huge_page_size - 1) / huge_page_size * huge_page_size;
   }
 
   template <class U>
-  bool operator==(const Large_array_allocator<U>& other) const noexcept { return huge == other.huge; }
+  bool operator==(const Large_array_allocator<U>& other) const noexcept {
+    return huge == other.huge;
+  }
   template <class U>
-  bool operator!=(const Large_array_allocator<U>& other) const noexcept { return huge != other.huge; }
+  bool operator!=(const Large_array_allocator<U>& other) const noexcept {
+    return huge != other.huge;
+  }
 };
 
 /// A std::vector of the package's working data (large_array_allocator).
 template <class T>
 using Array = std::vector<T, Large_array_allocator<T>>;
 
-} // namespace internal
-} // namespace ICon
+}  // namespace internal
+}  // namespace ICon
 
-#endif // ICON_INTERNAL_MEMORY_H
+#endif  // ICON_INTERNAL_MEMORY_H

@@ -42,8 +42,7 @@ namespace internal {
 
 /// Squared Euclidean distance, summed in the order x, y, z. Every engine in this file uses exactly
 /// this expression, so a brute-force loop calling it reproduces their distances bit for bit.
-inline double squared_distance(const Vec3& a, const Vec3& b)
-{
+inline double squared_distance(const Vec3& a, const Vec3& b) {
   const double dx = a.x() - b.x();
   const double dy = a.y() - b.y();
   const double dz = a.z() - b.z();
@@ -60,9 +59,8 @@ inline double squared_distance(const Vec3& a, const Vec3& b)
 /// array of the same length for the caller's per-point values (kernel weights), so that a kernel
 /// can be evaluated over the whole ball in one vectorisable loop. Storage grows to the largest
 /// ball gathered and is then reused: no allocation per query after warm-up.
-class Ball_buffer
-{
-public:
+class Ball_buffer {
+ public:
   std::size_t size() const { return n_; }
   bool empty() const { return n_ == 0; }
   const Index* indices() const { return ids_.data(); }
@@ -70,12 +68,11 @@ public:
   /// Scratch: size() doubles the caller may overwrite (kept until the next gather).
   double* values() { return values_.data(); }
 
-private:
+ private:
   friend class Uniform_grid;
   // Makes room for `more` further entries (written before they are tested, see Uniform_grid).
-  void reserve_more(std::size_t more)
-  {
-    if(n_ + more <= ids_.size()) return;
+  void reserve_more(std::size_t more) {
+    if (n_ + more <= ids_.size()) return;
     const std::size_t cap = std::max(2 * ids_.size(), n_ + more);
     ids_.resize(cap);
     d2_.resize(cap);
@@ -103,9 +100,8 @@ private:
 /// No allocation.
 ///
 /// Thread-safety: `build()` is not; const members may be called concurrently once built.
-class Uniform_grid
-{
-public:
+class Uniform_grid {
+ public:
   /// Dense cells allowed per point before switching to the hashed cell index. 8 covers a 1M-point
   /// noisy sphere at 30-60 neighbours per ball (about 4 cells per point) while capping the offsets
   /// array at 32 bytes per point.
@@ -118,8 +114,7 @@ public:
   static constexpr std::int64_t max_cells_per_axis = std::int64_t(1) << 21;
 
   Uniform_grid() = default;
-  Uniform_grid(const Vec3* points, std::size_t n, double cell_size, unsigned x_subdivision = 1)
-  {
+  Uniform_grid(const Vec3* points, std::size_t n, double cell_size, unsigned x_subdivision = 1) {
     build(points, n, cell_size, x_subdivision);
   }
 
@@ -131,17 +126,16 @@ public:
   /// rows, at the price of x_subdivision times more dense cells. Non-positive or too small sizes
   /// are enlarged (see `max_cells_per_axis`); if all points coincide any positive size is used.
   /// O(n) time; the points are copied in cell order, `points` need not outlive the grid.
-  void build(const Vec3* points, std::size_t n, double cell_size, unsigned x_subdivision = 1)
-  {
+  void build(const Vec3* points, std::size_t n, double cell_size, unsigned x_subdivision = 1) {
     assert(n < std::size_t(std::numeric_limits<Index>::max()));
     n_ = n;
     cell_count_ = 0;
-    if(n == 0) {
+    if (n == 0) {
       dims_[0] = dims_[1] = dims_[2] = 0;
       return;
     }
     Vec3 lo = points[0], hi = points[0];
-    for(std::size_t i = 1; i < n; ++i) {
+    for (std::size_t i = 1; i < n; ++i) {
       lo = lo.cwiseMin(points[i]);
       hi = hi.cwiseMax(points[i]);
     }
@@ -149,30 +143,29 @@ public:
     const double extent = (hi - lo).maxCoeff();
     double c = cell_size;
     const double min_c = extent / double(max_cells_per_axis - 8);
-    if(!(c >= min_c)) c = min_c;                  // also catches NaN
-    if(!(c > 0.0) || !std::isfinite(1.0 / c)) c = (extent > 0.0 ? extent : 1.0);
+    if (!(c >= min_c)) c = min_c;  // also catches NaN
+    if (!(c > 0.0) || !std::isfinite(1.0 / c)) c = (extent > 0.0 ? extent : 1.0);
     cell_size_ = c;
     double cx = c / double(std::max(x_subdivision, 1u));
-    if(!(cx >= min_c)) cx = min_c;
-    if(!(cx > 0.0) || !std::isfinite(1.0 / cx)) cx = c;
+    if (!(cx >= min_c)) cx = min_c;
+    if (!(cx > 0.0) || !std::isfinite(1.0 / cx)) cx = c;
     inv_cell_[0] = 1.0 / cx;
     inv_cell_[1] = inv_cell_[2] = 1.0 / c;
 
     double total = 1.0;
-    for(int d = 0; d < 3; ++d) {
+    for (int d = 0; d < 3; ++d) {
       dims_[d] = std::min<std::int64_t>(std::int64_t(raw_coord(hi[d], d)) + 1, max_cells_per_axis);
       total *= double(dims_[d]);
     }
-    const double dense_budget =
-      std::max(dense_cells_per_point * double(n), double(min_dense_cells));
+    const double dense_budget = std::max(dense_cells_per_point * double(n), double(min_dense_cells));
     hashed_ = !(total <= dense_budget && total < double(std::numeric_limits<Index>::max() - 1));
 
     // Cell id of every point: dense linear index, or id of first appearance in the hash table
     // (a deterministic function of the point order).
     cell_of_.resize(n);
-    if(!hashed_) {
+    if (!hashed_) {
       cell_count_ = std::size_t(total);
-      for(std::size_t i = 0; i < n; ++i) {
+      for (std::size_t i = 0; i < n; ++i) {
         std::int64_t c3[3];
         point_cell(points[i], c3);
         cell_of_[i] = Index(c3[0] + dims_[0] * (c3[1] + dims_[1] * c3[2]));
@@ -180,16 +173,16 @@ public:
     } else {
       reset_table(2 * n);
       cell_keys_.clear();
-      for(std::size_t i = 0; i < n; ++i) {
+      for (std::size_t i = 0; i < n; ++i) {
         std::int64_t c3[3];
         point_cell(points[i], c3);
         cell_of_[i] = insert_key(pack(c3));
       }
       cell_count_ = cell_keys_.size();
       // Re-index into a table sized for the non-empty cells: smaller, so more cache-friendly.
-      if(table_size_for(2 * cell_count_) < table_keys_.size()) {
+      if (table_size_for(2 * cell_count_) < table_keys_.size()) {
         reset_table(2 * cell_count_);
-        for(Index id = 0; id < Index(cell_count_); ++id) place_key(cell_keys_[id], id);
+        for (Index id = 0; id < Index(cell_count_); ++id) place_key(cell_keys_[id], id);
       }
     }
 
@@ -197,14 +190,14 @@ public:
     // offsets_[c] first holds the end of cell c; scattering backwards decrements it to the start,
     // which keeps the sort stable without a second cursor array.
     offsets_.assign(cell_count_ + 1, 0);
-    for(std::size_t i = 0; i < n; ++i) ++offsets_[cell_of_[i]];
-    for(std::size_t cidx = 1; cidx < cell_count_; ++cidx) offsets_[cidx] += offsets_[cidx - 1];
+    for (std::size_t i = 0; i < n; ++i) ++offsets_[cell_of_[i]];
+    for (std::size_t cidx = 1; cidx < cell_count_; ++cidx) offsets_[cidx] += offsets_[cidx - 1];
     offsets_[cell_count_] = Index(n);
     sorted_x_.resize(n);
     sorted_y_.resize(n);
     sorted_z_.resize(n);
     sorted_ids_.resize(n);
-    for(std::size_t i = n; i-- > 0;) {
+    for (std::size_t i = n; i-- > 0;) {
       const Index pos = --offsets_[cell_of_[i]];
       sorted_x_[pos] = points[i].x();
       sorted_y_[pos] = points[i].y();
@@ -224,24 +217,21 @@ public:
   /// index; sort if you need that.
   /// Complexity: see the class. Thread-safe (const). No allocation.
   template <class F>
-  void for_each_in_ball(const Vec3& q, double radius, F&& f) const
-  {
+  void for_each_in_ball(const Vec3& q, double radius, F&& f) const {
     visit_ball(q, radius, [&](Index i, double d2) { f(i, d2); });
   }
 
   /// As `for_each_in_ball()`, but never reports the index `self` (the query's own point; its
   /// duplicates at other indices are reported).
   template <class F>
-  void for_each_in_ball_excluding(const Vec3& q, Index self, double radius, F&& f) const
-  {
+  void for_each_in_ball_excluding(const Vec3& q, Index self, double radius, F&& f) const {
     visit_ball(q, radius, [&](Index i, double d2) {
-      if(i != self) f(i, d2);
+      if (i != self) f(i, d2);
     });
   }
 
   /// Number of points with squared distance <= radius^2 to q. O(as a query), thread-safe.
-  std::size_t count_in_ball(const Vec3& q, double radius) const
-  {
+  std::size_t count_in_ball(const Vec3& q, double radius) const {
     std::size_t count = 0;
     visit_ball(q, radius, [&](Index, double) { ++count; });
     return count;
@@ -256,12 +246,11 @@ public:
   /// it is faster than the callback form when the caller then evaluates a kernel over the buffer.
   /// Thread-safe (const); no allocation once `out` has grown to the largest ball.
   std::size_t gather_in_ball(const Vec3& q, double radius, Index self, double min_squared_distance,
-                             Ball_buffer& out) const
-  {
+                             Ball_buffer& out) const {
     out.n_ = 0;
     std::size_t hits = 0;
     const double r2 = radius * radius, lo2 = min_squared_distance;
-    if(!hashed_) {
+    if (!hashed_) {
       const double qx = q.x(), qy = q.y(), qz = q.z();
       visit_rows(q, radius, [&, qx, qy, qz, r2, lo2, self](Index begin, Index end) {
         // Two passes over the row, locals only (stores through the buffer could alias captured
@@ -278,13 +267,13 @@ public:
         const double* ys = sorted_y_.data() + begin;
         const double* zs = sorted_z_.data() + begin;
         double* row_d2 = d2s + n0;
-        for(std::size_t k = 0; k < len; ++k) {
+        for (std::size_t k = 0; k < len; ++k) {
           const double dx = xs[k] - qx, dy = ys[k] - qy, dz = zs[k] - qz;
-          row_d2[k] = dx * dx + dy * dy + dz * dz;   // == squared_distance(point, q)
+          row_d2[k] = dx * dx + dy * dy + dz * dz;  // == squared_distance(point, q)
         }
         const Index* sid = sorted_ids_.data() + begin;
         std::size_t n = n0, row_hits = 0;
-        for(std::size_t k = 0; k < len; ++k) {
+        for (std::size_t k = 0; k < len; ++k) {
           const double d2 = row_d2[k];
           const Index id = sid[k];
           ids[n] = id;
@@ -298,9 +287,9 @@ public:
       });
     } else {
       visit_ball(q, radius, [&](Index i, double d2) {
-        if(i == self) return;
+        if (i == self) return;
         ++hits;
-        if(d2 < lo2) return;
+        if (d2 < lo2) return;
         out.reserve_more(1);
         out.ids_[out.n_] = i;
         out.d2_[out.n_] = d2;
@@ -325,53 +314,47 @@ public:
   /// arrays) gives neighbouring queries neighbouring memory, which is faster on unordered scans.
   const std::vector<Index>& indices_in_cell_order() const { return sorted_ids_; }
 
-private:
+ private:
   static constexpr std::uint64_t empty_key = ~std::uint64_t(0);
 
   double raw_coord(double x, int d) const { return std::floor((x - origin_[d]) * inv_cell_[d]); }
 
   // Same monotone formula for points and query bounds: if x <= y then coord(x) <= coord(y), which
   // is what makes the query cube enclose every reported point despite rounding.
-  void point_cell(const Vec3& p, std::int64_t c3[3]) const
-  {
-    for(int d = 0; d < 3; ++d) {
+  void point_cell(const Vec3& p, std::int64_t c3[3]) const {
+    for (int d = 0; d < 3; ++d) {
       const double t = raw_coord(p[d], d);
       c3[d] = t <= 0.0 ? 0 : (t >= double(dims_[d] - 1) ? dims_[d] - 1 : std::int64_t(t));
     }
   }
 
-  static std::uint64_t pack(const std::int64_t c3[3])
-  {
+  static std::uint64_t pack(const std::int64_t c3[3]) {
     return std::uint64_t(c3[0]) | (std::uint64_t(c3[1]) << 21) | (std::uint64_t(c3[2]) << 42);
   }
 
-  static std::size_t table_size_for(std::size_t min_size)
-  {
+  static std::size_t table_size_for(std::size_t min_size) {
     std::size_t s = 16;
-    while(s < min_size) s *= 2;
+    while (s < min_size) s *= 2;
     return s;
   }
 
-  void reset_table(std::size_t min_size)
-  {
+  void reset_table(std::size_t min_size) {
     const std::size_t s = table_size_for(min_size);
     table_keys_.assign(s, empty_key);
     table_ids_.resize(s);
     table_shift_ = 64;
-    for(std::size_t t = s; t > 1; t /= 2) --table_shift_;
+    for (std::size_t t = s; t > 1; t /= 2) --table_shift_;
   }
 
-  std::size_t slot_of(std::uint64_t key) const
-  {
+  std::size_t slot_of(std::uint64_t key) const {
     return std::size_t((key * 0x9E3779B97F4A7C15ull) >> table_shift_);  // Fibonacci hashing
   }
 
-  Index insert_key(std::uint64_t key)
-  {
+  Index insert_key(std::uint64_t key) {
     const std::size_t mask = table_keys_.size() - 1;
-    for(std::size_t s = slot_of(key);; s = (s + 1) & mask) {
-      if(table_keys_[s] == key) return table_ids_[s];
-      if(table_keys_[s] == empty_key) {
+    for (std::size_t s = slot_of(key);; s = (s + 1) & mask) {
+      if (table_keys_[s] == key) return table_ids_[s];
+      if (table_keys_[s] == empty_key) {
         table_keys_[s] = key;
         table_ids_[s] = Index(cell_keys_.size());
         cell_keys_.push_back(key);
@@ -380,47 +363,43 @@ private:
     }
   }
 
-  void place_key(std::uint64_t key, Index id)
-  {
+  void place_key(std::uint64_t key, Index id) {
     const std::size_t mask = table_keys_.size() - 1;
     std::size_t s = slot_of(key);
-    while(table_keys_[s] != empty_key) s = (s + 1) & mask;
+    while (table_keys_[s] != empty_key) s = (s + 1) & mask;
     table_keys_[s] = key;
     table_ids_[s] = id;
   }
 
   // Cell id of a key, or -1 when the cell is empty.
-  std::int64_t find_key(std::uint64_t key) const
-  {
+  std::int64_t find_key(std::uint64_t key) const {
     const std::size_t mask = table_keys_.size() - 1;
-    for(std::size_t s = slot_of(key);; s = (s + 1) & mask) {
+    for (std::size_t s = slot_of(key);; s = (s + 1) & mask) {
       const std::uint64_t k = table_keys_[s];
-      if(k == key) return std::int64_t(table_ids_[s]);
-      if(k == empty_key) return -1;
+      if (k == key) return std::int64_t(table_ids_[s]);
+      if (k == empty_key) return -1;
     }
   }
 
   template <class G>
-  void scan(Index begin, Index end, const Vec3& q, double r2, G& g) const
-  {
-    for(Index j = begin; j < end; ++j) {
+  void scan(Index begin, Index end, const Vec3& q, double r2, G& g) const {
+    for (Index j = begin; j < end; ++j) {
       const double dx = sorted_x_[j] - q.x(), dy = sorted_y_[j] - q.y(), dz = sorted_z_[j] - q.z();
-      const double d2 = dx * dx + dy * dy + dz * dz;   // == squared_distance(point j, q)
-      if(d2 <= r2) g(sorted_ids_[j], d2);
+      const double d2 = dx * dx + dy * dy + dz * dz;  // == squared_distance(point j, q)
+      if (d2 <= r2) g(sorted_ids_[j], d2);
     }
   }
 
   // Cells overlapping the cube [q - r, q + r]^3, clamped to the grid: [lo, hi] per axis; false when
   // the cube misses the bounding box.
-  bool cube_cells(const Vec3& q, double radius, std::int64_t lo[3], std::int64_t hi[3]) const
-  {
+  bool cube_cells(const Vec3& q, double radius, std::int64_t lo[3], std::int64_t hi[3]) const {
     // A point whose rounded squared distance is <= r2 can lie a few ulps of r outside the exact
     // ball; widening the cube by a relative 64 ulps keeps its cell inside the visited range.
     const double re = radius * (1.0 + 64.0 * std::numeric_limits<double>::epsilon());
-    for(int d = 0; d < 3; ++d) {
+    for (int d = 0; d < 3; ++d) {
       const double a = raw_coord(q[d] - re, d);
       const double b = raw_coord(q[d] + re, d);
-      if(b < 0.0 || a > double(dims_[d] - 1)) return false;   // cube misses the bounding box
+      if (b < 0.0 || a > double(dims_[d] - 1)) return false;  // cube misses the bounding box
       lo[d] = a <= 0.0 ? 0 : std::int64_t(a);
       hi[d] = b >= double(dims_[d] - 1) ? dims_[d] - 1 : std::int64_t(b);
     }
@@ -437,94 +416,92 @@ private:
   // `slack` bounds the rounding of every u (a few ulps of the largest |u|), so no row or cell
   // holding a point of the ball is ever dropped: the result equals the unclipped scan's.
   template <class Row>
-  void visit_rows(const Vec3& q, double radius, Row&& row) const
-  {
-    if(n_ == 0 || !(radius >= 0.0)) return;
+  void visit_rows(const Vec3& q, double radius, Row&& row) const {
+    if (n_ == 0 || !(radius >= 0.0)) return;
     std::int64_t lo[3], hi[3];
-    if(!cube_cells(q, radius, lo, hi)) return;
+    if (!cube_cells(q, radius, lo, hi)) return;
     double u[3], umax = 0.0;
-    for(int d = 0; d < 3; ++d) {
+    for (int d = 0; d < 3; ++d) {
       u[d] = (q[d] - origin_[d]) * inv_cell_[d];
       umax = std::max(umax, std::max(std::abs(u[d]), double(dims_[d])));
     }
     const double slack = 16.0 * std::numeric_limits<double>::epsilon() * (umax + 1.0);
     const double widen = 1.0 + 64.0 * std::numeric_limits<double>::epsilon();
-    const double ru = radius * inv_cell_[1] * widen + slack;   // y and z cells have the same size
+    const double ru = radius * inv_cell_[1] * widen + slack;  // y and z cells have the same size
     const double ru2 = ru * ru;
-    const double x_per_yz = inv_cell_[0] / inv_cell_[1] * widen;   // chord: y/z units -> x units
+    const double x_per_yz = inv_cell_[0] / inv_cell_[1] * widen;  // chord: y/z units -> x units
     // Distance (cell units) from u to the slab [c, c + 1).
     auto gap = [](double uc, std::int64_t c) {
       const double below = double(c) - uc, above = uc - double(c + 1);
       return below > 0.0 ? below : (above > 0.0 ? above : 0.0);
     };
-    for(std::int64_t z = lo[2]; z <= hi[2]; ++z) {
+    for (std::int64_t z = lo[2]; z <= hi[2]; ++z) {
       const double gz = gap(u[2], z);
-      for(std::int64_t y = lo[1]; y <= hi[1]; ++y) {
+      for (std::int64_t y = lo[1]; y <= hi[1]; ++y) {
         const double gy = gap(u[1], y);
         const double rest = ru2 - gz * gz - gy * gy;
-        if(rest < 0.0) continue;
+        if (rest < 0.0) continue;
         const double w = std::sqrt(rest) * x_per_yz + slack;
         const double a = std::floor(u[0] - w), b = std::floor(u[0] + w);
         const std::int64_t x0 = a <= double(lo[0]) ? lo[0] : std::int64_t(a);
         const std::int64_t x1 = b >= double(hi[0]) ? hi[0] : std::int64_t(b);
-        if(x0 > x1) continue;
+        if (x0 > x1) continue;
         const std::int64_t r0 = dims_[0] * (y + dims_[1] * z);
         const Index begin = offsets_[std::size_t(r0 + x0)], end = offsets_[std::size_t(r0 + x1 + 1)];
-        if(begin < end) row(begin, end);
+        if (begin < end) row(begin, end);
       }
     }
   }
 
   template <class G>
-  void visit_ball(const Vec3& q, double radius, G&& g) const
-  {
-    if(n_ == 0 || !(radius >= 0.0)) return;
+  void visit_ball(const Vec3& q, double radius, G&& g) const {
+    if (n_ == 0 || !(radius >= 0.0)) return;
     const double r2 = radius * radius;
-    if(!hashed_) {
+    if (!hashed_) {
       visit_rows(q, radius, [&](Index begin, Index end) { scan(begin, end, q, r2, g); });
       return;
     }
     std::int64_t lo[3], hi[3];
-    if(!cube_cells(q, radius, lo, hi)) return;
+    if (!cube_cells(q, radius, lo, hi)) return;
     double range_cells = 1.0;
-    for(int d = 0; d < 3; ++d) range_cells *= double(hi[d] - lo[d] + 1);
-    if(range_cells > double(cell_count_)) {
+    for (int d = 0; d < 3; ++d) range_cells *= double(hi[d] - lo[d] + 1);
+    if (range_cells > double(cell_count_)) {
       // Huge cube: cheaper to walk the non-empty cells than the cube.
       const std::uint64_t m21 = (std::uint64_t(1) << 21) - 1;
-      for(std::size_t cidx = 0; cidx < cell_count_; ++cidx) {
+      for (std::size_t cidx = 0; cidx < cell_count_; ++cidx) {
         const std::uint64_t key = cell_keys_[cidx];
         const std::int64_t x = std::int64_t(key & m21), y = std::int64_t((key >> 21) & m21),
                            z = std::int64_t(key >> 42);
-        if(x < lo[0] || x > hi[0] || y < lo[1] || y > hi[1] || z < lo[2] || z > hi[2]) continue;
+        if (x < lo[0] || x > hi[0] || y < lo[1] || y > hi[1] || z < lo[2] || z > hi[2]) continue;
         scan(offsets_[cidx], offsets_[cidx + 1], q, r2, g);
       }
     } else {
-      for(std::int64_t z = lo[2]; z <= hi[2]; ++z)
-        for(std::int64_t y = lo[1]; y <= hi[1]; ++y)
-          for(std::int64_t x = lo[0]; x <= hi[0]; ++x) {
+      for (std::int64_t z = lo[2]; z <= hi[2]; ++z)
+        for (std::int64_t y = lo[1]; y <= hi[1]; ++y)
+          for (std::int64_t x = lo[0]; x <= hi[0]; ++x) {
             const std::int64_t c3[3] = {x, y, z};
             const std::int64_t id = find_key(pack(c3));
-            if(id >= 0) scan(offsets_[std::size_t(id)], offsets_[std::size_t(id) + 1], q, r2, g);
+            if (id >= 0) scan(offsets_[std::size_t(id)], offsets_[std::size_t(id) + 1], q, r2, g);
           }
     }
   }
 
   std::size_t n_ = 0;
   Vec3 origin_ = Vec3::Zero();
-  double cell_size_ = 1.0;             // y and z (x: cell_size_ / x_subdivision)
+  double cell_size_ = 1.0;  // y and z (x: cell_size_ / x_subdivision)
   double inv_cell_[3] = {1.0, 1.0, 1.0};
   std::int64_t dims_[3] = {0, 0, 0};
   bool hashed_ = false;
   std::size_t cell_count_ = 0;
 
-  std::vector<Index> offsets_;          // CSR: points of cell c are [offsets_[c], offsets_[c+1])
+  std::vector<Index> offsets_;  // CSR: points of cell c are [offsets_[c], offsets_[c+1])
   // Points in cell order, one array per coordinate (contiguous scans; the distance pass of
   // gather_in_ball() vectorises on them).
   std::vector<double> sorted_x_, sorted_y_, sorted_z_;
-  std::vector<Index> sorted_ids_;       // original index of each sorted point
-  std::vector<Index> cell_of_;          // build scratch, kept for cheap rebuilds
-  std::vector<std::uint64_t> cell_keys_;          // hashed: packed (x, y, z) of each cell id
-  std::vector<std::uint64_t> table_keys_;         // hashed: open addressing, linear probing
+  std::vector<Index> sorted_ids_;          // original index of each sorted point
+  std::vector<Index> cell_of_;             // build scratch, kept for cheap rebuilds
+  std::vector<std::uint64_t> cell_keys_;   // hashed: packed (x, y, z) of each cell id
+  std::vector<std::uint64_t> table_keys_;  // hashed: open addressing, linear probing
   std::vector<Index> table_ids_;
   int table_shift_ = 60;
 };
@@ -534,22 +511,18 @@ private:
 // =====================================================================================================
 
 /// One kNN result.
-struct Neighbor
-{
+struct Neighbor {
   Index index;
   double squared_distance;
 };
 
 /// The tie rule of every kNN query: by squared distance, then by index.
-inline bool neighbor_less(const Neighbor& a, const Neighbor& b)
-{
-  return a.squared_distance < b.squared_distance ||
-         (a.squared_distance == b.squared_distance && a.index < b.index);
+inline bool neighbor_less(const Neighbor& a, const Neighbor& b) {
+  return a.squared_distance < b.squared_distance || (a.squared_distance == b.squared_distance && a.index < b.index);
 }
 
 /// `neighbor_less` as a function object (a function pointer handed to std::push_heap is not inlined).
-struct Neighbor_less
-{
+struct Neighbor_less {
   bool operator()(const Neighbor& a, const Neighbor& b) const { return neighbor_less(a, b); }
 };
 
@@ -557,9 +530,8 @@ struct Neighbor_less
 ///
 /// After a query it holds the results sorted by (squared distance, index). Its storage grows to the
 /// largest k used and is then reused: no allocation per query after warm-up.
-class Knn_buffer
-{
-public:
+class Knn_buffer {
+ public:
   std::size_t size() const { return items_.size(); }
   bool empty() const { return items_.empty(); }
   const Neighbor& operator[](std::size_t i) const { return items_[i]; }
@@ -569,7 +541,7 @@ public:
   /// Pre-allocates for queries up to k results.
   void reserve(std::size_t k) { items_.reserve(k); }
 
-private:
+ private:
   friend class Kd_tree;
   friend class Grid_knn_cursor;
   std::vector<Neighbor> items_;
@@ -587,9 +559,8 @@ private:
 /// subtrees are pruned by their smallest index.
 /// Thread-safety: `build()` is not; const members may be called concurrently once built, each thread
 /// with its own Knn_buffer.
-class Kd_tree
-{
-public:
+class Kd_tree {
+ public:
   /// Leaves of 4 to 32 points were within 10 % of each other on noisy spheres of 50k and 200k
   /// points at k = 20 (doc/Iterative_consolidation/benchmarks.md); 12 was among the fastest.
   static constexpr std::size_t default_leaf_size = 12;
@@ -599,37 +570,41 @@ public:
   static constexpr Index no_index = std::numeric_limits<Index>::max();
 
   Kd_tree() = default;
-  Kd_tree(const Vec3* points, std::size_t n, std::size_t leaf_size = default_leaf_size)
-  {
-    build(points, n, leaf_size);
-  }
+  Kd_tree(const Vec3* points, std::size_t n, std::size_t leaf_size = default_leaf_size) { build(points, n, leaf_size); }
 
   /// Builds (or rebuilds, reusing buffers) the tree over `points[0..n)`; the points are copied.
   /// With a parallel `ConcurrencyTag` the subtrees of large nodes are built concurrently; the tree
   /// is the same, node for node, as the sequential build's (every node's slot is known in advance:
   /// the shape of a median-split tree depends only on the point count).
   template <typename ConcurrencyTag = CGAL::Sequential_tag>
-  void build(const Vec3* points, std::size_t n, std::size_t leaf_size = default_leaf_size)
-  {
+  void build(const Vec3* points, std::size_t n, std::size_t leaf_size = default_leaf_size) {
     assert(n < std::size_t(no_index));
     n_ = n;
     leaf_size_ = std::clamp<std::size_t>(leaf_size, 1, max_leaf_size);
     items_.resize(n);
     perm_.resize(n);
-    for_each_index<ConcurrencyTag>(n, [&](std::size_t i) { items_[i] = Item{points[i], Index(i)}; }, 4096);
+    for_each_index<ConcurrencyTag>(
+        n,
+        [&](std::size_t i) {
+          items_[i] = Item{points[i], Index(i)};
+        },
+        4096);
     node_count_cache_.clear();
     nodes_.resize(n == 0 ? 0 : subtree_nodes(n));
-    if(n == 0) return;
+    if (n == 0) return;
     build_node(0, 0, Index(n), is_parallel<ConcurrencyTag>());
     xs_.resize(n);
     ys_.resize(n);
     zs_.resize(n);
-    for_each_index<ConcurrencyTag>(n, [&](std::size_t j) {
-      perm_[j] = items_[j].id;
-      xs_[j] = items_[j].p.x();
-      ys_[j] = items_[j].p.y();
-      zs_[j] = items_[j].p.z();
-    }, 4096);
+    for_each_index<ConcurrencyTag>(
+        n,
+        [&](std::size_t j) {
+          perm_[j] = items_[j].id;
+          xs_[j] = items_[j].p.x();
+          ys_[j] = items_[j].p.y();
+          zs_[j] = items_[j].p.z();
+        },
+        4096);
   }
 
   /// The min(k, n) points nearest to q, sorted by (squared distance, index), into `out`
@@ -639,10 +614,7 @@ public:
 
   /// As `knn()` but the point of index `self` is skipped ("k nearest other points"): min(k, n - 1)
   /// results when self < n. Duplicates of q at other indices are kept (distance 0).
-  void knn_excluding(const Vec3& q, Index self, std::size_t k, Knn_buffer& out) const
-  {
-    search(q, self, k, out);
-  }
+  void knn_excluding(const Vec3& q, Index self, std::size_t k, Knn_buffer& out) const { search(q, self, k, out); }
 
   /// As `knn()`, given `bound`: an upper bound on the squared distance from q to its k-th nearest
   /// point (e.g. knn_bound_from() a nearby query). Points beyond it are rejected from the start,
@@ -651,10 +623,9 @@ public:
   /// queries far apart relative to the spacing, e.g. particles into a 20x denser input). The result
   /// is the same as knn()'s, bit for bit; should the bound be too small (it cannot,
   /// mathematically), the query is repeated without it.
-  void knn_within_bound(const Vec3& q, std::size_t k, double bound, Knn_buffer& out) const
-  {
+  void knn_within_bound(const Vec3& q, std::size_t k, double bound, Knn_buffer& out) const {
     search(q, no_index, k, out, bound);
-    if(out.size() < std::min(k, n_)) search(q, no_index, k, out);
+    if (out.size() < std::min(k, n_)) search(q, no_index, k, out);
   }
 
   std::size_t size() const { return n_; }
@@ -663,10 +634,9 @@ public:
   /// results into per-point arrays, keeps the tree's working set in cache on unordered scans.
   const std::vector<Index>& indices_in_leaf_order() const { return perm_; }
 
-private:
-  struct Node
-  {
-    double split;     // inner: left points have coord <= split, right points coord >= split
+ private:
+  struct Node {
+    double split;       // inner: left points have coord <= split, right points coord >= split
     Index first, last;  // leaf: points [first, last) of items_
     Index right;        // inner: index of the right child (the left child is the next node)
     Index min_index;    // smallest original index in the subtree (tie pruning)
@@ -675,11 +645,10 @@ private:
 
   /// Nodes of the subtree of a node holding m points (leaves of at most leaf_size_ points, median
   /// split m -> m/2 + (m - m/2)). At each depth only two sizes occur, so the cache stays tiny.
-  std::size_t subtree_nodes(std::size_t m)
-  {
-    if(m <= leaf_size_) return 1;
-    for(const auto& e : node_count_cache_)
-      if(e.first == m) return e.second;
+  std::size_t subtree_nodes(std::size_t m) {
+    if (m <= leaf_size_) return 1;
+    for (const auto& e : node_count_cache_)
+      if (e.first == m) return e.second;
     const std::size_t count = 1 + subtree_nodes(m / 2) + subtree_nodes(m - m / 2);
     node_count_cache_.emplace_back(m, count);
     return count;
@@ -690,23 +659,22 @@ private:
 
   // Builds the subtree of items_[first, last) rooted at node `id` (nodes in preorder: the left
   // child is id + 1); returns one past the last node id of the subtree.
-  Index build_node(Index id, Index first, Index last, bool parallel)
-  {
-    if(std::size_t(last - first) <= leaf_size_) {
+  Index build_node(Index id, Index first, Index last, bool parallel) {
+    if (std::size_t(last - first) <= leaf_size_) {
       Index m = items_[first].id;
-      for(Index j = first + 1; j < last; ++j) m = std::min(m, items_[j].id);
+      for (Index j = first + 1; j < last; ++j) m = std::min(m, items_[j].id);
       nodes_[id] = Node{0.0, first, last, 0, m, -1};
       return id + 1;
     }
     Vec3 lo = items_[first].p, hi = lo;
-    for(Index j = first + 1; j < last; ++j) {
+    for (Index j = first + 1; j < last; ++j) {
       lo = lo.cwiseMin(items_[j].p);
       hi = hi.cwiseMax(items_[j].p);
     }
     int dim = 0;
     const Vec3 ext = hi - lo;
-    if(ext[1] > ext[dim]) dim = 1;
-    if(ext[2] > ext[dim]) dim = 2;
+    if (ext[1] > ext[dim]) dim = 1;
+    if (ext[2] > ext[dim]) dim = 2;
     // Median on (coordinate, index): balanced even when all points coincide, and on equal
     // coordinates the left subtree holds the smaller indices, which lets ties be pruned.
     const Index mid = first + (last - first) / 2;
@@ -718,7 +686,7 @@ private:
     const double split = items_[mid].p[dim];
     Index right, end;
 #ifdef CGAL_LINKED_WITH_TBB
-    if(parallel && last - first > parallel_build_threshold) {
+    if (parallel && last - first > parallel_build_threshold) {
       right = id + 1 + Index(subtree_nodes(mid - first));
       tbb::parallel_invoke([&] { build_node(id + 1, first, mid, true); },
                            [&] { end = build_node(right, mid, last, true); });
@@ -729,8 +697,7 @@ private:
       right = build_node(id + 1, first, mid, false);
       end = build_node(right, mid, last, false);
     }
-    nodes_[id] = Node{split, first, last, right,
-                      std::min(nodes_[id + 1].min_index, nodes_[right].min_index), dim};
+    nodes_[id] = Node{split, first, last, right, std::min(nodes_[id + 1].min_index, nodes_[right].min_index), dim};
     return end;
   }
 
@@ -739,67 +706,61 @@ private:
   /// bounded max-heap.
   static constexpr std::size_t max_k_sorted_insertion = 48;
 
-  struct Context
-  {
+  struct Context {
     Vec3 q;
     Index self;
     std::size_t k;
-    std::vector<Neighbor>* best;   // the k best so far: ascending array, or max-heap (front = worst)
+    std::vector<Neighbor>* best;  // the k best so far: ascending array, or max-heap (front = worst)
     bool sorted_insertion;
-    double off[3];                 // signed distance from q to the current node's box, per axis
-    double worst;                  // squared distance of the worst kept once k are kept, else the
-                                   // caller's bound (+inf by default)
-    Index worst_index;             // its index
+    double off[3];      // signed distance from q to the current node's box, per axis
+    double worst;       // squared distance of the worst kept once k are kept, else the
+                        // caller's bound (+inf by default)
+    Index worst_index;  // its index
   };
 
-  static const Neighbor& worst_of(const Context& c)
-  {
+  static const Neighbor& worst_of(const Context& c) {
     return c.sorted_insertion ? c.best->back() : c.best->front();
   }
 
   // Can a subtree at box distance `bound` (squared) with smallest index `min_index` improve the
   // current k best? Equality in distance must still be explored when a smaller index may be inside.
-  static bool may_improve(const Context& c, double bound, Index min_index)
-  {
+  static bool may_improve(const Context& c, double bound, Index min_index) {
     // worst = +inf while fewer than k are kept, so this also covers a buffer not yet full.
     return bound < c.worst || (bound == c.worst && min_index < c.worst_index);
   }
 
   void search(const Vec3& q, Index self, std::size_t k, Knn_buffer& out,
-              double bound = std::numeric_limits<double>::infinity()) const
-  {
+              double bound = std::numeric_limits<double>::infinity()) const {
     std::vector<Neighbor>& best = out.items_;
     best.clear();
     const std::size_t available = (self < n_) ? n_ - 1 : n_;
     k = std::min(k, available);
-    if(k == 0) return;
+    if (k == 0) return;
     best.reserve(k);
     Context c{q, self, k, &best, k <= max_k_sorted_insertion, {0.0, 0.0, 0.0}, bound, no_index};
     descend(0, c);
-    if(!c.sorted_insertion) std::sort_heap(best.begin(), best.end(), Neighbor_less());
+    if (!c.sorted_insertion) std::sort_heap(best.begin(), best.end(), Neighbor_less());
   }
 
   // Replaces the worst kept neighbour and restores the max-heap with a single sift-down (cheaper
   // than pop_heap + push_heap; same heap invariant, so the final sort_heap is unchanged).
-  static void replace_top(std::vector<Neighbor>& heap, const Neighbor& cand)
-  {
+  static void replace_top(std::vector<Neighbor>& heap, const Neighbor& cand) {
     const std::size_t size = heap.size();
     std::size_t hole = 0;
-    for(;;) {
+    for (;;) {
       std::size_t child = 2 * hole + 1;
-      if(child >= size) break;
-      if(child + 1 < size && neighbor_less(heap[child], heap[child + 1])) ++child;
-      if(!neighbor_less(cand, heap[child])) break;
+      if (child >= size) break;
+      if (child + 1 < size && neighbor_less(heap[child], heap[child + 1])) ++child;
+      if (!neighbor_less(cand, heap[child])) break;
       heap[hole] = heap[child];
       hole = child;
     }
     heap[hole] = cand;
   }
 
-  void descend(Index node, Context& c) const
-  {
+  void descend(Index node, Context& c) const {
     const Node& nd = nodes_[node];
-    if(nd.dim < 0) {
+    if (nd.dim < 0) {
       // Two passes: (1) the leaf's squared distances from the coordinate arrays (a loop that
       // vectorises) and a branch-free compaction of the ones within the current worst (most
       // leaves visited hold few of them, at unpredictable places); (2) insertion of those.
@@ -814,38 +775,40 @@ private:
         const double* xs = xs_.data() + nd.first;
         const double* ys = ys_.data() + nd.first;
         const double* zs = zs_.data() + nd.first;
-        for(std::size_t j = 0; j < len; ++j) {
+        for (std::size_t j = 0; j < len; ++j) {
           const double dx = xs[j] - qx, dy = ys[j] - qy, dz = zs[j] - qz;
-          d2s[j] = dx * dx + dy * dy + dz * dz;   // == squared_distance(point, q)
+          d2s[j] = dx * dx + dy * dy + dz * dz;  // == squared_distance(point, q)
         }
       }
       std::size_t m = 0;
       const double worst = c.worst;
-      for(std::size_t j = 0; j < len; ++j) {
+      for (std::size_t j = 0; j < len; ++j) {
         pos[m] = Index(j);
         m += d2s[j] <= worst;
       }
-      for(std::size_t t = 0; t < m; ++t) {
+      for (std::size_t t = 0; t < m; ++t) {
         const double d2 = d2s[pos[t]];
-        if(d2 > c.worst) continue;   // the worst has tightened since the compaction
+        if (d2 > c.worst) continue;  // the worst has tightened since the compaction
         const Index id = perm_[nd.first + pos[t]];
-        if(id == c.self) continue;
+        if (id == c.self) continue;
         const Neighbor cand{id, d2};
-        if(best.size() == c.k && !neighbor_less(cand, worst_of(c))) continue;
-        if(c.sorted_insertion) {
+        if (best.size() == c.k && !neighbor_less(cand, worst_of(c))) continue;
+        if (c.sorted_insertion) {
           // Ascending array: shift the larger ones up (a predictable loop; no final sort).
           std::size_t i = best.size();
-          if(i < c.k) best.push_back(cand);
-          else --i;
-          for(; i > 0 && neighbor_less(cand, best[i - 1]); --i) best[i] = best[i - 1];
+          if (i < c.k)
+            best.push_back(cand);
+          else
+            --i;
+          for (; i > 0 && neighbor_less(cand, best[i - 1]); --i) best[i] = best[i - 1];
           best[i] = cand;
-        } else if(best.size() < c.k) {
+        } else if (best.size() < c.k) {
           best.push_back(cand);
           std::push_heap(best.begin(), best.end(), Neighbor_less());
         } else {
           replace_top(best, cand);
         }
-        if(best.size() == c.k) {
+        if (best.size() == c.k) {
           c.worst = worst_of(c).squared_distance;
           c.worst_index = worst_of(c).index;
         }
@@ -864,31 +827,29 @@ private:
     const double saved = c.off[d];
     c.off[d] = diff;
     const double bound = c.off[0] * c.off[0] + c.off[1] * c.off[1] + c.off[2] * c.off[2];
-    if(may_improve(c, bound, nodes_[far_child].min_index)) descend(far_child, c);
+    if (may_improve(c, bound, nodes_[far_child].min_index)) descend(far_child, c);
     c.off[d] = saved;
   }
 
   std::size_t n_ = 0;
   std::size_t leaf_size_ = default_leaf_size;
-  struct Item
-  {
+  struct Item {
     Vec3 p;
     Index id;
   };
 
   std::vector<Node> nodes_;
   std::vector<std::pair<std::size_t, std::size_t>> node_count_cache_;  // (points, nodes) of subtree_nodes()
-  std::vector<Item> items_;    // points in leaf order with their original index (build; kept for rebuilds)
-  std::vector<Index> perm_;    // the same indices alone (queries, indices_in_leaf_order())
-  std::vector<double> xs_, ys_, zs_;   // the same points, one array per coordinate (leaf scans)
+  std::vector<Item> items_;           // points in leaf order with their original index (build; kept for rebuilds)
+  std::vector<Index> perm_;           // the same indices alone (queries, indices_in_leaf_order())
+  std::vector<double> xs_, ys_, zs_;  // the same points, one array per coordinate (leaf scans)
 };
 
 /// Upper bound on the squared k-th nearest distance at q, from the squared k-th nearest distance
 /// `d2_at_p` at p: the k-th nearest distance is 1-Lipschitz, d_k(q) <= d_k(p) + |q - p|. Enlarged by
 /// a relative 1e-9 so that rounding of the distances compared with it can never exclude a true
 /// neighbour. For Kd_tree::knn_within_bound() on consecutive, nearby queries.
-inline double knn_bound_from(const Vec3& p, double d2_at_p, const Vec3& q)
-{
+inline double knn_bound_from(const Vec3& p, double d2_at_p, const Vec3& q) {
   const double d = std::sqrt(d2_at_p) + std::sqrt(squared_distance(p, q));
   return d * d * (1.0 + 1e-9);
 }
@@ -898,24 +859,22 @@ inline double knn_bound_from(const Vec3& p, double d2_at_p, const Vec3& q)
 /// For loops that visit points in a spatial order (one chain per thread or per block, like the
 /// Knn_buffer): results are exactly those of Kd_tree::knn(), only faster when consecutive queries
 /// are close. The bound is used only when the previous query had the same k and found k points.
-class Knn_chain
-{
-public:
-  void knn(const Kd_tree& tree, const Vec3& q, std::size_t k, Knn_buffer& out)
-  {
-    if(valid_ && k == k_)
+class Knn_chain {
+ public:
+  void knn(const Kd_tree& tree, const Vec3& q, std::size_t k, Knn_buffer& out) {
+    if (valid_ && k == k_)
       tree.knn_within_bound(q, k, knn_bound_from(previous_, previous_d2_, q), out);
     else
       tree.knn(q, k, out);
     valid_ = k > 0 && out.size() == k;
-    if(valid_) {
+    if (valid_) {
       k_ = k;
       previous_ = q;
       previous_d2_ = out[k - 1].squared_distance;
     }
   }
 
-private:
+ private:
   bool valid_ = false;
   std::size_t k_ = 0;
   Vec3 previous_ = Vec3::Zero();
@@ -934,9 +893,8 @@ private:
 /// 10k particles into 200k points 12.0 vs 11.5 ms; k = 21 among 10k points 12.1 vs 10.5 ms), so it
 /// pays where a grid exists anyway and a kd-tree would be built only for these queries (OAWLOP's
 /// reference normals: the input grid of the sums; that kd-tree cost 54 ms to build).
-class Grid_knn_cursor
-{
-public:
+class Grid_knn_cursor {
+ public:
   /// Start radius of a query: this times the previous query's k-th distance. The Lipschitz bound
   /// knn_bound_from() is safe but, between Z-order neighbours, about 3x the k-th distance (2x
   /// slower); 1.1 repeats too many queries; 1.25 and 1.4 measured equal.
@@ -944,24 +902,23 @@ public:
 
   explicit Grid_knn_cursor(const Uniform_grid& grid) : grid_(&grid) {}
 
-  void knn(const Vec3& q, std::size_t k, Knn_buffer& out)
-  {
+  void knn(const Vec3& q, std::size_t k, Knn_buffer& out) {
     std::vector<Neighbor>& best = out.items_;
     best.clear();
     k = std::min(k, grid_->size());
-    if(k == 0) return;
+    if (k == 0) return;
     double r = grid_->cell_size();
-    if(valid_ && k == k_) r = next_radius_growth * std::sqrt(previous_d2_);
-    for(;;) {
-      if(grid_->gather_in_ball(q, r, Uniform_grid::no_index, 0.0, ball_) >= k) break;
+    if (valid_ && k == k_) r = next_radius_growth * std::sqrt(previous_d2_);
+    for (;;) {
+      if (grid_->gather_in_ball(q, r, Uniform_grid::no_index, 0.0, ball_) >= k) break;
       r = std::max(2.0 * r, grid_->cell_size());
     }
     const std::size_t m = ball_.size();
     best.resize(m);
     const Index* ids = ball_.indices();
     const double* d2 = ball_.squared_distances();
-    for(std::size_t j = 0; j < m; ++j) best[j] = Neighbor{ids[j], d2[j]};
-    if(m > k) {
+    for (std::size_t j = 0; j < m; ++j) best[j] = Neighbor{ids[j], d2[j]};
+    if (m > k) {
       std::nth_element(best.begin(), best.begin() + std::ptrdiff_t(k - 1), best.end(), Neighbor_less());
       best.resize(k);
     }
@@ -971,7 +928,7 @@ public:
     previous_d2_ = best.back().squared_distance;
   }
 
-private:
+ private:
   const Uniform_grid* grid_;
   Ball_buffer ball_;
   bool valid_ = false;
@@ -979,7 +936,7 @@ private:
   double previous_d2_ = 0.0;
 };
 
-} // namespace internal
-} // namespace ICon
+}  // namespace internal
+}  // namespace ICon
 
-#endif // ICON_INTERNAL_NEIGHBOR_SEARCH_H
+#endif  // ICON_INTERNAL_NEIGHBOR_SEARCH_H

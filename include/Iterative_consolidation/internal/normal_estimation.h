@@ -36,7 +36,6 @@
 #include <utility>
 #include <vector>
 
-
 namespace ICon {
 namespace internal {
 
@@ -64,16 +63,17 @@ constexpr double vanishing_average_ratio = 0.25;
 constexpr std::size_t reference_orientation_neighbors = 18;
 
 /// Fallback normal of an all-coincident neighbourhood (no direction is defined).
-inline Vec3 fallback_normal() { return Vec3(0.0, 0.0, 1.0); }
+inline Vec3 fallback_normal() {
+  return Vec3(0.0, 0.0, 1.0);
+}
 
 /// A deterministic unit vector perpendicular to the unit vector u: u x e, with e the axis of
 /// smallest |u| component (first such axis on ties).
-inline Vec3 perpendicular_of(const Vec3& u)
-{
+inline Vec3 perpendicular_of(const Vec3& u) {
   const Vec3 a = u.cwiseAbs();
   int axis = 0;
-  if(a[1] < a[axis]) axis = 1;
-  if(a[2] < a[axis]) axis = 2;
+  if (a[1] < a[axis]) axis = 1;
+  if (a[2] < a[axis]) axis = 2;
   const Vec3 v = u.cross(Vec3::Unit(axis));
   const double len = v.norm();
   return len > 0.0 ? Vec3(v / len) : fallback_normal();
@@ -81,50 +81,47 @@ inline Vec3 perpendicular_of(const Vec3& u)
 
 /// Deterministic sign of an unoriented normal: its largest-magnitude component (first on ties) is
 /// made positive. Only a convention, so that results never depend on the eigensolver's whims.
-inline Vec3 canonical_sign(const Vec3& n)
-{
+inline Vec3 canonical_sign(const Vec3& n) {
   const Vec3 a = n.cwiseAbs();
   int axis = 0;
-  if(a[1] > a[axis]) axis = 1;
-  if(a[2] > a[axis]) axis = 2;
+  if (a[1] > a[axis]) axis = 1;
+  if (a[2] > a[axis]) axis = 2;
   return n[axis] < 0.0 ? Vec3(-n) : n;
 }
 
 /// Result of a plane fit: unit normal (smallest-eigenvalue eigenvector, sign canonical) and the
 /// surface variation lambda_0 / (lambda_0 + lambda_1 + lambda_2) (0 = flat, 1/3 = isotropic).
-struct Plane_normal
-{
+struct Plane_normal {
   Vec3 normal;
   double surface_variation;
 };
 
 /// Normal of the least-squares plane of a covariance matrix `cov` (any scale; symmetric, PSD up to
 /// rounding). Never NaN: all-zero covariance -> fallback_normal(); collinear -> perpendicular_of(line).
-inline Plane_normal normal_of_covariance(const Eigen::Matrix3d& cov_in)
-{
+inline Plane_normal normal_of_covariance(const Eigen::Matrix3d& cov_in) {
   const double trace = cov_in.trace();
-  if(!(trace > 0.0) || !std::isfinite(trace)) return {fallback_normal(), 0.0};
+  if (!(trace > 0.0) || !std::isfinite(trace)) return {fallback_normal(), 0.0};
   const Eigen::Matrix3d cov = cov_in / trace;  // unit trace: thresholds below are relative
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
   eig.computeDirect(cov);
   Vec3 l = eig.eigenvalues();  // increasing
   Eigen::Matrix3d v = eig.eigenvectors();
-  if(!(l[1] - l[0] > close_eigen_gap) || !v.allFinite()) {
+  if (!(l[1] - l[0] > close_eigen_gap) || !v.allFinite()) {
     eig.compute(cov);
     l = eig.eigenvalues();
     v = eig.eigenvectors();
   }
   const double lmax = std::max(l[2], 0.0);
-  if(!(lmax > 0.0)) return {fallback_normal(), 0.0};
+  if (!(lmax > 0.0)) return {fallback_normal(), 0.0};
   const double var = std::clamp(l[0], 0.0, 1.0);
-  if(l[1] <= collinear_eigen_ratio * lmax) {
+  if (l[1] <= collinear_eigen_ratio * lmax) {
     Vec3 u = v.col(2);
     const double len = u.norm();
     return {len > 0.0 ? canonical_sign(perpendicular_of(u / len)) : fallback_normal(), var};
   }
   Vec3 n = v.col(0);
   const double len = n.norm();
-  if(!(len > 0.0) || !n.allFinite()) return {fallback_normal(), var};
+  if (!(len > 0.0) || !n.allFinite()) return {fallback_normal(), var};
   return {canonical_sign(n / len), var};
 }
 
@@ -132,22 +129,21 @@ inline Plane_normal normal_of_covariance(const Eigen::Matrix3d& cov_in)
 /// with `include(j)` selecting the ones that enter the covariance. Mean and covariance in two passes,
 /// relative to `origin`.
 template <class IndexOf, class Include>
-Plane_normal pca_plane(const Vec3_array& points, const Vec3& origin, std::size_t count,
-                       IndexOf&& index_of, Include&& include, std::size_t* used = nullptr)
-{
+Plane_normal pca_plane(const Vec3_array& points, const Vec3& origin, std::size_t count, IndexOf&& index_of,
+                       Include&& include, std::size_t* used = nullptr) {
   Vec3 mean = Vec3::Zero();
   std::size_t m = 0;
-  for(std::size_t j = 0; j < count; ++j)
-    if(include(j)) {
+  for (std::size_t j = 0; j < count; ++j)
+    if (include(j)) {
       mean += points[index_of(j)] - origin;
       ++m;
     }
-  if(used) *used = m;
-  if(m == 0) return {fallback_normal(), 0.0};
+  if (used) *used = m;
+  if (m == 0) return {fallback_normal(), 0.0};
   mean /= double(m);
   Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-  for(std::size_t j = 0; j < count; ++j)
-    if(include(j)) {
+  for (std::size_t j = 0; j < count; ++j)
+    if (include(j)) {
       const Vec3 d = (points[index_of(j)] - origin) - mean;
       cov.noalias() += d * d.transpose();
     }
@@ -157,8 +153,7 @@ Plane_normal pca_plane(const Vec3_array& points, const Vec3& origin, std::size_t
 /// The kNN neighbourhoods of a pass over points that do not move before the next pass (Algorithm 2:
 /// its OAPCA pass reuses the neighbourhoods of its PCA pass, one kNN query per particle saved).
 /// Row i holds the `stride` nearest points of point i (itself included), sorted as Kd_tree::knn().
-struct Neighbor_lists
-{
+struct Neighbor_lists {
   std::size_t stride = 0;
   std::vector<Index> index;
   const Index* row(std::size_t i) const { return index.data() + i * stride; }
@@ -169,13 +164,12 @@ struct Neighbor_lists
 /// parallel loop (the chain bounds each query by the previous one: exact, and faster in Z-order).
 template <class ConcurrencyTag, class F>
 void for_each_knn_in_range(const Vec3_array& points, const Kd_tree& tree, std::size_t k,
-                           const std::vector<Index>& order, std::size_t first, std::size_t last, F&& f)
-{
+                           const std::vector<Index>& order, std::size_t first, std::size_t last, F&& f) {
   for_each_block<ConcurrencyTag>(last - first, normal_block_size, [&](std::size_t b, std::size_t e) {
     Knn_buffer buf;
     buf.reserve(k + 1);
     Knn_chain chain;
-    for(std::size_t j = first + b; j < first + e; ++j) {
+    for (std::size_t j = first + b; j < first + e; ++j) {
       const std::size_t i = order[j];
       chain.knn(tree, points[i], k + 1, buf);
       f(i, static_cast<const Knn_buffer&>(buf));
@@ -189,16 +183,15 @@ void for_each_knn_in_range(const Vec3_array& points, const Kd_tree& tree, std::s
 template <class ConcurrencyTag>
 void pca_normals_in_range(const Vec3_array& points, const Kd_tree& tree, std::size_t k, Vec3_array& normals,
                           const std::vector<Index>& order, std::size_t first, std::size_t last,
-                          std::vector<double>* surface_variation = nullptr, Neighbor_lists* lists = nullptr)
-{
+                          std::vector<double>* surface_variation = nullptr, Neighbor_lists* lists = nullptr) {
   for_each_knn_in_range<ConcurrencyTag>(points, tree, k, order, first, last, [&](std::size_t i, const Knn_buffer& buf) {
     const Plane_normal pn = pca_plane(
         points, points[i], buf.size(), [&](std::size_t q) { return buf[q].index; }, [](std::size_t) { return true; });
     normals[i] = pn.normal;
-    if(surface_variation) (*surface_variation)[i] = pn.surface_variation;
-    if(lists) {
+    if (surface_variation) (*surface_variation)[i] = pn.surface_variation;
+    if (lists) {
       Index* row = lists->index.data() + i * lists->stride;
-      for(std::size_t q = 0; q < lists->stride; ++q) row[q] = buf[q].index;
+      for (std::size_t q = 0; q < lists->stride; ++q) row[q] = buf[q].index;
     }
   });
 }
@@ -214,10 +207,9 @@ void pca_normals_in_range(const Vec3_array& points, const Kd_tree& tree, std::si
 /// `normals` is resized to points.size(). Deterministic for any thread count.
 template <class ConcurrencyTag>
 void pca_normals(const Vec3_array& points, const Kd_tree& tree, std::size_t k, Vec3_array& normals,
-                 std::vector<double>* surface_variation = nullptr)
-{
+                 std::vector<double>* surface_variation = nullptr) {
   normals.resize(points.size());
-  if(surface_variation) surface_variation->resize(points.size());
+  if (surface_variation) surface_variation->resize(points.size());
   const std::vector<Index> order = spatial_order<ConcurrencyTag>(points);
   pca_normals_in_range<ConcurrencyTag>(points, tree, k, normals, order, 0, points.size(), surface_variation);
 }
@@ -229,24 +221,22 @@ void pca_normals(const Vec3_array& points, const Kd_tree& tree, std::size_t k, V
 /// CGAL caps the ball at k; when the ball holds fewer than 3 points, the 3 nearest points (from
 /// `tree`) are used instead (CGAL's fallback for PCA). Same fallbacks and sign as pca_normals().
 template <class ConcurrencyTag>
-void pca_normals_in_ball(const Vec3_array& points, const Uniform_grid& grid, const Kd_tree& tree,
-                         double radius, std::size_t k_cap, Vec3_array& normals)
-{
+void pca_normals_in_ball(const Vec3_array& points, const Uniform_grid& grid, const Kd_tree& tree, double radius,
+                         std::size_t k_cap, Vec3_array& normals) {
   constexpr std::size_t min_ball_points = 3;  // a plane needs 3 points (CGAL's PCA fallback)
   const std::size_t n = points.size();
   normals.resize(n);
   for_each_block<ConcurrencyTag>(n, normal_block_size, [&](std::size_t b, std::size_t e) {
     std::vector<Neighbor> ball;
     Knn_buffer buf;
-    for(std::size_t i = b; i < e; ++i) {
+    for (std::size_t i = b; i < e; ++i) {
       ball.clear();
-      grid.for_each_in_ball(points[i], radius,
-                            [&](Index j, double d2) { ball.push_back(Neighbor{j, d2}); });
-      if(k_cap > 0 && ball.size() > k_cap + 1) {
+      grid.for_each_in_ball(points[i], radius, [&](Index j, double d2) { ball.push_back(Neighbor{j, d2}); });
+      if (k_cap > 0 && ball.size() > k_cap + 1) {
         std::nth_element(ball.begin(), ball.begin() + std::ptrdiff_t(k_cap), ball.end(), neighbor_less);
         ball.resize(k_cap + 1);
       }
-      if(ball.size() < min_ball_points) {
+      if (ball.size() < min_ball_points) {
         tree.knn(points[i], min_ball_points, buf);
         ball.assign(buf.begin(), buf.end());
       }
@@ -264,24 +254,22 @@ void pca_normals_in_ball(const Vec3_array& points, const Uniform_grid& grid, con
 /// see orientation_aware_pca_normals().
 template <class IndexOf>
 Vec3 orientation_aware_normal(const Vec3_array& points, const Vec3_array& old, std::size_t i, std::size_t count,
-                              IndexOf&& index_of)
-{
+                              IndexOf&& index_of) {
   constexpr std::size_t min_plane_points = 3;
   const Vec3& ni = old[i];
   std::size_t used = 0;
   const Plane_normal pn = pca_plane(
       points, points[i], count, index_of,
       [&](std::size_t q) { return index_of(q) == i || ni.dot(old[index_of(q)]) >= 0.0; }, &used);
-  if(used < min_plane_points) return ni;
+  if (used < min_plane_points) return ni;
   return ni.dot(pn.normal) < 0.0 ? Vec3(-pn.normal) : pn.normal;
 }
 
 /// The OAPCA pass on the points order[first..last) only: reads `old`, writes `normals` (may not alias).
 template <class ConcurrencyTag>
 void orientation_aware_pca_normals_in_range(const Vec3_array& points, const Kd_tree& tree, std::size_t k,
-                                            const Vec3_array& old, Vec3_array& normals,
-                                            const std::vector<Index>& order, std::size_t first, std::size_t last)
-{
+                                            const Vec3_array& old, Vec3_array& normals, const std::vector<Index>& order,
+                                            std::size_t first, std::size_t last) {
   for_each_knn_in_range<ConcurrencyTag>(points, tree, k, order, first, last, [&](std::size_t i, const Knn_buffer& buf) {
     normals[i] = orientation_aware_normal(points, old, i, buf.size(), [&](std::size_t q) { return buf[q].index; });
   });
@@ -291,13 +279,15 @@ void orientation_aware_pca_normals_in_range(const Vec3_array& points, const Kd_t
 template <class ConcurrencyTag>
 void orientation_aware_pca_normals_on_lists(const Vec3_array& points, const Neighbor_lists& lists,
                                             const Vec3_array& old, Vec3_array& normals,
-                                            const std::vector<Index>& order)
-{
-  for_each_index<ConcurrencyTag>(order.size(), [&](std::size_t j) {
-    const std::size_t i = order[j];
-    const Index* row = lists.row(i);
-    normals[i] = orientation_aware_normal(points, old, i, lists.stride, [row](std::size_t q) { return row[q]; });
-  }, normal_block_size);
+                                            const std::vector<Index>& order) {
+  for_each_index<ConcurrencyTag>(
+      order.size(),
+      [&](std::size_t j) {
+        const std::size_t i = order[j];
+        const Index* row = lists.row(i);
+        normals[i] = orientation_aware_normal(points, old, i, lists.stride, [row](std::size_t q) { return row[q]; });
+      },
+      normal_block_size);
 }
 
 /// \brief One orientation-aware PCA pass (thesis Appendix B, ALGORITHMS.md section 2.2).
@@ -309,29 +299,30 @@ void orientation_aware_pca_normals_on_lists(const Vec3_array& points, const Neig
 /// no sign). When fewer than 3 points remain, normals[i] is kept unchanged (no plane is defined).
 /// Input normals need not be unit; output normals are unit (or the unchanged input).
 template <class ConcurrencyTag>
-void orientation_aware_pca_normals(const Vec3_array& points, const Kd_tree& tree, std::size_t k,
-                                   Vec3_array& normals)
-{
+void orientation_aware_pca_normals(const Vec3_array& points, const Kd_tree& tree, std::size_t k, Vec3_array& normals) {
   const Vec3_array old = normals;
   const std::vector<Index> order = spatial_order<ConcurrencyTag>(points);
   orientation_aware_pca_normals_in_range<ConcurrencyTag>(points, tree, k, old, normals, order, 0, points.size());
 }
 
 /// kNN cursor over a Kd_tree (Knn_chain bounds), the interface of Grid_knn_cursor.
-class Kd_tree_cursor
-{
-public:
+class Kd_tree_cursor {
+ public:
   explicit Kd_tree_cursor(const Kd_tree& tree) : tree_(&tree) {}
   void knn(const Vec3& q, std::size_t k, Knn_buffer& out) { chain_.knn(*tree_, q, k, out); }
 
-private:
+ private:
   const Kd_tree* tree_;
   Knn_chain chain_;
 };
 
 /// A kNN cursor over a reference index: a Kd_tree, or the Uniform_grid of the reference points.
-inline Kd_tree_cursor make_knn_cursor(const Kd_tree& tree) { return Kd_tree_cursor(tree); }
-inline Grid_knn_cursor make_knn_cursor(const Uniform_grid& grid) { return Grid_knn_cursor(grid); }
+inline Kd_tree_cursor make_knn_cursor(const Kd_tree& tree) {
+  return Kd_tree_cursor(tree);
+}
+inline Grid_knn_cursor make_knn_cursor(const Uniform_grid& grid) {
+  return Grid_knn_cursor(grid);
+}
 
 /// orient_from_reference() visiting the particles in `order` (a permutation of their indices), the
 /// k_ref nearest reference points found in `reference_index` (a Kd_tree or a Uniform_grid built on
@@ -339,29 +330,27 @@ inline Grid_knn_cursor make_knn_cursor(const Uniform_grid& grid) { return Grid_k
 template <class ConcurrencyTag, class ReferenceIndex>
 void orient_from_reference_in_order(const Vec3_array& particles, Vec3_array& particle_normals,
                                     const Vec3_array& reference_normals, const ReferenceIndex& reference_index,
-                                    std::size_t k_ref, double h, const std::vector<Index>& order)
-{
+                                    std::size_t k_ref, double h, const std::vector<Index>& order) {
   const std::size_t n = particles.size();
   for_each_block<ConcurrencyTag>(n, normal_block_size, [&](std::size_t b, std::size_t e) {
     Knn_buffer buf;
     buf.reserve(k_ref);
     auto cursor = make_knn_cursor(reference_index);
-    for(std::size_t j = b; j < e; ++j) {
+    for (std::size_t j = b; j < e; ++j) {
       const std::size_t i = order[j];
       cursor.knn(particles[i], k_ref, buf);
-      if(buf.empty()) continue;
+      if (buf.empty()) continue;
       Vec3& ni = particle_normals[i];
       Vec3 a = Vec3::Zero();
       double wsum = 0.0;
-      for(const Neighbor& nb : buf) {
+      for (const Neighbor& nb : buf) {
         const double w = theta_weight(nb.squared_distance, h);
         a += w * reference_normals[nb.index];
         wsum += w;
       }
       double s = ni.dot(a);
-      if(!(std::abs(s) > vanishing_average_ratio * wsum * ni.norm()))
-        s = ni.dot(reference_normals[buf[0].index]);
-      if(s < 0.0) ni = -ni;
+      if (!(std::abs(s) > vanishing_average_ratio * wsum * ni.norm())) s = ni.dot(reference_normals[buf[0].index]);
+      if (s < 0.0) ni = -ni;
     }
   });
 }
@@ -377,8 +366,7 @@ void orient_from_reference_in_order(const Vec3_array& particles, Vec3_array& par
 template <class ConcurrencyTag>
 void orient_from_reference(const Vec3_array& particles, Vec3_array& particle_normals,
                            const Vec3_array& reference_normals, const Kd_tree& reference_tree, std::size_t k_ref,
-                           double h)
-{
+                           double h) {
   orient_from_reference_in_order<ConcurrencyTag>(particles, particle_normals, reference_normals, reference_tree, k_ref,
                                                  h, spatial_order<ConcurrencyTag>(particles));
 }
@@ -391,8 +379,7 @@ void orient_from_reference(const Vec3_array& particles, Vec3_array& particle_nor
 template <class ConcurrencyTag, class ReferenceIndex>
 void estimate_particle_normals(const Vec3_array& particles, const Kd_tree& particle_tree, std::size_t k,
                                const Vec3_array& reference_normals, const ReferenceIndex& reference_index,
-                               std::size_t k_ref, double h, Vec3_array& particle_normals)
-{
+                               std::size_t k_ref, double h, Vec3_array& particle_normals) {
   // One spatial order and one set of neighbourhoods for the three passes (called every few OAWLOP
   // iterations).
   const std::size_t n = particles.size();
@@ -408,7 +395,7 @@ void estimate_particle_normals(const Vec3_array& particles, const Kd_tree& parti
   orientation_aware_pca_normals_on_lists<ConcurrencyTag>(particles, lists, old, particle_normals, order);
 }
 
-} // namespace internal
-} // namespace ICon
+}  // namespace internal
+}  // namespace ICon
 
-#endif // ICON_INTERNAL_NORMAL_ESTIMATION_H
+#endif  // ICON_INTERNAL_NORMAL_ESTIMATION_H

@@ -49,8 +49,8 @@ inline void validate_and_normalize_normals(const char* fn, Vec3_array& normals, 
                           " is zero (points read from a file without normals?): estimate normals first, or "
                           "give no normal_map");
   if (zeros > 0)
-    throw_invalid(fn, std::string(what) + " " + std::to_string(first_zero) + " is zero (" +
-                          std::to_string(zeros) + " zero " + what + "s in all)");
+    throw_invalid(fn, std::string(what) + " " + std::to_string(first_zero) + " is zero (" + std::to_string(zeros) +
+                          " zero " + what + "s in all)");
   for (Vec3& n : normals) {
     // Scale first so that huge or tiny (but finite, non-zero) vectors normalise without overflow.
     const double m = n.cwiseAbs().maxCoeff();
@@ -98,7 +98,7 @@ struct Sorted_input {
   }
 };
 
-} // namespace internal
-} // namespace ICon
+}  // namespace internal
+}  // namespace ICon
 
-#endif // ICON_INTERNAL_OPERATOR_INPUT_H
+#endif  // ICON_INTERNAL_OPERATOR_INPUT_H

@@ -37,14 +37,18 @@ struct Real_range {
   std::string text() const {
     std::ostringstream s;
     s << (lo_open ? '(' : '[') << lo << ", ";
-    if (std::isinf(hi)) s << "inf)";
-    else s << hi << (hi_open ? ')' : ']');
+    if (std::isinf(hi))
+      s << "inf)";
+    else
+      s << hi << (hi_open ? ')' : ']');
     return s.str();
   }
 };
 
 /// Positive and finite: (0, inf).
-inline Real_range positive_reals() { return Real_range{0.0, HUGE_VAL, true, true}; }
+inline Real_range positive_reals() {
+  return Real_range{0.0, HUGE_VAL, true, true};
+}
 
 /// `value` checked against `range`; throws "ICon::<fn>: <name> must be in <range>, got <value>".
 inline double checked_real(const char* fn, const char* name, double value, const Real_range& range) {
@@ -107,7 +111,7 @@ T value_option(const NamedParameters& np, TagValue tag, T fallback) {
 /// negative counts converted to unsigned (4294967295).
 constexpr std::size_t max_iterations = 1000000;
 
-} // namespace internal
-} // namespace ICon
+}  // namespace internal
+}  // namespace ICon
 
-#endif // ICON_INTERNAL_OPTIONS_H
+#endif  // ICON_INTERNAL_OPTIONS_H

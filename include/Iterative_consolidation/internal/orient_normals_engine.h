@@ -51,9 +51,8 @@ constexpr std::size_t thin_min_points = 3;
 ///     flipped, relaxation again;
 ///  3. each component turned outward.
 template <class ConcurrencyTag>
-Orientation_report orient_normals_mst(const Vec3_array& points, const Kd_tree& tree, std::size_t k,
-                                      Vec3_array& normals, Knn_graph* graph_out = nullptr)
-{
+Orientation_report orient_normals_mst(const Vec3_array& points, const Kd_tree& tree, std::size_t k, Vec3_array& normals,
+                                      Knn_graph* graph_out = nullptr) {
   Knn_graph local;
   Knn_graph& g = graph_out ? *graph_out : local;
   build_knn_graph<ConcurrencyTag>(points, tree, k, g);
@@ -66,9 +65,8 @@ Orientation_report orient_normals_mst(const Vec3_array& points, const Kd_tree& t
   });
   std::vector<Index> tree_edges, component;
   spanning_forest(g, key, tree_edges, component);
-  propagate_on_forest(g, tree_edges, component, normals, [&](Index, Index u, Index v) {
-    return normals[u].dot(normals[v]) < 0.0;
-  });
+  propagate_on_forest(g, tree_edges, component, normals,
+                      [&](Index, Index u, Index v) { return normals[u].dot(normals[v]) < 0.0; });
   // Post-pass: sign relaxation, subtree flips, relaxation again when a subtree flipped.
   {
     Signed_graph sg;
@@ -76,14 +74,14 @@ Orientation_report orient_normals_mst(const Vec3_array& points, const Kd_tree& t
         g, [&](Index a, Index b) { return relaxation_coupling(points[a], points[b], normals[a], normals[b]); }, sg);
     std::vector<signed char> sign(g.n, 1);
     relax_signs<ConcurrencyTag>(sg, sign, relaxation_rounds);
-    if(flip_subtrees(g, sg, tree_edges, component, sign, subtree_flip_passes, std::max<std::size_t>(g.k, 1)) > 0)
+    if (flip_subtrees(g, sg, tree_edges, component, sign, subtree_flip_passes, std::max<std::size_t>(g.k, 1)) > 0)
       relax_signs<ConcurrencyTag>(sg, sign, relaxation_rounds);
-    for(std::size_t i = 0; i < g.n; ++i)
-      if(sign[i] < 0) normals[i] = -normals[i];
+    for (std::size_t i = 0; i < g.n; ++i)
+      if (sign[i] < 0) normals[i] = -normals[i];
   }
   Orientation_report rep;
   rep.number_of_ambiguous_components = orient_components_outward(points, g, component, normals);
-  for(std::size_t i = 0; i < g.n; ++i) rep.number_of_components += (component[i] == Index(i));
+  for (std::size_t i = 0; i < g.n; ++i) rep.number_of_components += (component[i] == Index(i));
   return rep;
 }
 
@@ -102,49 +100,51 @@ struct Thin_cut {
   // False for a point *between* the sheets (the rim of a closed plate), whose cluster is a coin
   // toss: chains of such points would otherwise join the two sheets by safe edges.
   bool on_sheet = false;
-  double cut = 0.0;         // heights > cut are in the upper cluster
+  double cut = 0.0;  // heights > cut are in the upper cluster
   // Is a neighbour at height t (along n_i) on the other sheet?
   bool other(double t) const { return slab && ((t > cut) != self_above); }
 };
 
 template <class ConcurrencyTag>
 void detect_thin_features(const Vec3_array& points, const Knn_graph& g, const Vec3_array& normals,
-                          std::vector<Thin_cut>& cuts)
-{
+                          std::vector<Thin_cut>& cuts) {
   const std::size_t n = g.n, k = g.k;
   cuts.assign(n, Thin_cut());
   for_each_block<ConcurrencyTag>(n, normal_block_size, [&](std::size_t b, std::size_t e) {
     std::vector<double> h, prefix;
     h.reserve(k + 1);
     prefix.reserve(k + 2);
-    for(std::size_t i = b; i < e; ++i) {
+    for (std::size_t i = b; i < e; ++i) {
       h.clear();
       h.push_back(0.0);
-      for(std::size_t r = 0; r < k; ++r) h.push_back(normals[i].dot(points[g.knn[i * k + r]] - points[i]));
+      for (std::size_t r = 0; r < k; ++r) h.push_back(normals[i].dot(points[g.knn[i * k + r]] - points[i]));
       std::sort(h.begin(), h.end());
       const std::size_t m = h.size();
       double mean = 0.0;
-      for(double t : h) mean += t;
+      for (double t : h) mean += t;
       mean /= double(m);
       double total = 0.0;
-      for(double t : h) total += (t - mean) * (t - mean);
-      if(!(total > 0.0)) continue;
+      for (double t : h) total += (t - mean) * (t - mean);
+      if (!(total > 0.0)) continue;
       prefix.assign(1, 0.0);
-      for(double t : h) prefix.push_back(prefix.back() + (t - mean));
+      for (double t : h) prefix.push_back(prefix.back() + (t - mean));
       // Two-means on sorted values: maximise the between-cluster sum of squares over the cut.
       double best = -1.0;
       std::size_t at = 0;
-      for(std::size_t c = thin_min_points; c + thin_min_points <= m; ++c) {
+      for (std::size_t c = thin_min_points; c + thin_min_points <= m; ++c) {
         const double s = prefix[c];  // sum of (t - mean) over the lower c values
         const double between = s * s / double(c) + s * s / double(m - c);
-        if(between > best) { best = between; at = c; }
+        if (between > best) {
+          best = between;
+          at = c;
+        }
       }
-      if(best < 0.0) continue;
+      if (best < 0.0) continue;
       const double within = total - best;
       const double lo_mean = mean + prefix[at] / double(at);
       const double hi_mean = mean - prefix[at] / double(m - at);
       const double radius = std::sqrt(g.knn_d2[i * k + k - 1]);
-      if(within <= thin_bimodality * total && hi_mean - lo_mean > thin_min_gap * radius) {
+      if (within <= thin_bimodality * total && hi_mean - lo_mean > thin_min_gap * radius) {
         cuts[i].slab = true;
         cuts[i].cut = 0.5 * (h[at - 1] + h[at]);
         cuts[i].self_above = 0.0 > cuts[i].cut;
@@ -174,9 +174,8 @@ void detect_thin_features(const Vec3_array& points, const Knn_graph& g, const Ve
 ///     MST policy's couplings, and each component outward again.
 template <class ConcurrencyTag>
 Orientation_report orient_normals_priority(const Vec3_array& points, const Kd_tree& tree, std::size_t k,
-                                           std::size_t rounds, Vec3_array& normals,
-                                           Progress* progress = nullptr, bool* completed = nullptr)
-{
+                                           std::size_t rounds, Vec3_array& normals, Progress* progress = nullptr,
+                                           bool* completed = nullptr) {
   Knn_graph g;
   build_knn_graph<ConcurrencyTag>(points, tree, k, g);
   const std::size_t n = g.n, m = g.edge_a.size();
@@ -190,11 +189,11 @@ Orientation_report orient_normals_priority(const Vec3_array& points, const Kd_tr
   std::vector<unsigned char> thin(m), safe(m), near(n);
   std::vector<std::uint32_t> key(m);
   std::vector<Index> tree_edges, region, component;
-  for(std::size_t round = 0; round < rounds; ++round) {
+  for (std::size_t round = 0; round < rounds; ++round) {
     detect_thin_features<ConcurrencyTag>(points, g, normals, cuts);
     for_each_index<ConcurrencyTag>(n, [&](std::size_t i) {
       bool s = cuts[i].slab;
-      for(std::size_t r = 0; r < g.k && !s; ++r) s = cuts[g.knn[i * g.k + r]].slab;
+      for (std::size_t r = 0; r < g.k && !s; ++r) s = cuts[g.knn[i * g.k + r]].slab;
       near[i] = s;
     });
     for_each_index<ConcurrencyTag>(m, [&](std::size_t e) {
@@ -202,7 +201,8 @@ Orientation_report orient_normals_priority(const Vec3_array& points, const Kd_tr
       const Vec3 d = points[b] - points[a];
       const bool other_ab = cuts[a].other(normals[a].dot(d)), other_ba = cuts[b].other(-normals[b].dot(d));
       thin[e] = other_ab || other_ba;
-      safe[e] = !thin[e] && ((!near[a] && !near[b]) || (cuts[a].slab && cuts[b].slab && cuts[a].on_sheet && cuts[b].on_sheet));
+      safe[e] = !thin[e] &&
+                ((!near[a] && !near[b]) || (cuts[a].slab && cuts[b].slab && cuts[a].on_sheet && cuts[b].on_sheet));
       const double cost = (1.0 - std::abs(normals[a].dot(normals[b]))) + variation[a] + variation[b];
       key[e] = safe[e] ? weight_key(cost) : std::numeric_limits<std::uint32_t>::max();
     });
@@ -211,48 +211,50 @@ Orientation_report orient_normals_priority(const Vec3_array& points, const Kd_tr
       Knn_graph safe_graph;
       safe_graph.n = n;
       safe_graph.k = g.k;
-      for(std::size_t e = 0; e < m; ++e)
-        if(safe[e]) {
+      for (std::size_t e = 0; e < m; ++e)
+        if (safe[e]) {
           safe_graph.edge_a.push_back(g.edge_a[e]);
           safe_graph.edge_b.push_back(g.edge_b[e]);
         }
       std::vector<std::uint32_t> skey;
       skey.reserve(safe_graph.edge_a.size());
-      for(std::size_t e = 0; e < m; ++e)
-        if(safe[e]) skey.push_back(key[e]);
+      for (std::size_t e = 0; e < m; ++e)
+        if (safe[e]) skey.push_back(key[e]);
       spanning_forest(safe_graph, skey, tree_edges, region);
       propagate_on_forest(safe_graph, tree_edges, region, normals,
                           [&](Index, Index u, Index v) { return normals[u].dot(normals[v]) < 0.0; });
     }
     // 3. Votes between regions over the unsafe edges.
-    struct Vote { Index ra, rb; double v; };
+    struct Vote {
+      Index ra, rb;
+      double v;
+    };
     std::vector<Vote> votes;
-    for(std::size_t e = 0; e < m; ++e) {
-      if(safe[e]) continue;
+    for (std::size_t e = 0; e < m; ++e) {
+      if (safe[e]) continue;
       const Index a = g.edge_a[e], b = g.edge_b[e];
       Index ra = region[a], rb = region[b];
-      if(ra == rb) continue;
+      if (ra == rb) continue;
       const double w = std::abs(normals[a].dot(normals[b])) + 1e-3;
       bool wants_flip;
-      if(thin[e]) {
+      if (thin[e]) {
         const Vec3 d = points[b] - points[a];
         wants_flip = (normals[a].dot(d) < 0.0) == (normals[b].dot(d) < 0.0);
       } else {
         wants_flip = normals[a].dot(normals[b]) < 0.0;
       }
-      if(ra > rb) std::swap(ra, rb);
+      if (ra > rb) std::swap(ra, rb);
       votes.push_back(Vote{ra, rb, wants_flip ? -w : w});
     }
-    std::sort(votes.begin(), votes.end(), [](const Vote& x, const Vote& y) {
-      return x.ra < y.ra || (x.ra == y.ra && x.rb < y.rb);
-    });
+    std::sort(votes.begin(), votes.end(),
+              [](const Vote& x, const Vote& y) { return x.ra < y.ra || (x.ra == y.ra && x.rb < y.rb); });
     Knn_graph region_graph;
     region_graph.n = n;
     std::vector<double> region_vote;
-    for(std::size_t t = 0; t < votes.size();) {
+    for (std::size_t t = 0; t < votes.size();) {
       std::size_t u = t;
       double sum = 0.0;
-      while(u < votes.size() && votes[u].ra == votes[t].ra && votes[u].rb == votes[t].rb) sum += votes[u++].v;
+      while (u < votes.size() && votes[u].ra == votes[t].ra && votes[u].rb == votes[t].rb) sum += votes[u++].v;
       region_graph.edge_a.push_back(votes[t].ra);
       region_graph.edge_b.push_back(votes[t].rb);
       region_vote.push_back(sum);
@@ -260,19 +262,18 @@ Orientation_report orient_normals_priority(const Vec3_array& points, const Kd_tr
     }
     {
       std::vector<std::uint32_t> rkey(region_vote.size());
-      for(std::size_t e = 0; e < region_vote.size(); ++e) rkey[e] = weight_key(1.0 / (1.0 + std::abs(region_vote[e])));
+      for (std::size_t e = 0; e < region_vote.size(); ++e) rkey[e] = weight_key(1.0 / (1.0 + std::abs(region_vote[e])));
       std::vector<Index> rtree, rcomp;
       spanning_forest(region_graph, rkey, rtree, rcomp);
       // Region flips, propagated over the region forest. Its nodes are point ids: only the region
       // representatives carry edges, the other points are isolated roots.
       Vec3_array sign(n, Vec3(1.0, 0.0, 0.0));
-      propagate_on_forest(region_graph, rtree, rcomp, sign,
-                          [&](Index id, Index u, Index v) {
-                            const double want = region_vote[id] < 0.0 ? -sign[u].x() : sign[u].x();
-                            return want * sign[v].x() < 0.0;
-                          });
-      for(std::size_t i = 0; i < n; ++i)
-        if(sign[region[i]].x() < 0.0) normals[i] = -normals[i];
+      propagate_on_forest(region_graph, rtree, rcomp, sign, [&](Index id, Index u, Index v) {
+        const double want = region_vote[id] < 0.0 ? -sign[u].x() : sign[u].x();
+        return want * sign[v].x() < 0.0;
+      });
+      for (std::size_t i = 0; i < n; ++i)
+        if (sign[region[i]].x() < 0.0) normals[i] = -normals[i];
     }
     // 4. Components of the whole graph, outward; then OAPCA.
     {
@@ -293,22 +294,22 @@ Orientation_report orient_normals_priority(const Vec3_array& points, const Kd_tr
       build_signed_graph(g, coupling, sg);
       std::vector<signed char> sign(n, 1);
       relax_signs<ConcurrencyTag>(sg, sign, relaxation_rounds);
-      for(std::size_t i = 0; i < n; ++i)
-        if(sign[i] < 0) normals[i] = -normals[i];
+      for (std::size_t i = 0; i < n; ++i)
+        if (sign[i] < 0) normals[i] = -normals[i];
       rep.number_of_ambiguous_components = orient_components_outward(points, g, component, normals);
     }
-    if(progress && !progress->report(double(round + 1) / double(rounds + 1))) {
-      if(completed) *completed = false;
+    if (progress && !progress->report(double(round + 1) / double(rounds + 1))) {
+      if (completed) *completed = false;
       return rep;
     }
   }
   rep.number_of_components = 0;
-  for(std::size_t i = 0; i < g.n; ++i) rep.number_of_components += (component[i] == Index(i));
+  for (std::size_t i = 0; i < g.n; ++i) rep.number_of_components += (component[i] == Index(i));
   rep.number_of_thin_feature_edges = std::size_t(std::count(thin.begin(), thin.end(), 1));
   return rep;
 }
 
-} // namespace internal
-} // namespace ICon
+}  // namespace internal
+}  // namespace ICon
 
-#endif // ICON_INTERNAL_ORIENT_NORMALS_ENGINE_H
+#endif  // ICON_INTERNAL_ORIENT_NORMALS_ENGINE_H

@@ -28,11 +28,10 @@ namespace internal {
 /// Close to 1 when the edge runs along *both* normals, i.e. jumps between two facing sheets (a thin
 /// part); small along a surface, also under noise (the minimum: noise tilts one end more than the
 /// other). Used by the MST cost and by the sign relaxation (doc/Iterative_consolidation/normals.md, "Post-pass").
-inline double edge_steepness(const Vec3& pa, const Vec3& pb, const Vec3& na, const Vec3& nb)
-{
+inline double edge_steepness(const Vec3& pa, const Vec3& pb, const Vec3& na, const Vec3& nb) {
   const Vec3 d = pb - pa;
   const double len = d.norm();
-  if(!(len > 0.0)) return 0.0;
+  if (!(len > 0.0)) return 0.0;
   return std::min(std::abs(na.dot(d)), std::abs(nb.dot(d))) / len;
 }
 
@@ -42,14 +41,13 @@ inline double edge_steepness(const Vec3& pa, const Vec3& pb, const Vec3& na, con
 /// point order. Each edge is stored once, from the endpoint whose list produced it.
 struct Knn_graph {
   std::size_t n = 0, k = 0;
-  std::vector<Index> knn;        // n * k neighbour indices (sorted by (distance, index))
-  std::vector<double> knn_d2;    // their squared distances
+  std::vector<Index> knn;             // n * k neighbour indices (sorted by (distance, index))
+  std::vector<double> knn_d2;         // their squared distances
   std::vector<Index> edge_a, edge_b;  // undirected edges, a produced it from its list
 };
 
 template <class ConcurrencyTag>
-void build_knn_graph(const Vec3_array& points, const Kd_tree& tree, std::size_t k, Knn_graph& g)
-{
+void build_knn_graph(const Vec3_array& points, const Kd_tree& tree, std::size_t k, Knn_graph& g) {
   const std::size_t n = points.size();
   k = std::min(k, n - 1);
   g.n = n;
@@ -60,10 +58,10 @@ void build_knn_graph(const Vec3_array& points, const Kd_tree& tree, std::size_t 
   for_each_block<ConcurrencyTag>(n, normal_block_size, [&](std::size_t b, std::size_t e) {
     Knn_buffer buf;
     buf.reserve(k);
-    for(std::size_t j = b; j < e; ++j) {
+    for (std::size_t j = b; j < e; ++j) {
       const std::size_t i = order[j];
       tree.knn_excluding(points[i], Index(i), k, buf);
-      for(std::size_t r = 0; r < k; ++r) {
+      for (std::size_t r = 0; r < k; ++r) {
         g.knn[i * k + r] = buf[r].index;
         g.knn_d2[i * k + r] = buf[r].squared_distance;
       }
@@ -83,16 +81,16 @@ void build_knn_graph(const Vec3_array& points, const Kd_tree& tree, std::size_t 
   std::vector<std::size_t> count(n + 1, 0);
   for_each_index<ConcurrencyTag>(n, [&](std::size_t i) {
     std::size_t c = 0;
-    for(std::size_t r = 0; r < k; ++r) c += keep(i, r);
+    for (std::size_t r = 0; r < k; ++r) c += keep(i, r);
     count[i + 1] = c;
   });
-  for(std::size_t i = 0; i < n; ++i) count[i + 1] += count[i];
+  for (std::size_t i = 0; i < n; ++i) count[i + 1] += count[i];
   g.edge_a.resize(count[n]);
   g.edge_b.resize(count[n]);
   for_each_index<ConcurrencyTag>(n, [&](std::size_t i) {
     std::size_t pos = count[i];
-    for(std::size_t r = 0; r < k; ++r)
-      if(keep(i, r)) {
+    for (std::size_t r = 0; r < k; ++r)
+      if (keep(i, r)) {
         g.edge_a[pos] = Index(i);
         g.edge_b[pos] = g.knn[i * k + r];
         ++pos;
@@ -102,10 +100,12 @@ void build_knn_graph(const Vec3_array& points, const Kd_tree& tree, std::size_t 
 
 /// Union-find with path halving and union by size.
 class Disjoint_sets {
-public:
-  explicit Disjoint_sets(std::size_t n) : parent_(n), size_(n, 1) { std::iota(parent_.begin(), parent_.end(), Index(0)); }
+ public:
+  explicit Disjoint_sets(std::size_t n) : parent_(n), size_(n, 1) {
+    std::iota(parent_.begin(), parent_.end(), Index(0));
+  }
   Index find(Index x) {
-    while(parent_[x] != x) {
+    while (parent_[x] != x) {
       parent_[x] = parent_[parent_[x]];
       x = parent_[x];
     }
@@ -114,36 +114,35 @@ public:
   bool unite(Index a, Index b) {
     a = find(a);
     b = find(b);
-    if(a == b) return false;
-    if(size_[a] < size_[b] || (size_[a] == size_[b] && b < a)) std::swap(a, b);
+    if (a == b) return false;
+    if (size_[a] < size_[b] || (size_[a] == size_[b] && b < a)) std::swap(a, b);
     parent_[b] = a;
     size_[a] += size_[b];
     return true;
   }
-private:
+
+ private:
   std::vector<Index> parent_;
   std::vector<Index> size_;
 };
 
 /// Stable LSD radix sort of `order` (edge ids) by the 32-bit keys key[id]: equal keys keep their
 /// relative order, so the result is (key, id) order when `order` starts increasing. 4 passes of 8 bits.
-inline void radix_sort_by_key(const std::vector<std::uint32_t>& key, std::vector<Index>& order)
-{
+inline void radix_sort_by_key(const std::vector<std::uint32_t>& key, std::vector<Index>& order) {
   std::vector<Index> tmp(order.size());
-  for(int pass = 0; pass < 4; ++pass) {
+  for (int pass = 0; pass < 4; ++pass) {
     const int shift = 8 * pass;
     std::size_t hist[257] = {0};
-    for(Index id : order) ++hist[((key[id] >> shift) & 0xFFu) + 1];
-    if(hist[1] == order.size()) continue;  // this byte is constant: nothing moves
-    for(int b = 0; b < 256; ++b) hist[b + 1] += hist[b];
-    for(Index id : order) tmp[hist[(key[id] >> shift) & 0xFFu]++] = id;
+    for (Index id : order) ++hist[((key[id] >> shift) & 0xFFu) + 1];
+    if (hist[1] == order.size()) continue;  // this byte is constant: nothing moves
+    for (int b = 0; b < 256; ++b) hist[b + 1] += hist[b];
+    for (Index id : order) tmp[hist[(key[id] >> shift) & 0xFFu]++] = id;
     order.swap(tmp);
   }
 }
 
 /// Monotone 32-bit key of a non-negative float weight (IEEE bits of a positive float sort as integers).
-inline std::uint32_t weight_key(double w)
-{
+inline std::uint32_t weight_key(double w) {
   float f = float(std::max(w, 0.0));
   std::uint32_t u;
   std::memcpy(&u, &f, sizeof u);
@@ -153,9 +152,8 @@ inline std::uint32_t weight_key(double w)
 /// Minimum spanning forest (Kruskal) of the graph under the 32-bit keys; returns the tree edges as
 /// ids into g.edge_a/edge_b, and the component representative of every point in `component`
 /// (the smallest point index of its component).
-inline void spanning_forest(const Knn_graph& g, const std::vector<std::uint32_t>& key,
-                            std::vector<Index>& tree_edges, std::vector<Index>& component)
-{
+inline void spanning_forest(const Knn_graph& g, const std::vector<std::uint32_t>& key, std::vector<Index>& tree_edges,
+                            std::vector<Index>& component) {
   const std::size_t m = g.edge_a.size();
   std::vector<Index> order(m);
   std::iota(order.begin(), order.end(), Index(0));
@@ -163,17 +161,17 @@ inline void spanning_forest(const Knn_graph& g, const std::vector<std::uint32_t>
   Disjoint_sets ds(g.n);
   tree_edges.clear();
   tree_edges.reserve(g.n);
-  for(Index id : order)
-    if(ds.unite(g.edge_a[id], g.edge_b[id])) {
+  for (Index id : order)
+    if (ds.unite(g.edge_a[id], g.edge_b[id])) {
       tree_edges.push_back(id);
-      if(tree_edges.size() + 1 == g.n) break;
+      if (tree_edges.size() + 1 == g.n) break;
     }
   // Representative = smallest index of the component.
   component.assign(g.n, std::numeric_limits<Index>::max());
   std::vector<Index> smallest(g.n, std::numeric_limits<Index>::max());
-  for(std::size_t i = 0; i < g.n; ++i) {
+  for (std::size_t i = 0; i < g.n; ++i) {
     const Index r = ds.find(Index(i));
-    if(smallest[r] == std::numeric_limits<Index>::max()) smallest[r] = Index(i);
+    if (smallest[r] == std::numeric_limits<Index>::max()) smallest[r] = Index(i);
     component[i] = smallest[r];
   }
 }
@@ -183,34 +181,33 @@ inline void spanning_forest(const Knn_graph& g, const std::vector<std::uint32_t>
 /// u, v)` when v is first reached from u (then pushed). Deterministic.
 template <class Enter, class Reach>
 void walk_forest(const Knn_graph& g, const std::vector<Index>& tree_edges, const std::vector<Index>& component,
-                 Enter&& enter, Reach&& reach)
-{
+                 Enter&& enter, Reach&& reach) {
   const std::size_t n = g.n;
   std::vector<Index> start(n + 1, 0), adj(2 * tree_edges.size());
-  for(Index id : tree_edges) {
+  for (Index id : tree_edges) {
     ++start[g.edge_a[id] + 1];
     ++start[g.edge_b[id] + 1];
   }
-  for(std::size_t i = 0; i < n; ++i) start[i + 1] += start[i];
+  for (std::size_t i = 0; i < n; ++i) start[i + 1] += start[i];
   std::vector<Index> cursor(start.begin(), start.end() - 1);
-  for(Index id : tree_edges) {
+  for (Index id : tree_edges) {
     adj[cursor[g.edge_a[id]]++] = id;
     adj[cursor[g.edge_b[id]]++] = id;
   }
   std::vector<unsigned char> done(n, 0);
   std::vector<Index> stack;
-  for(std::size_t s = 0; s < n; ++s) {
-    if(component[s] != Index(s)) continue;
+  for (std::size_t s = 0; s < n; ++s) {
+    if (component[s] != Index(s)) continue;
     done[s] = 1;
     stack.push_back(Index(s));
-    while(!stack.empty()) {
+    while (!stack.empty()) {
       const Index u = stack.back();
       stack.pop_back();
       enter(u);
-      for(Index t = start[u]; t < start[u + 1]; ++t) {
+      for (Index t = start[u]; t < start[u + 1]; ++t) {
         const Index id = adj[t];
         const Index v = g.edge_a[id] == u ? g.edge_b[id] : g.edge_a[id];
-        if(done[v]) continue;
+        if (done[v]) continue;
         reach(id, u, v);
         done[v] = 1;
         stack.push_back(v);
@@ -222,15 +219,16 @@ void walk_forest(const Knn_graph& g, const std::vector<Index>& tree_edges, const
 /// Propagates signs along the forest. `flip_rule(edge id, from, to)` returns true when, with
 /// normals[from] final, normals[to] must be negated. Roots: the component representatives.
 template <class FlipRule>
-void propagate_on_forest(const Knn_graph& g, const std::vector<Index>& tree_edges,
-                         const std::vector<Index>& component, Vec3_array& normals, FlipRule&& flip_rule)
-{
-  walk_forest(g, tree_edges, component, [](Index) {}, [&](Index id, Index u, Index v) {
-    if(flip_rule(id, u, v)) normals[v] = -normals[v];
-  });
+void propagate_on_forest(const Knn_graph& g, const std::vector<Index>& tree_edges, const std::vector<Index>& component,
+                         Vec3_array& normals, FlipRule&& flip_rule) {
+  walk_forest(
+      g, tree_edges, component, [](Index) {},
+      [&](Index id, Index u, Index v) {
+        if (flip_rule(id, u, v)) normals[v] = -normals[v];
+      });
 }
 
-} // namespace internal
-} // namespace ICon
+}  // namespace internal
+}  // namespace ICon
 
-#endif // ICON_INTERNAL_ORIENTATION_GRAPH_H
+#endif  // ICON_INTERNAL_ORIENTATION_GRAPH_H

@@ -41,16 +41,14 @@ struct Signed_graph {
   std::vector<Index> start, neighbor;
   std::vector<float> coupling;
   template <class F>
-  void for_each_neighbor(std::size_t i, F&& f) const
-  {
-    for(std::size_t r = 0; r < k; ++r) f(knn[i * k + r], slot_coupling[i * k + r]);
-    for(Index t = start[i]; t < start[i + 1]; ++t) f(neighbor[t], coupling[t]);
+  void for_each_neighbor(std::size_t i, F&& f) const {
+    for (std::size_t r = 0; r < k; ++r) f(knn[i * k + r], slot_coupling[i * k + r]);
+    for (Index t = start[i]; t < start[i + 1]; ++t) f(neighbor[t], coupling[t]);
   }
 };
 
 /// From the edge list: every edge in the extra lists of both ends (no kNN slots).
-inline void build_signed_graph(const Knn_graph& g, const std::vector<float>& edge_coupling, Signed_graph& sg)
-{
+inline void build_signed_graph(const Knn_graph& g, const std::vector<float>& edge_coupling, Signed_graph& sg) {
   const std::size_t n = g.n, m = g.edge_a.size();
   sg.k = 0;
   sg.knn = nullptr;
@@ -58,13 +56,13 @@ inline void build_signed_graph(const Knn_graph& g, const std::vector<float>& edg
   sg.start.assign(n + 1, 0);
   sg.neighbor.resize(2 * m);
   sg.coupling.resize(2 * m);
-  for(std::size_t e = 0; e < m; ++e) {
+  for (std::size_t e = 0; e < m; ++e) {
     ++sg.start[g.edge_a[e] + 1];
     ++sg.start[g.edge_b[e] + 1];
   }
-  for(std::size_t i = 0; i < n; ++i) sg.start[i + 1] += sg.start[i];
+  for (std::size_t i = 0; i < n; ++i) sg.start[i + 1] += sg.start[i];
   std::vector<Index> cursor(sg.start.begin(), sg.start.end() - 1);
-  for(std::size_t e = 0; e < m; ++e) {
+  for (std::size_t e = 0; e < m; ++e) {
     const Index a = g.edge_a[e], b = g.edge_b[e];
     sg.neighbor[cursor[a]] = b;
     sg.coupling[cursor[a]++] = edge_coupling[e];
@@ -77,8 +75,7 @@ inline void build_signed_graph(const Knn_graph& g, const std::vector<float>& edg
 /// the reverse-only neighbours j (i among the k nearest of j, j not among those of i) in the extra
 /// list. `pair_coupling(a, b)` must be symmetric.
 template <class ConcurrencyTag, class PairCoupling>
-void build_signed_graph_from_knn(const Knn_graph& g, PairCoupling&& pair_coupling, Signed_graph& sg)
-{
+void build_signed_graph_from_knn(const Knn_graph& g, PairCoupling&& pair_coupling, Signed_graph& sg) {
   const std::size_t n = g.n, k = g.k;
   sg.k = k;
   sg.knn = g.knn.data();
@@ -87,7 +84,7 @@ void build_signed_graph_from_knn(const Knn_graph& g, PairCoupling&& pair_couplin
   // nearest of j (same exact test as build_knn_graph).
   std::vector<unsigned char> reverse_only(n * k);
   for_each_index<ConcurrencyTag>(n, [&](std::size_t i) {
-    for(std::size_t r = 0; r < k; ++r) {
+    for (std::size_t r = 0; r < k; ++r) {
       const Index j = g.knn[i * k + r];
       sg.slot_coupling[i * k + r] = pair_coupling(Index(i), j);
       const Neighbor last{g.knn[j * k + k - 1], g.knn_d2[j * k + k - 1]};
@@ -95,14 +92,14 @@ void build_signed_graph_from_knn(const Knn_graph& g, PairCoupling&& pair_couplin
     }
   });
   sg.start.assign(n + 1, 0);
-  for(std::size_t s = 0; s < n * k; ++s)
-    if(reverse_only[s]) ++sg.start[g.knn[s] + 1];
-  for(std::size_t i = 0; i < n; ++i) sg.start[i + 1] += sg.start[i];
+  for (std::size_t s = 0; s < n * k; ++s)
+    if (reverse_only[s]) ++sg.start[g.knn[s] + 1];
+  for (std::size_t i = 0; i < n; ++i) sg.start[i + 1] += sg.start[i];
   sg.neighbor.resize(sg.start[n]);
   sg.coupling.resize(sg.start[n]);
   std::vector<Index> cursor(sg.start.begin(), sg.start.end() - 1);
-  for(std::size_t s = 0; s < n * k; ++s)
-    if(reverse_only[s]) {
+  for (std::size_t s = 0; s < n * k; ++s)
+    if (reverse_only[s]) {
       const Index j = g.knn[s];
       sg.neighbor[cursor[j]] = Index(s / k);
       sg.coupling[cursor[j]++] = sg.slot_coupling[s];
@@ -112,8 +109,7 @@ void build_signed_graph_from_knn(const Knn_graph& g, PairCoupling&& pair_couplin
 /// Coupling of the post-pass: c_ab = (n_a . n_b) (1 - s_ab)^2 (s_ab: edge_steepness). Its sign is
 /// Hoppe's rule, its weight the agreement |n_a . n_b| (a neighbour whose normal is nearly
 /// perpendicular hardly votes), lowered on steep edges, which join facing sheets and vote wrong.
-inline float relaxation_coupling(const Vec3& pa, const Vec3& pb, const Vec3& na, const Vec3& nb)
-{
+inline float relaxation_coupling(const Vec3& pa, const Vec3& pb, const Vec3& na, const Vec3& nb) {
   const double t = 1.0 - edge_steepness(pa, pb, na, nb);
   return float(na.dot(nb) * t * t);
 }
@@ -124,22 +120,21 @@ inline float relaxation_coupling(const Vec3& pa, const Vec3& pb, const Vec3& na,
 /// `max_rounds`. Each point sums its own list in a fixed order: bit-identical for any thread count.
 /// Returns the number of flips.
 template <class ConcurrencyTag>
-std::size_t relax_signs(const Signed_graph& sg, std::vector<signed char>& sign, std::size_t max_rounds)
-{
+std::size_t relax_signs(const Signed_graph& sg, std::vector<signed char>& sign, std::size_t max_rounds) {
   const std::size_t n = sign.size();
   std::vector<signed char> next(n);
   std::size_t flips = 0;
-  for(std::size_t round = 0; round < max_rounds; ++round) {
+  for (std::size_t round = 0; round < max_rounds; ++round) {
     for_each_index<ConcurrencyTag>(n, [&](std::size_t i) {
       double v = 0.0;
       sg.for_each_neighbor(i, [&](Index j, float c) { v += double(c) * double(sign[j]); });
       next[i] = double(sign[i]) * v < 0.0 ? static_cast<signed char>(-sign[i]) : sign[i];
     });
     std::size_t f = 0;
-    for(std::size_t i = 0; i < n; ++i) f += next[i] != sign[i];
+    for (std::size_t i = 0; i < n; ++i) f += next[i] != sign[i];
     sign.swap(next);
     flips += f;
-    if(f == 0) break;
+    if (f == 0) break;
   }
   return flips;
 }
@@ -155,8 +150,7 @@ std::size_t relax_signs(const Signed_graph& sg, std::vector<signed char>& sign, 
 /// fixed order: deterministic. Returns the number of subtrees flipped.
 inline std::size_t flip_subtrees(const Knn_graph& g, const Signed_graph& sg, const std::vector<Index>& tree_edges,
                                  const std::vector<Index>& component, std::vector<signed char>& sign,
-                                 std::size_t passes, std::size_t min_size)
-{
+                                 std::size_t passes, std::size_t min_size) {
   const std::size_t n = g.n;
   const Index none = std::numeric_limits<Index>::max();
   // x_v = s_v sum_j c_vj s_j; no edge with c_ab s_a s_b < 0 means V >= 0 everywhere: nothing to do
@@ -164,7 +158,7 @@ inline std::size_t flip_subtrees(const Knn_graph& g, const Signed_graph& sg, con
   std::vector<double> z(n);
   auto sweep = [&]() {
     bool any = false;
-    for(std::size_t i = 0; i < n; ++i) {
+    for (std::size_t i = 0; i < n; ++i) {
       double x = 0.0;
       sg.for_each_neighbor(i, [&](Index j, float c) {
         const double q = double(c) * double(sign[j]);
@@ -175,54 +169,54 @@ inline std::size_t flip_subtrees(const Knn_graph& g, const Signed_graph& sg, con
     }
     return any;
   };
-  if(passes == 0 || !sweep()) return 0;
+  if (passes == 0 || !sweep()) return 0;
   // Preorder from the component representatives: every subtree is a contiguous range of `pre`.
   std::vector<Index> parent(n, none), pre, pos(n), size(n, 1);
   pre.reserve(n);
-  walk_forest(g, tree_edges, component, [&](Index u) { pre.push_back(u); },
-              [&](Index, Index u, Index v) { parent[v] = u; });
-  for(std::size_t k = 0; k < n; ++k) pos[pre[k]] = Index(k);
-  for(std::size_t k = n; k-- > 0;)
-    if(parent[pre[k]] != none) size[parent[pre[k]]] += size[pre[k]];
+  walk_forest(
+      g, tree_edges, component, [&](Index u) { pre.push_back(u); }, [&](Index, Index u, Index v) { parent[v] = u; });
+  for (std::size_t k = 0; k < n; ++k) pos[pre[k]] = Index(k);
+  for (std::size_t k = n; k-- > 0;)
+    if (parent[pre[k]] != none) size[parent[pre[k]]] += size[pre[k]];
   std::vector<Index> ancestor(n);
   std::vector<unsigned char> done(n);
   std::size_t flipped = 0;
-  for(std::size_t pass = 0; pass < passes; ++pass) {
-    if(pass > 0 && !sweep()) break;
+  for (std::size_t pass = 0; pass < passes; ++pass) {
+    if (pass > 0 && !sweep()) break;
     // Reverse preorder = a postorder: each edge is seen once, from the end processed second.
     Disjoint_sets ds(n);
     std::fill(done.begin(), done.end(), 0);
-    for(std::size_t k = n; k-- > 0;) {
+    for (std::size_t k = n; k-- > 0;) {
       const Index u = pre[k];
       done[u] = 1;
       ancestor[ds.find(u)] = u;
       sg.for_each_neighbor(u, [&](Index w, float c) {
-        if(done[w] && w != u) z[ancestor[ds.find(w)]] -= 2.0 * double(c) * double(sign[u]) * double(sign[w]);
+        if (done[w] && w != u) z[ancestor[ds.find(w)]] -= 2.0 * double(c) * double(sign[u]) * double(sign[w]);
       });
-      if(parent[u] != none) {
+      if (parent[u] != none) {
         ds.unite(parent[u], u);
         ancestor[ds.find(parent[u])] = parent[u];
       }
     }
     double best = 0.0;
     Index at = none;
-    for(std::size_t k = n; k-- > 0;) {  // subtree sums, children first
+    for (std::size_t k = n; k-- > 0;) {  // subtree sums, children first
       const Index u = pre[k];
-      if(parent[u] == none) continue;
-      if(z[u] < best && size[u] >= min_size) {
+      if (parent[u] == none) continue;
+      if (z[u] < best && size[u] >= min_size) {
         best = z[u];
         at = u;
       }
       z[parent[u]] += z[u];
     }
-    if(at == none) break;
-    for(Index k = pos[at]; k < pos[at] + size[at]; ++k) sign[pre[k]] = static_cast<signed char>(-sign[pre[k]]);
+    if (at == none) break;
+    for (Index k = pos[at]; k < pos[at] + size[at]; ++k) sign[pre[k]] = static_cast<signed char>(-sign[pre[k]]);
     ++flipped;
   }
   return flipped;
 }
 
-} // namespace internal
-} // namespace ICon
+}  // namespace internal
+}  // namespace ICon
 
-#endif // ICON_INTERNAL_ORIENTATION_SIGNS_H
+#endif  // ICON_INTERNAL_ORIENTATION_SIGNS_H

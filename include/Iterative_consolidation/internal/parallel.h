@@ -40,10 +40,9 @@ template <typename ConcurrencyTag, typename F>
 void for_each_index(std::size_t n, F&& f, std::size_t grain = 256) {
 #ifdef CGAL_LINKED_WITH_TBB
   if constexpr (is_parallel<ConcurrencyTag>()) {
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, grain),
-                      [&](const tbb::blocked_range<std::size_t>& r) {
-                        for (std::size_t i = r.begin(); i != r.end(); ++i) f(i);
-                      });
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, grain), [&](const tbb::blocked_range<std::size_t>& r) {
+      for (std::size_t i = r.begin(); i != r.end(); ++i) f(i);
+    });
     return;
   }
 #endif
@@ -79,7 +78,7 @@ T deterministic_sum(std::size_t n, F&& value) {
   return total;
 }
 
-} // namespace internal
-} // namespace ICon
+}  // namespace internal
+}  // namespace ICon
 
-#endif // ICON_INTERNAL_PARALLEL_H
+#endif  // ICON_INTERNAL_PARALLEL_H

@@ -11,42 +11,45 @@
 
 // WLOP / OAWLOP (ALGORITHMS.md section 1 and 2)
 ICON_add_named_parameter(repulsion_weight_t, repulsion_weight, repulsion_weight)
-ICON_add_named_parameter(orientation_aware_t, orientation_aware, orientation_aware)
-ICON_add_named_parameter(wlop_kernel_t, wlop_kernel, wlop_kernel)
-ICON_add_named_parameter(normal_update_period_t, normal_update_period, normal_update_period)
-ICON_add_named_parameter(particle_is_static_map_t, particle_is_static_map, particle_is_static_map)
-ICON_add_named_parameter(initial_particles_t, initial_particles, initial_particles)
+    ICON_add_named_parameter(orientation_aware_t, orientation_aware, orientation_aware)
+        ICON_add_named_parameter(wlop_kernel_t, wlop_kernel, wlop_kernel)
+            ICON_add_named_parameter(normal_update_period_t, normal_update_period, normal_update_period)
+                ICON_add_named_parameter(particle_is_static_map_t, particle_is_static_map, particle_is_static_map)
+                    ICON_add_named_parameter(initial_particles_t, initial_particles, initial_particles)
 
-// Normals and orientation (section 2 and 7)
-ICON_add_named_parameter(orientation_policy_t, orientation_policy, orientation_policy)
-ICON_add_named_parameter(orientation_neighbors_t, orientation_neighbors, orientation_neighbors)
-ICON_add_named_parameter(flip_orientation_t, flip_orientation, flip_orientation)
+    // Normals and orientation (section 2 and 7)
+    ICON_add_named_parameter(orientation_policy_t, orientation_policy, orientation_policy)
+        ICON_add_named_parameter(orientation_neighbors_t, orientation_neighbors, orientation_neighbors)
+            ICON_add_named_parameter(flip_orientation_t, flip_orientation, flip_orientation)
 
-// Outlier removal: mean shift (section 3) and sample-noise removal (section 5.6)
-ICON_add_named_parameter(mean_shift_factor_t, mean_shift_factor, mean_shift_factor)
-ICON_add_named_parameter(outlier_map_t, outlier_map, outlier_map)
+    // Outlier removal: mean shift (section 3) and sample-noise removal (section 5.6)
+    ICON_add_named_parameter(mean_shift_factor_t, mean_shift_factor, mean_shift_factor)
+        ICON_add_named_parameter(outlier_map_t, outlier_map, outlier_map)
 
-// APSS projection and APSS-based repulsion (section 4)
-ICON_add_named_parameter(projection_tolerance_t, projection_tolerance, projection_tolerance)
-ICON_add_named_parameter(repulsion_angle_factor_t, repulsion_angle_factor, repulsion_angle_factor)
+    // APSS projection and APSS-based repulsion (section 4)
+    ICON_add_named_parameter(projection_tolerance_t, projection_tolerance, projection_tolerance)
+        ICON_add_named_parameter(repulsion_angle_factor_t, repulsion_angle_factor, repulsion_angle_factor)
 
-// Up-sampling and selection of the up-sampled points (section 5)
-ICON_add_named_parameter(target_spacing_t, target_spacing, target_spacing)
-ICON_add_named_parameter(number_of_neighbors_t, number_of_neighbors, number_of_neighbors)
-ICON_add_named_parameter(selection_radius_t, selection_radius, selection_radius)
-ICON_add_named_parameter(selection_mode_t, selection_mode, selection_mode)
+    // Up-sampling and selection of the up-sampled points (section 5)
+    ICON_add_named_parameter(target_spacing_t, target_spacing, target_spacing)
+        ICON_add_named_parameter(number_of_neighbors_t, number_of_neighbors, number_of_neighbors)
+            ICON_add_named_parameter(selection_radius_t, selection_radius, selection_radius)
+                ICON_add_named_parameter(selection_mode_t, selection_mode, selection_mode)
 
-// Shape modelling (section 8): deform_points, compute_deformation_scale, the selections,
-// build_insertion_table (number_of_neighbors: above)
-ICON_add_named_parameter(shape_function_t, shape_function, shape_function)
-ICON_add_named_parameter(view_direction_t, view_direction, view_direction)
-ICON_add_named_parameter(normal_update_t, normal_update, normal_update)
-ICON_add_named_parameter(deformation_scale_t, deformation_scale, deformation_scale)
+    // Shape modelling (section 8): deform_points, compute_deformation_scale, the selections,
+    // build_insertion_table (number_of_neighbors: above)
+    ICON_add_named_parameter(shape_function_t, shape_function, shape_function)
+        ICON_add_named_parameter(view_direction_t, view_direction, view_direction)
+            ICON_add_named_parameter(normal_update_t, normal_update, normal_update)
+                ICON_add_named_parameter(deformation_scale_t, deformation_scale, deformation_scale)
 
-// The iterative consolidation driver (section 6): iterative_consolidation
-ICON_add_named_parameter(remove_particle_outliers_t, remove_particle_outliers, remove_particle_outliers)
-ICON_add_named_parameter(remove_sample_noise_t, remove_sample_noise, remove_sample_noise)
-ICON_add_named_parameter(number_of_repulsion_passes_t, number_of_repulsion_passes, number_of_repulsion_passes)
-ICON_add_named_parameter(maximum_number_of_iterations_t, maximum_number_of_iterations, maximum_number_of_iterations)
-ICON_add_named_parameter(termination_drop_ratio_t, termination_drop_ratio, termination_drop_ratio)
-ICON_add_named_parameter(termination_min_new_fraction_t, termination_min_new_fraction, termination_min_new_fraction)
+    // The iterative consolidation driver (section 6): iterative_consolidation
+    ICON_add_named_parameter(remove_particle_outliers_t, remove_particle_outliers, remove_particle_outliers)
+        ICON_add_named_parameter(remove_sample_noise_t, remove_sample_noise, remove_sample_noise)
+            ICON_add_named_parameter(number_of_repulsion_passes_t, number_of_repulsion_passes,
+                                     number_of_repulsion_passes)
+                ICON_add_named_parameter(maximum_number_of_iterations_t, maximum_number_of_iterations,
+                                         maximum_number_of_iterations)
+                    ICON_add_named_parameter(termination_drop_ratio_t, termination_drop_ratio, termination_drop_ratio)
+                        ICON_add_named_parameter(termination_min_new_fraction_t, termination_min_new_fraction,
+                                                 termination_min_new_fraction)

@@ -74,16 +74,19 @@ Insertion_graph build_insertion_graph(const Vec3_array& points, const Role_array
   std::vector<Index> nb(m * kk);
   std::vector<double> mean(m, 0.0);
   tbb::enumerable_thread_specific<Knn_buffer> buffers;
-  for_each_index<ConcurrencyTag>(m, [&](std::size_t a) {
-    Knn_buffer& buf = buffers.local();
-    tree.knn_excluding(points[d_ids[a]], d_ids[a], kk, buf);
-    double s = 0.0;
-    for (std::size_t q = 0; q < kk; ++q) {
-      nb[a * kk + q] = buf[q].index;
-      s += std::sqrt(buf[q].squared_distance);
-    }
-    mean[a] = s / double(kk);
-  }, deformation_grain);
+  for_each_index<ConcurrencyTag>(
+      m,
+      [&](std::size_t a) {
+        Knn_buffer& buf = buffers.local();
+        tree.knn_excluding(points[d_ids[a]], d_ids[a], kk, buf);
+        double s = 0.0;
+        for (std::size_t q = 0; q < kk; ++q) {
+          nb[a * kk + q] = buf[q].index;
+          s += std::sqrt(buf[q].squared_distance);
+        }
+        mean[a] = s / double(kk);
+      },
+      deformation_grain);
   g.kmd = deterministic_sum<ConcurrencyTag, double>(m, [&](std::size_t a) { return mean[a]; }) / double(m);
   g.edges.reserve(m * kk);
   for (std::size_t a = 0; a < m; ++a)
@@ -108,16 +111,21 @@ inline std::size_t insertion_count(double dis, double kmd) {
 /// Total number of candidate points for the current positions (checked against the cap before
 /// anything is inserted).
 template <typename ConcurrencyTag>
-std::size_t insertion_candidate_count(const Vec3_array& points, const Insertion_graph& g, std::vector<std::size_t>& offsets) {
+std::size_t insertion_candidate_count(const Vec3_array& points, const Insertion_graph& g,
+                                      std::vector<std::size_t>& offsets) {
   const std::size_t e = g.edges.size();
   offsets.assign(e + 1, 0);
-  for_each_index<ConcurrencyTag>(e, [&](std::size_t k) {
-    const auto& ed = g.edges[k];
-    const double dis = std::sqrt(squared_distance(points[ed.first], points[ed.second]));
-    offsets[k + 1] = insertion_count(dis, g.kmd);
-  }, 4096);
+  for_each_index<ConcurrencyTag>(
+      e,
+      [&](std::size_t k) {
+        const auto& ed = g.edges[k];
+        const double dis = std::sqrt(squared_distance(points[ed.first], points[ed.second]));
+        offsets[k + 1] = insertion_count(dis, g.kmd);
+      },
+      4096);
   // Saturating prefix sum: the total is compared with a cap far below 2^63.
-  for (std::size_t k = 0; k < e; ++k) offsets[k + 1] = std::min<std::size_t>(offsets[k + 1] + offsets[k], std::size_t(1) << 62);
+  for (std::size_t k = 0; k < e; ++k)
+    offsets[k + 1] = std::min<std::size_t>(offsets[k + 1] + offsets[k], std::size_t(1) << 62);
   return offsets[e];
 }
 
@@ -136,23 +144,27 @@ void insert_along_stretched_edges(const Vec3_array& points, const Vec3_array* no
   out_normals.clear();
   if (total == 0) return;
   Vec3_array cand(total), cand_n(normals ? total : 0);
-  for_each_index<ConcurrencyTag>(e, [&](std::size_t k) {
-    const std::size_t n = offsets[k + 1] - offsets[k];
-    if (n == 0) return;
-    const Index i = g.edges[k].first, j = g.edges[k].second;
-    const Vec3 d = points[j] - points[i];
-    for (std::size_t q = 1; q <= n; ++q) {
-      const double s = double(q) / double(n + 1);
-      cand[offsets[k] + q - 1] = points[i] + s * d;
-      if (normals) {
-        const Vec3 &ni = (*normals)[i], &nj = (*normals)[j];
-        const Vec3 lerp = (1.0 - s) * ni + s * nj;
-        const double l = lerp.norm();
-        cand_n[offsets[k] + q - 1] =
-            l > insertion_normal_vanishing * (ni.norm() + nj.norm()) ? Vec3(lerp / l) : safe_normalized(s <= 0.5 ? ni : nj);
-      }
-    }
-  }, 256);
+  for_each_index<ConcurrencyTag>(
+      e,
+      [&](std::size_t k) {
+        const std::size_t n = offsets[k + 1] - offsets[k];
+        if (n == 0) return;
+        const Index i = g.edges[k].first, j = g.edges[k].second;
+        const Vec3 d = points[j] - points[i];
+        for (std::size_t q = 1; q <= n; ++q) {
+          const double s = double(q) / double(n + 1);
+          cand[offsets[k] + q - 1] = points[i] + s * d;
+          if (normals) {
+            const Vec3 &ni = (*normals)[i], &nj = (*normals)[j];
+            const Vec3 lerp = (1.0 - s) * ni + s * nj;
+            const double l = lerp.norm();
+            cand_n[offsets[k] + q - 1] = l > insertion_normal_vanishing * (ni.norm() + nj.norm())
+                                             ? Vec3(lerp / l)
+                                             : safe_normalized(s <= 0.5 ? ni : nj);
+          }
+        }
+      },
+      256);
 
   const double r = insertion_duplicate_ratio * g.kmd;
   const double r2 = r * r;
@@ -162,7 +174,8 @@ void insert_along_stretched_edges(const Vec3_array& points, const Vec3_array* no
   {
     Nearest_distance_tree tree;
     tree.build(points);
-    for_each_index<ConcurrencyTag>(total, [&](std::size_t c) { keep[c] = tree.any_within(cand[c], r2) ? 0 : 1; }, 1024);
+    for_each_index<ConcurrencyTag>(
+        total, [&](std::size_t c) { keep[c] = tree.any_within(cand[c], r2) ? 0 : 1; }, 1024);
   }
   // 2. Against the accepted inserted points, in candidate order (sequential: the result must not
   // depend on threads). Cells of side r in an open-addressing table (cell key -> first point,
@@ -177,7 +190,8 @@ void insert_along_stretched_edges(const Vec3_array& points, const Vec3_array* no
   auto pack = [](std::int64_t x, std::int64_t y, std::int64_t z) {
     // 21 bits per axis (two's complement, wrapped): cells 2^21 apart share a key, which only
     // costs extra distance tests (the distance decides), never a wrong answer.
-    return (std::uint64_t(x) & 0x1FFFFF) | ((std::uint64_t(y) & 0x1FFFFF) << 21) | ((std::uint64_t(z) & 0x1FFFFF) << 42);
+    return (std::uint64_t(x) & 0x1FFFFF) | ((std::uint64_t(y) & 0x1FFFFF) << 21) |
+           ((std::uint64_t(z) & 0x1FFFFF) << 42);
   };
   auto slot_of = [&](std::uint64_t key) {
     // splitmix64's finaliser: every key bit reaches the low bits used as the slot.
@@ -191,7 +205,8 @@ void insert_along_stretched_edges(const Vec3_array& points, const Vec3_array* no
   };
   for (std::size_t c = 0; c < total; ++c) {
     if (!keep[c]) continue;
-    const std::int64_t cx = std::int64_t(std::floor(cand[c].x() * inv)), cy = std::int64_t(std::floor(cand[c].y() * inv)),
+    const std::int64_t cx = std::int64_t(std::floor(cand[c].x() * inv)),
+                       cy = std::int64_t(std::floor(cand[c].y() * inv)),
                        cz = std::int64_t(std::floor(cand[c].z() * inv));
     bool near = false;
     for (std::int64_t dz = -1; dz <= 1 && !near; ++dz)
@@ -212,7 +227,7 @@ void insert_along_stretched_edges(const Vec3_array& points, const Vec3_array* no
   }
 }
 
-} // namespace internal
-} // namespace ICon
+}  // namespace internal
+}  // namespace ICon
 
-#endif // ICON_INTERNAL_POINT_INSERTION_ENGINE_H
+#endif  // ICON_INTERNAL_POINT_INSERTION_ENGINE_H

@@ -29,7 +29,8 @@
 namespace ICon {
 namespace internal {
 
-template <typename Range> struct is_point_set_3 : std::false_type {};
+template <typename Range>
+struct is_point_set_3 : std::false_type {};
 template <typename Point, typename Vector>
 struct is_point_set_3<CGAL::Point_set_3<Point, Vector>> : std::true_type {};
 
@@ -103,13 +104,13 @@ struct Point_range_access {
   }
 
   static Point_map get_point_map(PointRange& r, const NamedParameters& np) {
-    if constexpr (read_only) return Helper::get_const_point_map(r, np);
-    else return Helper::get_point_map(r, np);
+    if constexpr (read_only)
+      return Helper::get_const_point_map(r, np);
+    else
+      return Helper::get_point_map(r, np);
   }
 
-  std::size_t size() const {
-    return static_cast<std::size_t>(std::distance(std::begin(range), std::end(range)));
-  }
+  std::size_t size() const { return static_cast<std::size_t>(std::distance(std::begin(range), std::end(range))); }
 
   /// Reads the points in range order into `out`, in world coordinates.
   void read_points(Vec3_array& out) const {
@@ -187,7 +188,7 @@ inline void to_local(const Local_frame& frame, Vec3_array& points) {
   for (Vec3& p : points) p = frame.to_local(p);
 }
 
-} // namespace internal
-} // namespace ICon
+}  // namespace internal
+}  // namespace ICon
 
-#endif // ICON_INTERNAL_POINT_RANGE_H
+#endif  // ICON_INTERNAL_POINT_RANGE_H

@@ -25,41 +25,39 @@ namespace internal {
 /// element (end() when none). Elements are moved as values (for CGAL::Point_set_3, its indices).
 template <typename PointRange>
 auto stable_partition_by_flags(PointRange& range, const std::vector<std::uint8_t>& remove)
-    -> decltype(std::begin(range))
-{
+    -> decltype(std::begin(range)) {
   using Iterator = decltype(std::begin(range));
   using Value = typename std::iterator_traits<Iterator>::value_type;
   std::size_t removed = 0;
-  for(std::uint8_t f : remove) removed += f != 0;
-  if(removed == 0) return std::end(range);
+  for (std::uint8_t f : remove) removed += f != 0;
+  if (removed == 0) return std::end(range);
   std::vector<Value> moved;
   moved.reserve(removed);
   // Kept elements slide forward in place (each written at or before its own position).
   Iterator write = std::begin(range);
   std::size_t i = 0;
-  for(Iterator it = std::begin(range); it != std::end(range); ++it, ++i) {
-    if(remove[i]) {
+  for (Iterator it = std::begin(range); it != std::end(range); ++it, ++i) {
+    if (remove[i]) {
       moved.push_back(std::move(*it));
     } else {
-      if(write != it) *write = std::move(*it);
+      if (write != it) *write = std::move(*it);
       ++write;
     }
   }
   Iterator first_removed = write;
-  for(Value& v : moved) *write++ = std::move(v);
+  for (Value& v : moved) *write++ = std::move(v);
   return first_removed;
 }
 
 /// Writes `flags[i]` (as bool) for every element i of `range` through `map` (key: the range's
 /// value type, as CGAL's point_is_constrained_map).
 template <typename PointRange, typename FlagMap>
-void write_flags(PointRange& range, FlagMap map, const std::vector<std::uint8_t>& flags)
-{
+void write_flags(PointRange& range, FlagMap map, const std::vector<std::uint8_t>& flags) {
   std::size_t i = 0;
-  for(auto it = std::begin(range); it != std::end(range); ++it, ++i) put(map, *it, flags[i] != 0);
+  for (auto it = std::begin(range); it != std::end(range); ++it, ++i) put(map, *it, flags[i] != 0);
 }
 
-} // namespace internal
-} // namespace ICon
+}  // namespace internal
+}  // namespace ICon
 
-#endif // ICON_INTERNAL_POINT_REMOVAL_H
+#endif  // ICON_INTERNAL_POINT_REMOVAL_H

@@ -27,15 +27,16 @@ constexpr unsigned int default_random_seed = 20120901u;  // CG&A 2012, the frame
 
 /// The package's random engine.
 class Random {
-public:
+ public:
   explicit Random(std::uint64_t seed = default_random_seed) : engine_(seed) {}
 
   /// Uniform integer in [0, n), n > 0, by rejection (no modulo bias).
   std::uint64_t uniform_index(std::uint64_t n) {
-    const std::uint64_t limit = std::numeric_limits<std::uint64_t>::max() -
-                                std::numeric_limits<std::uint64_t>::max() % n;
+    const std::uint64_t limit =
+        std::numeric_limits<std::uint64_t>::max() - std::numeric_limits<std::uint64_t>::max() % n;
     std::uint64_t r;
-    do r = engine_(); while (r >= limit);
+    do r = engine_();
+    while (r >= limit);
     return r % n;
   }
 
@@ -44,15 +45,15 @@ public:
 
   std::mt19937_64& engine() { return engine_; }
 
-private:
+ private:
   std::mt19937_64 engine_;
 };
 
 /// The seed read from the `random_seed` named parameter (default: default_random_seed).
 template <typename NamedParameters>
 std::uint64_t random_seed(const NamedParameters& np) {
-  return static_cast<std::uint64_t>(parameters::choose_parameter(
-      parameters::get_parameter(np, CGAL::internal_np::random_seed), default_random_seed));
+  return static_cast<std::uint64_t>(
+      parameters::choose_parameter(parameters::get_parameter(np, CGAL::internal_np::random_seed), default_random_seed));
 }
 
 /// `m` distinct indices drawn uniformly from [0, n), returned in increasing order (a stable
@@ -67,7 +68,7 @@ inline std::vector<std::size_t> random_subset(std::size_t n, std::size_t m, Rand
   return perm;
 }
 
-} // namespace internal
-} // namespace ICon
+}  // namespace internal
+}  // namespace ICon
 
-#endif // ICON_INTERNAL_RANDOM_H
+#endif  // ICON_INTERNAL_RANDOM_H

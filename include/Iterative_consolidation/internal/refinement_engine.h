@@ -94,9 +94,9 @@ constexpr unsigned refinement_max_passes = 64;
 constexpr double refinement_degenerate_area_ratio = 1e-6;
 
 struct Refinement_settings {
-  double target_spacing = 0.0;   ///< a centre is refinable while its nearest neighbour is at least this far
+  double target_spacing = 0.0;  ///< a centre is refinable while its nearest neighbour is at least this far
   std::size_t neighbors = refinement_default_neighbors;
-  std::size_t gap_neighbors = refinement_gap_neighbors_factor * refinement_default_neighbors;  ///< >= neighbors
+  std::size_t gap_neighbors = refinement_gap_neighbors_factor * refinement_default_neighbors;        ///< >= neighbors
   double max_fan_angle = refinement_default_max_fan_angle_degrees * 3.14159265358979323846 / 180.0;  ///< radians
   double min_separation_ratio = refinement_min_separation_over_target;
   unsigned max_passes = refinement_max_passes;
@@ -119,8 +119,8 @@ struct Refinement_state {
 
 struct Refinement_report {
   unsigned passes = 0;
-  std::size_t inserted = 0;      ///< points inserted by this run
-  bool capped = false;           ///< stopped by max_new_points or max_passes
+  std::size_t inserted = 0;  ///< points inserted by this run
+  bool capped = false;       ///< stopped by max_new_points or max_passes
   bool cancelled = false;
 };
 
@@ -155,8 +155,8 @@ inline bool pn_edge_normal(const Vec3& pi, const Vec3& ni, const Vec3& pj, const
 
 /// PN-triangle centroid and normal of (P1, P2, P3) with unit normals; false when the triangle is
 /// degenerate or folds (ALGORITHMS.md 5.2, pitfalls).
-inline bool pn_centroid(const Vec3& p1, const Vec3& n1, const Vec3& p2, const Vec3& n2, const Vec3& p3,
-                        const Vec3& n3, Vec3& q, Vec3& n) {
+inline bool pn_centroid(const Vec3& p1, const Vec3& n1, const Vec3& p2, const Vec3& n2, const Vec3& p3, const Vec3& n3,
+                        Vec3& q, Vec3& n) {
   constexpr double c = refinement_min_normal_cosine;
   if (!(n1.dot(n2) >= c && n2.dot(n3) >= c && n3.dot(n1) >= c)) return false;
   const Vec3 e12 = p2 - p1, e13 = p3 - p1, e23 = p3 - p2;
@@ -190,7 +190,7 @@ struct Fan_buffer {
 
 /// Hash grid of the points accepted in one pass (cell = min_separation), for the sequential merge.
 class Accept_grid {
-public:
+ public:
   void reset(double cell, std::size_t expected) {
     cell_ = cell;
     inv_ = 1.0 / cell;
@@ -220,7 +220,7 @@ public:
     head_[k] = std::int64_t(pts_.size() - 1);
   }
 
-private:
+ private:
   std::int64_t coord(double x) const { return std::int64_t(std::floor(x * inv_)); }
   static std::uint64_t key(std::int64_t x, std::int64_t y, std::int64_t z) {
     const std::uint64_t m = (std::uint64_t(1) << 21) - 1;
@@ -272,7 +272,10 @@ inline std::size_t fan_from_knn(const Refinement_state& st, Index c, const Refin
   for (const Fan_buffer::Item& q : buf.items) {
     bool beyond = false;
     for (const Fan_buffer::Item& a : buf.ring)
-      if ((q.u - a.u).dot(a.u) > 0.0) { beyond = true; break; }
+      if ((q.u - a.u).dot(a.u) > 0.0) {
+        beyond = true;
+        break;
+      }
     if (!beyond) buf.ring.push_back(q);
   }
   const std::size_t m = buf.ring.size();
@@ -289,7 +292,10 @@ inline std::size_t fan_from_knn(const Refinement_state& st, Index c, const Refin
     const Fan_buffer::Item& b = buf.ring[(j + 1) % m];
     double gap = b.angle - a.angle;
     if (j + 1 == m) gap += two_pi;  // the wrap-around pair
-    if (gap > s.max_fan_angle) { has_gap = true; continue; }
+    if (gap > s.max_fan_angle) {
+      has_gap = true;
+      continue;
+    }
     if (!(gap > 0.0)) continue;
     if (count == refinement_max_fan_triangles) break;
     Key k{c, a.index, b.index};
@@ -320,7 +326,7 @@ inline std::size_t build_fan(const Refinement_state& st, const Kd_tree& tree, In
   return count;
 }
 
-} // namespace refinement_detail
+}  // namespace refinement_detail
 
 /// Runs refinement passes on `st` with `s` until no centre is refinable (see the file comment).
 /// Every centre is reconsidered at the start of a run (a smaller target than the previous run's can
@@ -350,7 +356,10 @@ Refinement_report refine_points(Refinement_state& st, const Refinement_settings&
   Accept_grid grid;
 
   for (unsigned pass = 0; pass < s.max_passes; ++pass) {
-    if (already >= s.max_new_points) { report.capped = true; break; }
+    if (already >= s.max_new_points) {
+      report.capped = true;
+      break;
+    }
     const std::size_t n = st.points.size();
     tree.build<ConcurrencyTag>(st.points.data(), n);
     centres.clear();
@@ -362,36 +371,43 @@ Refinement_report refine_points(Refinement_state& st, const Refinement_settings&
     const std::size_t K = refinement_max_fan_triangles;
     slots.resize(centres.size() * K);
     slot_count.assign(centres.size(), 0);
-    for_each_index<ConcurrencyTag>(centres.size(), [&](std::size_t ci) {
-      bool refinable = false;
-      const std::size_t c = build_fan(st, tree, centres[ci], s, fan_buffers.local(), &slots[ci * K], refinable);
-      slot_count[ci] = std::uint32_t(c);
-      if (!refinable) st.retired[centres[ci]] = 1;  // slot of this centre only
-    }, 64);
+    for_each_index<ConcurrencyTag>(
+        centres.size(),
+        [&](std::size_t ci) {
+          bool refinable = false;
+          const std::size_t c = build_fan(st, tree, centres[ci], s, fan_buffers.local(), &slots[ci * K], refinable);
+          slot_count[ci] = std::uint32_t(c);
+          if (!refinable) st.retired[centres[ci]] = 1;  // slot of this centre only
+        },
+        64);
 
     // 3. unique triangles
     keys.clear();
     for (std::size_t ci = 0; ci < centres.size(); ++ci)
-      keys.insert(keys.end(), slots.begin() + std::ptrdiff_t(ci * K), slots.begin() + std::ptrdiff_t(ci * K + slot_count[ci]));
+      keys.insert(keys.end(), slots.begin() + std::ptrdiff_t(ci * K),
+                  slots.begin() + std::ptrdiff_t(ci * K + slot_count[ci]));
     if (keys.empty()) break;
     sort_range<ConcurrencyTag>(keys.begin(), keys.end(), [](const Key& a, const Key& b) { return a < b; });
     keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
 
     // 4. PN centroids and their clearance
     cands.resize(keys.size());
-    for_each_index<ConcurrencyTag>(keys.size(), [&](std::size_t t) {
-      Candidate& cd = cands[t];
-      cd.key = keys[t];
-      cd.clearance = -1.0;
-      const Key& k = keys[t];
-      if (!pn_centroid(st.points[k[0]], st.normals[k[0]], st.points[k[1]], st.normals[k[1]], st.points[k[2]],
-                       st.normals[k[2]], cd.point, cd.normal))
-        return;
-      Knn_buffer& kb = knn_buffers.local();
-      tree.knn(cd.point, 1, kb);
-      const double d = kb.empty() ? 0.0 : std::sqrt(kb[0].squared_distance);
-      if (d >= min_sep) cd.clearance = d;
-    }, 256);
+    for_each_index<ConcurrencyTag>(
+        keys.size(),
+        [&](std::size_t t) {
+          Candidate& cd = cands[t];
+          cd.key = keys[t];
+          cd.clearance = -1.0;
+          const Key& k = keys[t];
+          if (!pn_centroid(st.points[k[0]], st.normals[k[0]], st.points[k[1]], st.normals[k[1]], st.points[k[2]],
+                           st.normals[k[2]], cd.point, cd.normal))
+            return;
+          Knn_buffer& kb = knn_buffers.local();
+          tree.knn(cd.point, 1, kb);
+          const double d = kb.empty() ? 0.0 : std::sqrt(kb[0].squared_distance);
+          if (d >= min_sep) cd.clearance = d;
+        },
+        256);
 
     // 5. deterministic greedy merge, largest clearance first
     order.clear();
@@ -403,7 +419,10 @@ Refinement_report refine_points(Refinement_state& st, const Refinement_settings&
     grid.reset(min_sep, order.size());
     std::size_t accepted = 0;
     for (std::uint32_t t : order) {
-      if (already + accepted >= s.max_new_points) { report.capped = true; break; }
+      if (already + accepted >= s.max_new_points) {
+        report.capped = true;
+        break;
+      }
       const Candidate& cd = cands[t];
       if (grid.any_within(cd.point, min_sep)) continue;
       grid.insert(cd.point);
@@ -438,22 +457,24 @@ Refinement_report refine_points(Refinement_state& st, const Refinement_settings&
 /// input point is not an anchor (`is_anchor` empty: none). Parallel, per-point slots.
 template <typename ConcurrencyTag>
 void select_far_from_input(const Vec3_array& upsampled, const Kd_tree& input_tree,
-                           const std::vector<std::uint8_t>& is_anchor, double radius,
-                           std::vector<std::uint8_t>& keep) {
+                           const std::vector<std::uint8_t>& is_anchor, double radius, std::vector<std::uint8_t>& keep) {
   keep.assign(upsampled.size(), 0);
   Per_thread<Knn_buffer> buffers;
   const double r2 = radius * radius;
   for_each_index<ConcurrencyTag>(upsampled.size(), [&](std::size_t i) {
     Knn_buffer& b = buffers.local();
     input_tree.knn(upsampled[i], 1, b);
-    if (b.empty()) { keep[i] = 1; return; }
+    if (b.empty()) {
+      keep[i] = 1;
+      return;
+    }
     const bool far = !(b[0].squared_distance < r2);
     const bool anchored = !is_anchor.empty() && is_anchor[b[0].index];
     keep[i] = (far && !anchored) ? 1 : 0;
   });
 }
 
-} // namespace internal
-} // namespace ICon
+}  // namespace internal
+}  // namespace ICon
 
-#endif // ICON_INTERNAL_REFINEMENT_ENGINE_H
+#endif  // ICON_INTERNAL_REFINEMENT_ENGINE_H

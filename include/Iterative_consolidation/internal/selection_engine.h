@@ -83,7 +83,7 @@ struct View_projection {
 /// q is inside iff (q.x + e, q.y + e^2) is inside for every small enough e > 0 (the half-open
 /// rule: points on left and lower edges are in, on right and upper edges out).
 class Polygon_tester {
-public:
+ public:
   explicit Polygon_tester(std::vector<Eigen::Vector2d> v) : v_(std::move(v)) {
     lo_ = hi_ = v_.front();
     for (const auto& p : v_) {
@@ -112,16 +112,18 @@ public:
     return in;
   }
 
-private:
+ private:
   std::vector<Eigen::Vector2d> v_;
   std::vector<CGAL::Exact_predicates_inexact_constructions_kernel::Point_2> pts_;
   Eigen::Vector2d lo_, hi_;
 };
 
 /// Reads an optional view direction for the front-facing filter: finite, non-zero, normalised.
-inline bool front_facing(const Vec3& normal, const Vec3& view_unit) { return normal.dot(view_unit) > 0.0; }
+inline bool front_facing(const Vec3& normal, const Vec3& view_unit) {
+  return normal.dot(view_unit) > 0.0;
+}
 
-} // namespace internal
-} // namespace ICon
+}  // namespace internal
+}  // namespace ICon
 
-#endif // ICON_INTERNAL_SELECTION_ENGINE_H
+#endif  // ICON_INTERNAL_SELECTION_ENGINE_H

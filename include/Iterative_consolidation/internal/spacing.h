@@ -29,7 +29,10 @@ struct Bounding_box {
   bool empty() const { return !(min.array() <= max.array()).all(); }
   double diagonal() const { return empty() ? 0.0 : (max - min).norm(); }
   Vec3 centre() const { return 0.5 * (min + max); }
-  void extend(const Vec3& p) { min = min.cwiseMin(p); max = max.cwiseMax(p); }
+  void extend(const Vec3& p) {
+    min = min.cwiseMin(p);
+    max = max.cwiseMax(p);
+  }
 };
 
 inline Bounding_box bounding_box(const Vec3_array& points) {
@@ -91,9 +94,9 @@ double cgal_average_spacing(const Vec3_array& points, const Kd_tree& tree, std::
 /// nearest point at a positive distance (exact duplicates are skipped; points that have nothing
 /// but duplicates are left out).
 struct Nearest_neighbor_stats {
-  double mean = 0.0;          ///< P_min of T-3.18 (E8: averaged over the n counted points)
-  double median = 0.0;        ///< robust alternative (ALGORITHMS.md section 5.4)
-  std::size_t counted = 0;    ///< points that have a positive nearest distance
+  double mean = 0.0;        ///< P_min of T-3.18 (E8: averaged over the n counted points)
+  double median = 0.0;      ///< robust alternative (ALGORITHMS.md section 5.4)
+  std::size_t counted = 0;  ///< points that have a positive nearest distance
 };
 
 /// Per-point positive nearest-neighbour distance (0 when the point has only duplicates), in out[i].
@@ -104,10 +107,13 @@ void positive_nearest_distances(const Vec3_array& points, const Kd_tree& tree, s
   for_each_index<ConcurrencyTag>(points.size(), [&](std::size_t i) {
     Knn_buffer& buf = buffers.local();
     // Duplicates come first at distance 0: widen the query until a positive distance appears.
-    for (std::size_t k = 2; ; k *= 2) {
+    for (std::size_t k = 2;; k *= 2) {
       tree.knn(points[i], k, buf);
       for (const Neighbor& nb : buf)
-        if (nb.squared_distance > 0.0) { out[i] = std::sqrt(nb.squared_distance); return; }
+        if (nb.squared_distance > 0.0) {
+          out[i] = std::sqrt(nb.squared_distance);
+          return;
+        }
       if (buf.size() < k) return;  // the whole set was seen: only duplicates
     }
   });
@@ -134,7 +140,7 @@ Nearest_neighbor_stats nearest_neighbor_stats(const Vec3_array& points, const Kd
   return st;
 }
 
-} // namespace internal
-} // namespace ICon
+}  // namespace internal
+}  // namespace ICon
 
-#endif // ICON_INTERNAL_SPACING_H
+#endif  // ICON_INTERNAL_SPACING_H

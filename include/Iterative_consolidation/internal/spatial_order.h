@@ -25,8 +25,7 @@ namespace ICon {
 namespace internal {
 
 /// Morton (Z-order) code of 21-bit cell coordinates.
-inline std::uint64_t morton_code(std::uint64_t x, std::uint64_t y, std::uint64_t z)
-{
+inline std::uint64_t morton_code(std::uint64_t x, std::uint64_t y, std::uint64_t z) {
   auto spread = [](std::uint64_t v) {
     v &= 0x1fffff;
     v = (v | v << 32) & 0x1f00000000ffffull;
@@ -45,32 +44,35 @@ inline std::uint64_t morton_code(std::uint64_t x, std::uint64_t y, std::uint64_t
 /// 1.6 s for PCA on 1M shuffled points). The order affects speed only: each point's result is
 /// computed on its own, so results are identical in any order.
 template <class ConcurrencyTag = CGAL::Sequential_tag>
-std::vector<Index> spatial_order(const Vec3_array& points)
-{
+std::vector<Index> spatial_order(const Vec3_array& points) {
   const std::size_t n = points.size();
   std::vector<Index> order(n);
-  if(n == 0) return order;
+  if (n == 0) return order;
   Vec3 lo = points[0], hi = points[0];
-  for(const Vec3& p : points) {
+  for (const Vec3& p : points) {
     lo = lo.cwiseMin(p);
     hi = hi.cwiseMax(p);
   }
   const double extent = (hi - lo).maxCoeff();
   const double scale = extent > 0.0 ? double((1u << 21) - 1) / extent : 0.0;
   Array<std::pair<std::uint64_t, Index>> code(n);
-  for_each_index<ConcurrencyTag>(n, [&](std::size_t i) {
-    const Vec3 c = (points[i] - lo) * scale;
-    auto q = [](double v) { return std::uint64_t(std::clamp(v, 0.0, double((1u << 21) - 1))); };
-    code[i] = {morton_code(q(c.x()), q(c.y()), q(c.z())), Index(i)};
-  }, 4096);
+  for_each_index<ConcurrencyTag>(
+      n,
+      [&](std::size_t i) {
+        const Vec3 c = (points[i] - lo) * scale;
+        auto q = [](double v) { return std::uint64_t(std::clamp(v, 0.0, double((1u << 21) - 1))); };
+        code[i] = {morton_code(q(c.x()), q(c.y()), q(c.z())), Index(i)};
+      },
+      4096);
   // (code, index) pairs are distinct: the sorted sequence is unique, whatever the sort.
 #ifdef CGAL_LINKED_WITH_TBB
-  if constexpr(is_parallel<ConcurrencyTag>())
+  if constexpr (is_parallel<ConcurrencyTag>())
     tbb::parallel_sort(code.begin(), code.end());
   else
 #endif
     std::sort(code.begin(), code.end());
-  for_each_index<ConcurrencyTag>(n, [&](std::size_t i) { order[i] = code[i].second; }, 4096);
+  for_each_index<ConcurrencyTag>(
+      n, [&](std::size_t i) { order[i] = code[i].second; }, 4096);
   return order;
 }
 
@@ -86,27 +88,24 @@ struct Spatial_permutation {
 
   template <class ConcurrencyTag>
   Spatial_permutation(const Vec3_array& points, ConcurrencyTag)
-      : order(spatial_order<ConcurrencyTag>(points)), identity(points.size())
-  {
-    for(std::size_t j = 0; j < identity.size(); ++j) identity[j] = Index(j);
+      : order(spatial_order<ConcurrencyTag>(points)), identity(points.size()) {
+    for (std::size_t j = 0; j < identity.size(); ++j) identity[j] = Index(j);
   }
   template <class Vector>
-  Vector gather(const Vector& in) const
-  {
+  Vector gather(const Vector& in) const {
     Vector out(order.size());
-    for(std::size_t j = 0; j < order.size(); ++j) out[j] = in[order[j]];
+    for (std::size_t j = 0; j < order.size(); ++j) out[j] = in[order[j]];
     return out;
   }
   template <class Vector>
-  Vector scatter(const Vector& in) const
-  {
+  Vector scatter(const Vector& in) const {
     Vector out(order.size());
-    for(std::size_t j = 0; j < order.size(); ++j) out[order[j]] = in[j];
+    for (std::size_t j = 0; j < order.size(); ++j) out[order[j]] = in[j];
     return out;
   }
 };
 
-} // namespace internal
-} // namespace ICon
+}  // namespace internal
+}  // namespace ICon
 
-#endif // ICON_INTERNAL_SPATIAL_ORDER_H
+#endif  // ICON_INTERNAL_SPATIAL_ORDER_H

@@ -19,7 +19,7 @@ namespace internal {
 /// thread's buffer served a point.
 template <class Buffer>
 class Per_thread {
-public:
+ public:
   Buffer& local() {
 #ifdef CGAL_LINKED_WITH_TBB
     return buffers_.local();
@@ -28,7 +28,7 @@ public:
 #endif
   }
 
-private:
+ private:
 #ifdef CGAL_LINKED_WITH_TBB
   tbb::enumerable_thread_specific<Buffer> buffers_;
 #else
@@ -36,7 +36,7 @@ private:
 #endif
 };
 
-} // namespace internal
-} // namespace ICon
+}  // namespace internal
+}  // namespace ICon
 
-#endif // ICON_INTERNAL_THREAD_BUFFERS_H
+#endif  // ICON_INTERNAL_THREAD_BUFFERS_H

@@ -18,10 +18,10 @@ namespace ICon {
 namespace internal {
 
 using Vec3 = Eigen::Vector3d;
-using Index = std::uint32_t;          ///< point index in the internal arrays (< 4e9 points)
-using Vec3_array = Array<Vec3>;      ///< large arrays: huge-page backed (memory.h)
+using Index = std::uint32_t;     ///< point index in the internal arrays (< 4e9 points)
+using Vec3_array = Array<Vec3>;  ///< large arrays: huge-page backed (memory.h)
 
-} // namespace internal
-} // namespace ICon
+}  // namespace internal
+}  // namespace ICon
 
-#endif // ICON_INTERNAL_TYPES_H
+#endif  // ICON_INTERNAL_TYPES_H

@@ -47,8 +47,8 @@ inline void check_finite(const char* function, const Vec3_array& values, const c
     if (!values[i].allFinite()) {
       std::ostringstream s;
       s.precision(17);
-      s << what << ' ' << i << " has a non-finite coordinate (" << values[i].x() << ", "
-        << values[i].y() << ", " << values[i].z() << ")";
+      s << what << ' ' << i << " has a non-finite coordinate (" << values[i].x() << ", " << values[i].y() << ", "
+        << values[i].z() << ")";
       throw_invalid(function, s.str());
     }
   }
@@ -63,8 +63,7 @@ inline std::size_t count_distinct(const Vec3_array& points) {
   };
   std::sort(order.begin(), order.end(), less);
   return static_cast<std::size_t>(
-      std::unique(order.begin(), order.end(), [](const Vec3* a, const Vec3* b) { return *a == *b; }) -
-      order.begin());
+      std::unique(order.begin(), order.end(), [](const Vec3* a, const Vec3* b) { return *a == *b; }) - order.begin());
 }
 
 /// Ratio sqrt(lambda_mid / lambda_max) of the covariance of `points`: 0 for collinear sets, up to
@@ -126,15 +125,17 @@ inline double collinear_spread_threshold(const Vec3_array& points) {
 inline void check_points(const char* function, const Vec3_array& points, const Input_requirements& req) {
   if (points.empty()) throw_invalid(function, "the point range is empty");
   if (points.size() < req.min_points)
-    throw_invalid(function, "needs at least " + std::to_string(req.min_points) + " points, got " +
-                                std::to_string(points.size()));
+    throw_invalid(function,
+                  "needs at least " + std::to_string(req.min_points) + " points, got " + std::to_string(points.size()));
   check_finite(function, points, "point");
   if (req.require_extent) {
     Vec3 bmin = points.front(), bmax = points.front();
-    for (const Vec3& p : points) { bmin = bmin.cwiseMin(p); bmax = bmax.cwiseMax(p); }
+    for (const Vec3& p : points) {
+      bmin = bmin.cwiseMin(p);
+      bmax = bmax.cwiseMax(p);
+    }
     if (bmin == bmax)
-      throw_invalid(function, "all " + std::to_string(points.size()) +
-                                  " points coincide (zero-extent bounding box)");
+      throw_invalid(function, "all " + std::to_string(points.size()) + " points coincide (zero-extent bounding box)");
     const double extent = (bmax - bmin).maxCoeff();
     if (!(extent <= max_point_set_extent) || !(extent >= min_point_set_extent)) {
       std::ostringstream s;
@@ -148,15 +149,15 @@ inline void check_points(const char* function, const Vec3_array& points, const I
   if (req.min_distinct_points > 1) {
     const std::size_t distinct = count_distinct(points);
     if (distinct < req.min_distinct_points)
-      throw_invalid(function, "needs at least " + std::to_string(req.min_distinct_points) +
-                                  " distinct points, got " + std::to_string(distinct) + " (of " +
-                                  std::to_string(points.size()) + " points, the others are duplicates)");
+      throw_invalid(function, "needs at least " + std::to_string(req.min_distinct_points) + " distinct points, got " +
+                                  std::to_string(distinct) + " (of " + std::to_string(points.size()) +
+                                  " points, the others are duplicates)");
   }
   if (req.require_not_collinear && planarity_spread(points) < collinear_spread_threshold(points))
     throw_invalid(function, "the points are collinear: they do not span a surface");
 }
 
-} // namespace internal
-} // namespace ICon
+}  // namespace internal
+}  // namespace ICon
 
-#endif // ICON_INTERNAL_VALIDATION_H
+#endif  // ICON_INTERNAL_VALIDATION_H

@@ -79,10 +79,10 @@ constexpr double wlop_repulsion_min_distance_ratio = 1e-3;
 /// sheets identical, for 2.25x (4x) less work.
 constexpr double wlop_support_cutoff = 0.5;
 /// CGAL 5.5.1's absolute epsilons (CGAL_COMPATIBLE only; wlop_simplify_and_regularize_point_set.h).
-constexpr double cgal_min_squared_distance = 1e-10;        // attraction and repulsion terms
-constexpr double cgal_density_min_squared_distance = 1e-8; // input density rho_j
-constexpr double cgal_min_weight_sum = 1e-10;              // both sums
-constexpr std::size_t cgal_min_repulsion_hits = 3;         // "fewer than 3 ball hits": no repulsion
+constexpr double cgal_min_squared_distance = 1e-10;         // attraction and repulsion terms
+constexpr double cgal_density_min_squared_distance = 1e-8;  // input density rho_j
+constexpr double cgal_min_weight_sum = 1e-10;               // both sums
+constexpr std::size_t cgal_min_repulsion_hits = 3;          // "fewer than 3 ball hits": no repulsion
 /// The grid of the attracting set P has cells of the ball radius in y and z and a quarter of it in
 /// x (Uniform_grid::build): the 9 rows of a ball query are clipped to the ball's chord in finer
 /// steps, so fewer points outside the ball are tested. Measured on a 200k-point noisy sphere
@@ -115,7 +115,7 @@ constexpr std::size_t wlop_reference_neighbors = reference_orientation_neighbors
 /// a node: relative error below 1e-7 (checked in test_wlop.cpp), 3-4x cheaper than exp + sqrt +
 /// division. A pure function of t: scale-invariant and identical on every thread.
 class Wlop_attraction_table {
-public:
+ public:
   static constexpr std::size_t intervals = 12800;  // 0.16 * 12800 = 2048: the kink is a node
   Wlop_attraction_table() : values_(intervals + 2) {
     const double clamp = 2.0 * wlop_attraction_min_distance_ratio;  // sqrt(t) clamp, 0.4
@@ -140,19 +140,19 @@ public:
     return table;
   }
 
-private:
+ private:
   std::vector<double> values_;
 };
 
 /// Settings of one relaxation (the public function fills them from named parameters).
 struct Wlop_settings {
   Wlop_kernel kernel = Wlop_kernel::WLOP;
-  double radius = 0.0;                         ///< R > 0; the WLOP support is h = 2R
+  double radius = 0.0;                                      ///< R > 0; the WLOP support is h = 2R
   double repulsion_weight = wlop_default_repulsion_weight;  ///< mu in [0, 0.5)
   unsigned iterations = wlop_default_iterations;
-  bool orientation_aware = false;              ///< Eq. 3.4 gate (needs reference normals)
+  bool orientation_aware = false;                                     ///< Eq. 3.4 gate (needs reference normals)
   unsigned normal_update_period = wlop_default_normal_update_period;  ///< >= 1
-  bool input_density = true;                   ///< divide by v_j (wlop) / rho_j (CGAL_COMPATIBLE)
+  bool input_density = true;  ///< divide by v_j (wlop) / rho_j (CGAL_COMPATIBLE)
   std::size_t normal_neighbors = wlop_normal_neighbors;
   std::size_t reference_neighbors = wlop_reference_neighbors;
 
@@ -170,7 +170,7 @@ using Wlop_thread_buffers = Per_thread<Ball_buffer>;
 /// orientation: Grid_knn_cursor) and the inverse input densities. Build once, relax any number of
 /// particle sets against it.
 class Wlop_reference {
-public:
+ public:
   /// Copies `points` (and `normals`, may be null) and prepares the sums of `s` (kernel, radius,
   /// input_density). `normals` are needed for the orientation-aware gate and for particle normals.
   template <typename ConcurrencyTag>
@@ -224,7 +224,7 @@ public:
   Wlop_kernel kernel() const { return kernel_; }
   double radius() const { return radius_; }
 
-private:
+ private:
   Wlop_kernel kernel_ = Wlop_kernel::WLOP;
   double radius_ = 0.0, support_ = 0.0, ball_ = 0.0;
   Vec3_array points_, normals_;
@@ -277,7 +277,7 @@ bool wlop_relax(Wlop_reference& ref, Vec3_array& particles, Vec3_array& particle
   const bool cgal = s.kernel == Wlop_kernel::CGAL_COMPATIBLE;
   const double R = s.radius;
   const double h = s.support();
-  const double ball = s.ball_radius();    // radius of every sum
+  const double ball = s.ball_radius();  // radius of every sum
   const double mu = s.repulsion_weight;
   const bool statics = !is_static.empty();
 
@@ -285,8 +285,10 @@ bool wlop_relax(Wlop_reference& ref, Vec3_array& particles, Vec3_array& particle
   Vec3_array normals;
   Kd_tree particle_tree;
   if (oa) {
-    if (particle_normals.size() == m) normals = particle_normals;
-    else wlop_particle_normals<ConcurrencyTag>(cur, ref, s, particle_tree, normals);
+    if (particle_normals.size() == m)
+      normals = particle_normals;
+    else
+      wlop_particle_normals<ConcurrencyTag>(cur, ref, s, particle_tree, normals);
   }
 
   // Alive particles, listed in particle-grid cell order each iteration (neighbouring queries touch
@@ -304,10 +306,9 @@ bool wlop_relax(Wlop_reference& ref, Vec3_array& particles, Vec3_array& particle
   const Uniform_grid& input_grid = ref.grid();
 
   const double c_theta = cgal ? theta_coefficient_of_radius(R) : theta_coefficient(h);  // theta = exp(c r^2)
-  const double skip2 = cgal ? cgal_min_squared_distance
-                            : (wlop_coincident_ratio * h) * (wlop_coincident_ratio * h);
+  const double skip2 = cgal ? cgal_min_squared_distance : (wlop_coincident_ratio * h) * (wlop_coincident_ratio * h);
   const double* g_data = Wlop_attraction_table::instance().data();  // R theta / max(r, 0.2 h)
-  const double* P_data = P.empty() ? nullptr : P[0].data();          // Vec3 arrays: 3 doubles each
+  const double* P_data = P.empty() ? nullptr : P[0].data();         // Vec3 arrays: 3 doubles each
   const double* PN_data = PN.empty() ? nullptr : PN[0].data();
   const double* inv_v_data = use_v ? inv_v.data() : nullptr;
   const double inv_R2 = 1.0 / (R * R);
@@ -331,105 +332,116 @@ bool wlop_relax(Wlop_reference& ref, Vec3_array& particles, Vec3_array& particle
     });
 
     if (cgal) {
-      for_each_index<ConcurrencyTag>(alive_order.size(), [&](std::size_t k) {
-        const Index i = alive_order[k];
-        const Vec3 x = cur[i];
-        // Attraction: Gaussian mean of the input points in the ball of radius R, terms closer
-        // than CGAL's epsilon dropped (no hit left: weight_sum = 0, average = x). Scalar
-        // accumulators keep the loop in registers.
-        Ball_buffer& buf = buffers.local();
-        input_grid.gather_in_ball(x, R, Uniform_grid::no_index, skip2, buf);
-        gaussian_weights(buf, c_theta, 0.0);
-        const Index* ids = buf.indices();
-        const double* theta = buf.values();
-        const std::size_t n = buf.size();
-        Accumulator acc;
-        if (use_v) {
-          for (std::size_t e = 0; e < n; ++e)
-            acc.add(P_data + 3 * std::size_t(ids[e]), theta[e] * inv_v_data[ids[e]]);
-        } else {
-          for (std::size_t e = 0; e < n; ++e) acc.add(P_data + 3 * std::size_t(ids[e]), theta[e]);
-        }
-        Vec3 average(acc.x, acc.y, acc.z);
-        const double weight_sum = acc.s;
-        if (weight_sum < cgal_min_weight_sum) average = x;
-        else average = average / weight_sum;
-        // Repulsion: theta / r^2 times the sample density, self among the ball hits.
-        const std::size_t sample_hits = particle_grid.gather_in_ball(x, R, Uniform_grid::no_index, skip2, buf);
-        gaussian_weights(buf, c_theta, 0.0);
-        Vec3 repulsion = Vec3::Zero();
-        double repulsion_sum = 0.0;
-        for (std::size_t e = 0; e < buf.size(); ++e) {
-          const Index q = buf.indices()[e];
-          const double inv = 1.0 / std::sqrt(buf.squared_distances()[e]);
-          const double weight = buf.values()[e] * (inv * inv) * w[q];
-          repulsion_sum += weight;
-          repulsion += (x - cur[q]) * weight;
-        }
-        if (sample_hits < cgal_min_repulsion_hits || repulsion_sum < cgal_min_weight_sum) repulsion.setZero();
-        else repulsion = repulsion / repulsion_sum;
-        next[i] = average + mu * repulsion;
-      }, 64);
+      for_each_index<ConcurrencyTag>(
+          alive_order.size(),
+          [&](std::size_t k) {
+            const Index i = alive_order[k];
+            const Vec3 x = cur[i];
+            // Attraction: Gaussian mean of the input points in the ball of radius R, terms closer
+            // than CGAL's epsilon dropped (no hit left: weight_sum = 0, average = x). Scalar
+            // accumulators keep the loop in registers.
+            Ball_buffer& buf = buffers.local();
+            input_grid.gather_in_ball(x, R, Uniform_grid::no_index, skip2, buf);
+            gaussian_weights(buf, c_theta, 0.0);
+            const Index* ids = buf.indices();
+            const double* theta = buf.values();
+            const std::size_t n = buf.size();
+            Accumulator acc;
+            if (use_v) {
+              for (std::size_t e = 0; e < n; ++e)
+                acc.add(P_data + 3 * std::size_t(ids[e]), theta[e] * inv_v_data[ids[e]]);
+            } else {
+              for (std::size_t e = 0; e < n; ++e) acc.add(P_data + 3 * std::size_t(ids[e]), theta[e]);
+            }
+            Vec3 average(acc.x, acc.y, acc.z);
+            const double weight_sum = acc.s;
+            if (weight_sum < cgal_min_weight_sum)
+              average = x;
+            else
+              average = average / weight_sum;
+            // Repulsion: theta / r^2 times the sample density, self among the ball hits.
+            const std::size_t sample_hits = particle_grid.gather_in_ball(x, R, Uniform_grid::no_index, skip2, buf);
+            gaussian_weights(buf, c_theta, 0.0);
+            Vec3 repulsion = Vec3::Zero();
+            double repulsion_sum = 0.0;
+            for (std::size_t e = 0; e < buf.size(); ++e) {
+              const Index q = buf.indices()[e];
+              const double inv = 1.0 / std::sqrt(buf.squared_distances()[e]);
+              const double weight = buf.values()[e] * (inv * inv) * w[q];
+              repulsion_sum += weight;
+              repulsion += (x - cur[q]) * weight;
+            }
+            if (sample_hits < cgal_min_repulsion_hits || repulsion_sum < cgal_min_weight_sum)
+              repulsion.setZero();
+            else
+              repulsion = repulsion / repulsion_sum;
+            next[i] = average + mu * repulsion;
+          },
+          64);
     } else {
-      for_each_index<ConcurrencyTag>(alive_order.size(), [&](std::size_t k) {
-        const Index i = alive_order[k];
-        const Vec3 x = cur[i];
-        // Attraction: L1 (Weiszfeld) step, theta_OA / (v_j r) (tabulated), sums of p_j - x
-        // (translation-exact), coincident terms dropped by the gather. Scalar accumulators and
-        // raw pointers keep the loop in registers.
-        Ball_buffer& buf = buffers.local();
-        input_grid.gather_in_ball(x, ball, Uniform_grid::no_index, skip2, buf);
-        const Index* ids = buf.indices();
-        const double* d2s = buf.squared_distances();
-        const std::size_t n = buf.size();
-        Accumulator acc;
-        const double qx = x.x(), qy = x.y(), qz = x.z();
-        auto add = [&acc, qx, qy, qz](const double* p, double a) {
-          acc.x += (p[0] - qx) * a;
-          acc.y += (p[1] - qy) * a;
-          acc.z += (p[2] - qz) * a;
-          acc.s += a;
-        };
-        const double nx0 = oa ? normals[i].x() : 0.0, nx1 = oa ? normals[i].y() : 0.0,
-                     nx2 = oa ? normals[i].z() : 0.0;
-        for (std::size_t e = 0; e < n; ++e) {
-          const std::size_t j = ids[e];
-          if (oa) {
-            const double* nj = PN_data + 3 * j;
-            if (nx0 * nj[0] + nx1 * nj[1] + nx2 * nj[2] <= 0.0) continue;   // Eq. 3.4 gate
-          }
-          double a = Wlop_attraction_table::evaluate(g_data, d2s[e] * inv_R2);
-          if (use_v) a *= inv_v_data[j];
-          add(P_data + 3 * j, a);
-        }
-        const Vec3 attraction(acc.x, acc.y, acc.z);
-        const double a_sum = acc.s;
-        Vec3 target = x;
-        if (a_sum > 0.0) target += attraction / a_sum;
-        // Repulsion: w_q theta / r over the other particles (alive and static). Orientation-aware
-        // mode: a particle of the opposite sheet (n_i . n_q <= 0) repels only within the tangent
-        // plane of x_i, so that it spaces the sheets' particles without pushing x_i off its own
-        // sheet (extension of Eq. 3.4, measured in the manual).
-        particle_grid.gather_in_ball(x, ball, i, skip2, buf);
-        gaussian_weights(buf, c_theta, 0.0);
-        Vec3 repulsion = Vec3::Zero();
-        double b_sum = 0.0;
-        const Vec3 nx = oa ? normals[i] : Vec3::Zero();
-        for (std::size_t e = 0; e < buf.size(); ++e) {
-          const Index q = buf.indices()[e];
-          const double b = w[q] * buf.values()[e] / std::max(std::sqrt(buf.squared_distances()[e]), r_min_b);
-          b_sum += b;
-          const Vec3 d = x - cur[q];
-          if (!oa || nx.dot(normals[q]) > 0.0) repulsion += d * b;
-          else repulsion += (d - nx * nx.dot(d)) * b;
-        }
-        if (b_sum > 0.0) target += (mu / b_sum) * repulsion;
-        next[i] = target;
-      }, 64);
+      for_each_index<ConcurrencyTag>(
+          alive_order.size(),
+          [&](std::size_t k) {
+            const Index i = alive_order[k];
+            const Vec3 x = cur[i];
+            // Attraction: L1 (Weiszfeld) step, theta_OA / (v_j r) (tabulated), sums of p_j - x
+            // (translation-exact), coincident terms dropped by the gather. Scalar accumulators and
+            // raw pointers keep the loop in registers.
+            Ball_buffer& buf = buffers.local();
+            input_grid.gather_in_ball(x, ball, Uniform_grid::no_index, skip2, buf);
+            const Index* ids = buf.indices();
+            const double* d2s = buf.squared_distances();
+            const std::size_t n = buf.size();
+            Accumulator acc;
+            const double qx = x.x(), qy = x.y(), qz = x.z();
+            auto add = [&acc, qx, qy, qz](const double* p, double a) {
+              acc.x += (p[0] - qx) * a;
+              acc.y += (p[1] - qy) * a;
+              acc.z += (p[2] - qz) * a;
+              acc.s += a;
+            };
+            const double nx0 = oa ? normals[i].x() : 0.0, nx1 = oa ? normals[i].y() : 0.0,
+                         nx2 = oa ? normals[i].z() : 0.0;
+            for (std::size_t e = 0; e < n; ++e) {
+              const std::size_t j = ids[e];
+              if (oa) {
+                const double* nj = PN_data + 3 * j;
+                if (nx0 * nj[0] + nx1 * nj[1] + nx2 * nj[2] <= 0.0) continue;  // Eq. 3.4 gate
+              }
+              double a = Wlop_attraction_table::evaluate(g_data, d2s[e] * inv_R2);
+              if (use_v) a *= inv_v_data[j];
+              add(P_data + 3 * j, a);
+            }
+            const Vec3 attraction(acc.x, acc.y, acc.z);
+            const double a_sum = acc.s;
+            Vec3 target = x;
+            if (a_sum > 0.0) target += attraction / a_sum;
+            // Repulsion: w_q theta / r over the other particles (alive and static). Orientation-aware
+            // mode: a particle of the opposite sheet (n_i . n_q <= 0) repels only within the tangent
+            // plane of x_i, so that it spaces the sheets' particles without pushing x_i off its own
+            // sheet (extension of Eq. 3.4, measured in the manual).
+            particle_grid.gather_in_ball(x, ball, i, skip2, buf);
+            gaussian_weights(buf, c_theta, 0.0);
+            Vec3 repulsion = Vec3::Zero();
+            double b_sum = 0.0;
+            const Vec3 nx = oa ? normals[i] : Vec3::Zero();
+            for (std::size_t e = 0; e < buf.size(); ++e) {
+              const Index q = buf.indices()[e];
+              const double b = w[q] * buf.values()[e] / std::max(std::sqrt(buf.squared_distances()[e]), r_min_b);
+              b_sum += b;
+              const Vec3 d = x - cur[q];
+              if (!oa || nx.dot(normals[q]) > 0.0)
+                repulsion += d * b;
+              else
+                repulsion += (d - nx * nx.dot(d)) * b;
+            }
+            if (b_sum > 0.0) target += (mu / b_sum) * repulsion;
+            next[i] = target;
+          },
+          64);
     }
     std::swap(cur, next);  // statics hold the same value in both buffers
-    if (!progress.report(double(it + 1) / double(s.iterations + (want_normals || oa ? 1 : 0))))
-      return false;
+    if (!progress.report(double(it + 1) / double(s.iterations + (want_normals || oa ? 1 : 0)))) return false;
   }
 
   if (oa || (want_normals && ref.has_normals()))
@@ -440,7 +452,7 @@ bool wlop_relax(Wlop_reference& ref, Vec3_array& particles, Vec3_array& particle
   return true;
 }
 
-} // namespace internal
-} // namespace ICon
+}  // namespace internal
+}  // namespace ICon
 
-#endif // ICON_INTERNAL_WLOP_ENGINE_H
+#endif  // ICON_INTERNAL_WLOP_ENGINE_H

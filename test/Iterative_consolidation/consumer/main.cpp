@@ -29,7 +29,7 @@ int main() {
   ICon::orient_normals(points, 12, np);
   std::size_t outward = 0;
   for (const Pwn& p : points) outward += (p.second * (p.first - CGAL::ORIGIN) > 0);
-  std::cout << "IterativeConsolidation " << ICON_VERSION_MAJOR << '.' << ICON_VERSION_MINOR << " consumer: "
-            << outward << " of " << points.size() << " normals outward\n";
+  std::cout << "IterativeConsolidation " << ICON_VERSION_MAJOR << '.' << ICON_VERSION_MINOR << " consumer: " << outward
+            << " of " << points.size() << " normals outward\n";
   return outward == points.size() ? 0 : 1;
 }

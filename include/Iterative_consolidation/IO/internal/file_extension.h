@@ -22,8 +22,8 @@ inline std::string lower_extension(const std::string& path) {
   return ext;
 }
 
-} // namespace internal
-} // namespace IO
-} // namespace ICon
+}  // namespace internal
+}  // namespace IO
+}  // namespace ICon
 
-#endif // ICON_IO_INTERNAL_FILE_EXTENSION_H
+#endif  // ICON_IO_INTERNAL_FILE_EXTENSION_H
