@@ -38,6 +38,16 @@
 #include <Iterative_consolidation/iterative_consolidation.h>
 
 // Point-set IO (doc/Iterative_consolidation/io.md)
+#include <Iterative_consolidation/Deformation.h>
+#include <Iterative_consolidation/make_deformation_roles.h>
+#include <Iterative_consolidation/compute_deformation_scale.h>
+#include <Iterative_consolidation/deform_points.h>
+#include <Iterative_consolidation/select_points_in_polygon.h>
+#include <Iterative_consolidation/pick_point.h>
+#include <Iterative_consolidation/select_points_in_ball.h>
+#include <Iterative_consolidation/Insertion_table.h>
+#include <Iterative_consolidation/build_insertion_table.h>
+#include <Iterative_consolidation/insert_points_after_deformation.h>
 #include <Iterative_consolidation/IO/read_points.h>
 #include <Iterative_consolidation/IO/write_points.h>
 

@@ -41,6 +41,11 @@ add_test(NAME consumer_project_against_installed_prefix
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/check_installed_package.cmake)
 set_tests_properties(consumer_project_against_installed_prefix PROPERTIES TIMEOUT 900)
 
+# The umbrella header includes every public header.
+add_test(NAME umbrella_header_includes_every_public_header
+  COMMAND ${CMAKE_COMMAND} -DINCLUDE_DIR=${PROJECT_SOURCE_DIR}/include
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/check_umbrella_header.cmake)
+
 # The README's example is the file that the suite builds and runs.
 add_test(NAME readme_example_in_sync
   COMMAND ${CMAKE_COMMAND} -DREADME=${PROJECT_SOURCE_DIR}/README.md

@@ -1,0 +1,21 @@
+# `#include <iterative_consolidation.h>` gives the whole package: every public header (every .h
+# under include/Iterative_consolidation/ outside internal/) must be included by the umbrella.
+# Arguments: -DINCLUDE_DIR=
+file(READ "${INCLUDE_DIR}/iterative_consolidation.h" umbrella)
+file(GLOB_RECURSE headers RELATIVE "${INCLUDE_DIR}" "${INCLUDE_DIR}/Iterative_consolidation/*.h")
+set(missing "")
+set(public 0)
+foreach(h ${headers})
+  if(h MATCHES "/internal/")
+    continue()
+  endif()
+  math(EXPR public "${public} + 1")
+  string(FIND "${umbrella}" "#include <${h}>" at)
+  if(at EQUAL -1)
+    list(APPEND missing ${h})
+  endif()
+endforeach()
+if(missing)
+  message(FATAL_ERROR "iterative_consolidation.h does not include: ${missing}")
+endif()
+message(STATUS "the umbrella header includes all ${public} public headers")
