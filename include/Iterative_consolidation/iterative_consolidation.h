@@ -8,6 +8,7 @@
 
 #include <Iterative_consolidation/config.h>
 #include <Iterative_consolidation/exceptions.h>
+#include <Iterative_consolidation/Orientation_policy.h>
 #include <Iterative_consolidation/named_parameters.h>
 #include <Iterative_consolidation/select_upsampled_points.h>
 #include <Iterative_consolidation/internal/callback.h>
@@ -35,11 +36,11 @@ namespace ICon {
 /// \ingroup PkgIconRef
 /// \brief Consolidates `points` in place (thesis Algorithm 1): input outliers are removed,
 /// up-sampled points that fill the holes are appended, and an oriented unit normal is written for
-/// every point. Returns the per-iteration report.
+/// every point (context points excepted, see `point_is_context_map`). Returns the per-iteration report.
 ///
 /// Stages (ALGORITHMS.md 6.1; each composes an operator's engine): normals (the input's, when
 /// every one is finite and non-zero, else PCA over 18 neighbours and MST orientation, as
-/// estimate_pca_normals() + orient_normals()); X0 = a seeded random subset of the points; per
+/// estimate_pca_normals() + orient_normals() with the priority policy); X0 = a seeded random subset of the points; per
 /// iteration: OAWLOP (or WLOP) relaxation of the alive particles against the current points P, at
 /// iteration 0 mean-shift removal of particle outliers, APSS repulsion of the alive particles,
 /// up-sampling of the alive particles to the input's spacing (earlier particles as neighbours
@@ -88,13 +89,27 @@ namespace ICon {
 ///    radius R, h = 2R; fixed from outside for a tiled run.
 ///  - `point_is_constrained_map` (default: none): anchors (section 3.5): never removed, no point
 ///    is inserted next to them, and the particles nearest to them stay static.
+///  - `point_is_context_map` (default: none): a readable property map from the element to `bool`
+///    marking context-only points (a tile's halo, DESIGN.md section 12; the static and handle
+///    regions of a deformation). A context point takes part in every sum: the WLOP / OAWLOP data
+///    term, the normal estimation and orientation neighbourhoods (its own normal is used, or
+///    estimated, as any other), the default target spacing, and the selection's nearest-point test;
+///    but it is never a particle (X0 is drawn from the other points, and `select_percentage`, `m_i`
+///    and the termination rule count only the other points), never removed as sample noise, an
+///    up-sampled point whose nearest point of P is a context point is not kept (it belongs to the
+///    neighbouring tile), and the context point itself comes back bit-identical (its point and
+///    normal are not written; a normal property that a `CGAL::Point_set_3` gets from this call
+///    holds CGAL's default there). At least 24 particles must come from the other points.
+///  - `orientation_policy` (default `ICon::Orientation_policy::PRIORITY_PROPAGATION`): how the
+///    estimated normals are oriented when the input has none (as in orient_normals(), 1 round);
+///    `MINIMUM_SPANNING_TREE` is the MST policy.
 ///  - `random_seed` (default a fixed seed): seed of the particle subsets.
 ///  - `callback` (default none): `std::function<bool(double)>` called from the calling thread with
 ///    the overall progress in [0, 1]; returning `false` cancels.
 ///
 /// \throws ICon::Invalid_input before anything is modified: fewer than 32 points, a non-finite
 ///   coordinate, all points coincident, an option outside its range, too few particles
-///   (select_percentage of the points below 24).
+///   (select_percentage of the points that are not context below 24).
 /// \throws ICon::Operation_cancelled when the callback cancels; `points` is then unchanged.
 template <typename ConcurrencyTag = CGAL::Parallel_if_available_tag, typename PointRange,
           typename NamedParameters = parameters::Default_named_parameters>
@@ -109,6 +124,7 @@ Consolidation_report iterative_consolidation(PointRange& points,
   static_assert(is_ps3 || normal_map_given<NamedParameters>(),
                 "iterative_consolidation writes normals: give a normal_map (or use CGAL::Point_set_3)");
   constexpr bool has_anchors = is_given<NamedParameters, CGAL::internal_np::point_is_constrained_t>();
+  constexpr bool has_context = is_given<NamedParameters, ICon::internal_np::point_is_context_map_t>();
 
   // ---- options
   Consolidation_settings s;
@@ -139,16 +155,31 @@ Consolidation_report iterative_consolidation(PointRange& points,
   s.noise_threshold =
       real_option(fn, "threshold_distance", np, CGAL::internal_np::threshold_distance, 0.0, positive_reals());
   s.seed = random_seed(np);
+  const Orientation_policy policy =
+      value_option(np, ICon::internal_np::orientation_policy, consolidation_default_orientation_policy);
+  require(policy == Orientation_policy::MINIMUM_SPANNING_TREE || policy == Orientation_policy::PRIORITY_PROPAGATION, fn,
+          "orientation_policy is not an Orientation_policy value");
 
   // ---- read and validate everything before computing
   Access access(points, np);
   Operator_input in = read_operator_input(fn, access, Input_requirements{32, 32, true, true}, Normal_use::NONE);
   const std::size_t N = in.points.size();
-  const std::size_t m = static_cast<std::size_t>(double(N) * (s.select_percentage / 100.0));
-  require(m >= consolidation_min_particles, fn,
-          "select_percentage " + std::to_string(s.select_percentage) + " of " + std::to_string(N) + " points gives " +
-              std::to_string(m) + " particles, fewer than " + std::to_string(consolidation_min_particles));
   Consolidation_data d;
+  std::size_t n_context = 0;
+  if constexpr (has_context) {
+    const auto cmap = parameters::get_parameter(np, ICon::internal_np::point_is_context_map);
+    d.context.reserve(N);
+    for (auto it = std::begin(points); it != std::end(points); ++it) {
+      d.context.push_back(bool(get(cmap, *it)) ? 1 : 0);
+      n_context += d.context.back();
+    }
+  }
+  const std::size_t n_owned = N - n_context;
+  const std::size_t m = static_cast<std::size_t>(double(n_owned) * (s.select_percentage / 100.0));
+  require(m >= consolidation_min_particles, fn,
+          "select_percentage " + std::to_string(s.select_percentage) + " of " + std::to_string(n_owned) +
+              " points that are not context gives " + std::to_string(m) + " particles, fewer than " +
+              std::to_string(consolidation_min_particles));
   d.points = in.points;
   // Input normals: used when there are normals and every one is finite and non-zero.
   bool use_input_normals = false;
@@ -180,7 +211,11 @@ Consolidation_report iterative_consolidation(PointRange& points,
     const Sorted_input sorted(in, ConcurrencyTag());
     Vec3_array normals;
     pca_normals<ConcurrencyTag>(sorted.points, sorted.tree, consolidation_normal_neighbors, normals);
-    orient_normals_mst<ConcurrencyTag>(sorted.points, sorted.tree, consolidation_normal_neighbors, normals);
+    if (policy == Orientation_policy::PRIORITY_PROPAGATION)
+      orient_normals_priority<ConcurrencyTag>(sorted.points, sorted.tree, consolidation_normal_neighbors,
+                                              consolidation_orientation_rounds, normals);
+    else
+      orient_normals_mst<ConcurrencyTag>(sorted.points, sorted.tree, consolidation_normal_neighbors, normals);
     d.normals = sorted.permutation.scatter(normals);
     rep.time_normals = seconds_between(tn, Clock::now());
   }
@@ -192,23 +227,30 @@ Consolidation_report iterative_consolidation(PointRange& points,
   report_or_throw(progress, 0.97, fn);
 
   // ---- write back: remove, write the kept points' normals, append
+  // (context points are never removed, and their normal is not written: they come back as they were)
   auto first_removed = stable_partition_by_flags(points, d.removed);
   Vec3_array kept_normals;
+  std::vector<std::uint8_t> kept_context;
   for (std::size_t i = 0; i < N; ++i)
-    if (!d.removed[i]) kept_normals.push_back(d.normals[i]);
+    if (!d.removed[i]) {
+      kept_normals.push_back(d.normals[i]);
+      kept_context.push_back(d.context.empty() ? 0 : d.context[i]);
+    }
   if constexpr (is_ps3) {
     points.remove(first_removed, points.end());
     points.collect_garbage();
     if (!points.has_normal_map()) points.add_normal_map();
     std::size_t i = 0;
     for (auto it = points.begin(); it != points.end(); ++it, ++i)
-      points.normal(*it) = Access::to_vector(kept_normals[i]);
+      if (!kept_context[i]) points.normal(*it) = Access::to_vector(kept_normals[i]);
     for (std::size_t k = 0; k < d.added_points.size(); ++k)
       points.insert(Access::to_point(in.frame.to_world(d.added_points[k])), Access::to_vector(d.added_normals[k]));
   } else {
     points.erase(first_removed, points.end());
     Access out(points, np);
-    out.write_normals(kept_normals);
+    std::size_t i = 0;
+    for (auto it = std::begin(points); it != std::end(points); ++it, ++i)
+      if (!kept_context[i]) put(out.normal_map, *it, Access::to_vector(kept_normals[i]));
     using Value = typename std::iterator_traits<decltype(std::begin(points))>::value_type;
     for (std::size_t k = 0; k < d.added_points.size(); ++k) {
       Value v{};

@@ -6,6 +6,8 @@
 // outliers, measured with support/metrics.h, beside CGAL's WLOP consolidation ("CON":
 // wlop_simplify_and_regularize_point_set, jet normals, MST orientation) run in the same test.
 #include <Iterative_consolidation/iterative_consolidation.h>
+#include <Iterative_consolidation/internal/normal_estimation.h>
+#include <Iterative_consolidation/internal/orient_normals_engine.h>
 
 #include <support/metrics.h>
 #include <support/scanner.h>
@@ -22,6 +24,7 @@
 #include <cmath>
 #include <functional>
 #include <optional>
+#include <cstdint>
 #include <cstdio>
 #include <limits>
 #include <string>
@@ -112,9 +115,9 @@ TEST_CASE("iterative_consolidation against ground truth and CGAL's WLOP consolid
     CHECK(rep.added_points > 0);
     CHECK(r.completeness.at_one_percent > raw.completeness.at_one_percent);
     CHECK(r.completeness.at_one_percent > con.completeness.at_one_percent);
-    // Target 99% (issue 12); measured 98.9% on the cow (the MST orientation of the raw scan's PCA
-    // normals, kept for the input points), 100% on the bear: the bound is the measured figure.
-    CHECK(r.normals.orientation_consistency >= 0.985);
+    // Issue 12: at least 99% outward. With the MST orientation of the raw scan's PCA normals the cow
+    // was at 98.92% (the horns' patches flipped); the priority policy, the default, gives 99.2%.
+    CHECK(r.normals.orientation_consistency >= 0.99);
     CHECK(r.accuracy.mean <= 1.25 * raw_inlier_accuracy.mean);
     // Points farther than 1% of the diagonal from the mesh: at most 0.2% of the output (issue 12;
     // measured 0.18% on the cow, 0.19% on the bear, from 2.2% and 2.1% in the scans).
@@ -339,4 +342,175 @@ TEST_CASE("iterative_consolidation: bad input is refused before anything changes
   zero_normals[3].second = Vector_3(0, 0, 0);
   const auto rep = ICon::iterative_consolidation(zero_normals, maps());
   CHECK(!rep.input_normals_used);
+}
+
+namespace {
+/// Flags as a readable property map keyed by the element (pair): the flag of the element's address
+/// offset in the vector it was built for.
+struct Context_of_pair_map {
+  using key_type = Point_with_normal;
+  using value_type = bool;
+  using reference = bool;
+  using category = boost::readable_property_map_tag;
+  const Point_with_normal* first = nullptr;
+  const std::vector<std::uint8_t>* flags = nullptr;
+  friend bool get(const Context_of_pair_map& m, const Point_with_normal& p) {
+    return (*m.flags)[std::size_t(&p - m.first)] != 0;
+  }
+};
+
+/// Mean distance from each of `a` to its nearest in `b`.
+double mean_nn_distance(const std::vector<Point_3>& a, const std::vector<Point_3>& b) {
+  if (a.empty() || b.empty()) return 0.0;
+  ICon::internal::Vec3_array b3;
+  for (const Point_3& p : b) b3.emplace_back(p.x(), p.y(), p.z());
+  ICon::internal::Kd_tree tree(b3.data(), b3.size());
+  ICon::internal::Knn_buffer buf;
+  double sum = 0.0;
+  for (const Point_3& p : a) {
+    tree.knn(ICon::internal::Vec3(p.x(), p.y(), p.z()), 1, buf);
+    sum += std::sqrt(buf[0].squared_distance);
+  }
+  return sum / double(a.size());
+}
+}  // namespace
+
+TEST_CASE("iterative_consolidation: context points come back bit-identical and are never particles",
+          "[consolidation]") {
+  Scanned s = make_scan("cow", 0.003, 0.01, 120);
+  std::vector<double> xs;
+  for (const auto& p : s.points) xs.push_back(p.first.x());
+  std::nth_element(xs.begin(), xs.begin() + std::ptrdiff_t(xs.size() / 3), xs.end());
+  const double cut = xs[xs.size() / 3];
+  std::vector<Point_with_normal> pts = s.points;
+  for (std::size_t i = 0; i < pts.size(); ++i)  // recognisable normals on the context points
+    if (pts[i].first.x() < cut) pts[i].second = Vector_3(0.25, -0.5, 1.5);
+  std::vector<std::uint8_t> flags(pts.size());
+  std::size_t n_context = 0;
+  for (std::size_t i = 0; i < pts.size(); ++i) n_context += (flags[i] = pts[i].first.x() < cut ? 1 : 0);
+  const std::vector<Point_with_normal> before = pts;
+  const auto rep =
+      ICon::iterative_consolidation(pts, maps().point_is_context_map(Context_of_pair_map{pts.data(), &flags}));
+  CHECK(rep.context_points == n_context);
+  CHECK(!rep.input_normals_used);  // the context normals are not unit: every normal is estimated
+  // Every context point is kept, unchanged bit for bit (point and normal), in its order.
+  std::vector<Point_with_normal> ctx_before, ctx_after;
+  for (const auto& p : before)
+    if (p.first.x() < cut) ctx_before.push_back(p);
+  const std::size_t n_kept = before.size() - rep.removed_input_points;
+  for (std::size_t i = 0; i < n_kept; ++i)
+    if (pts[i].second == Vector_3(0.25, -0.5, 1.5)) ctx_after.push_back(pts[i]);
+  CHECK(same(ctx_before, ctx_after));
+  // Particles: 5% of the other points only.
+  REQUIRE(!rep.iterations.empty());
+  const auto& it0 = rep.iterations[0];
+  CHECK(it0.alive_particles + it0.removed_particles == std::size_t(0.05 * double(before.size() - n_context) + 1e-9));
+  // No added point has a context point as its nearest input point.
+  ICon::internal::Vec3_array in3;
+  for (const auto& p : before) in3.emplace_back(p.first.x(), p.first.y(), p.first.z());
+  ICon::internal::Kd_tree tree(in3.data(), in3.size());
+  ICon::internal::Knn_buffer b;
+  std::size_t next_to_context = 0;
+  for (std::size_t i = n_kept; i < pts.size(); ++i) {
+    tree.knn(ICon::internal::Vec3(pts[i].first.x(), pts[i].first.y(), pts[i].first.z()), 1, b);
+    next_to_context += flags[b[0].index];
+  }
+  std::printf("context: %zu context points of %zu, %zu added, %zu nearest to a context point\n", n_context,
+              before.size(), rep.added_points, next_to_context);
+  CHECK(rep.added_points > 0);
+  CHECK(next_to_context == 0);
+  // All context: too few particles, refused before anything changes.
+  std::vector<std::uint8_t> all(pts.size(), 1);
+  std::vector<Point_with_normal> q = s.points;
+  CHECK_THROWS_AS(ICon::iterative_consolidation(q, maps().point_is_context_map(Context_of_pair_map{q.data(), &all})),
+                  ICon::Invalid_input);
+  CHECK(same(q, s.points));
+}
+
+TEST_CASE("iterative_consolidation: a tile with its halo as context matches the whole cloud inside the tile",
+          "[consolidation]") {
+  // DESIGN.md section 12: a tiled run consolidates each tile with a halo of context points, with h,
+  // the spacing, the selection radius and the noise distance fixed from outside. Here the tile is
+  // the half x < 0 of a cow scan, the halo the points with 0 <= x < 2h; inside the core x < -h the
+  // tile's output is compared with the whole cloud's (same fixed settings), and, as the yardstick,
+  // the whole cloud's with another seed (the particles are a random subset: two seeds differ).
+  Scanned s = make_scan("cow", 0.0025, 0.02, 160);
+  // Oriented normals from the whole cloud (a tiled run gets them from a global pass).
+  std::vector<Point_with_normal> cloud = s.points;
+  {
+    ICon::internal::Vec3_array p3, n3;
+    for (const auto& p : cloud) p3.emplace_back(p.first.x(), p.first.y(), p.first.z());
+    ICon::internal::Kd_tree t(p3.data(), p3.size());
+    ICon::internal::pca_normals<CGAL::Parallel_tag>(p3, t, 18, n3);
+    ICon::internal::orient_normals_priority<CGAL::Parallel_tag>(p3, t, 18, 1, n3);
+    for (std::size_t i = 0; i < cloud.size(); ++i) cloud[i].second = Vector_3(n3[i].x(), n3[i].y(), n3[i].z());
+  }
+  std::vector<Point_with_normal> probe = cloud;
+  const auto r0 = ICon::iterative_consolidation(probe, maps());
+  REQUIRE(!r0.iterations.empty());
+  const double h = r0.iterations[0].h;
+  auto fixed = maps()
+                   .neighbor_radius(h / 2)
+                   .target_spacing(r0.spacing)
+                   .selection_radius(r0.selection_radius)
+                   .threshold_distance(r0.noise_threshold);
+  struct Out {
+    std::vector<Point_3> kept_core, added_core;
+    std::size_t removed_core = 0;
+  };
+  const double core = -h;
+  auto split_output = [&](const std::vector<Point_with_normal>& out, std::size_t n_kept) {
+    Out o;
+    for (std::size_t i = 0; i < out.size(); ++i)
+      if (out[i].first.x() < core) (i < n_kept ? o.kept_core : o.added_core).push_back(out[i].first);
+    return o;
+  };
+  std::size_t input_core = 0;
+  for (const auto& p : cloud) input_core += p.first.x() < core;
+  // The whole cloud, seeds 1 and 2.
+  std::vector<Point_with_normal> w1 = cloud, w2 = cloud;
+  const auto rw1 = ICon::iterative_consolidation(w1, fixed.random_seed(1));
+  const auto rw2 = ICon::iterative_consolidation(w2, fixed.random_seed(2));
+  const Out o1 = split_output(w1, cloud.size() - rw1.removed_input_points);
+  const Out o2 = split_output(w2, cloud.size() - rw2.removed_input_points);
+  // The tile with its halo.
+  std::vector<Point_with_normal> tile;
+  std::vector<std::uint8_t> flags;
+  for (const auto& p : cloud)
+    if (p.first.x() < 2 * h) {
+      tile.push_back(p);
+      flags.push_back(p.first.x() >= 0.0 ? 1 : 0);
+    }
+  const std::size_t tile_in = tile.size();
+  const auto rt = ICon::iterative_consolidation(
+      tile, fixed.random_seed(1).point_is_context_map(Context_of_pair_map{tile.data(), &flags}));
+  const Out ot = split_output(tile, tile_in - rt.removed_input_points);
+  // Metrics inside the core: input points removed, points added, and the mean distance from each
+  // added point to the other run's output (in units of the target spacing).
+  auto all_core = [](const Out& o) {
+    std::vector<Point_3> v = o.kept_core;
+    v.insert(v.end(), o.added_core.begin(), o.added_core.end());
+    return v;
+  };
+  const double sp = r0.spacing;
+  const std::size_t removed1 = input_core - o1.kept_core.size(), removed2 = input_core - o2.kept_core.size(),
+                    removedt = input_core - ot.kept_core.size();
+  const double d_seed =
+      0.5 * (mean_nn_distance(o2.added_core, all_core(o1)) + mean_nn_distance(o1.added_core, all_core(o2))) / sp;
+  const double d_tile =
+      0.5 * (mean_nn_distance(ot.added_core, all_core(o1)) + mean_nn_distance(o1.added_core, all_core(ot))) / sp;
+  std::printf(
+      "tile: core %zu input points (of %zu), h %.4f, spacing %.5f | removed in core: whole %zu, whole seed 2 %zu, tile "
+      "%zu | added in core: whole %zu, whole seed 2 %zu, tile %zu | mean added-to-output distance / spacing: seed 2 "
+      "vs whole %.3f, tile vs whole %.3f\n",
+      input_core, cloud.size(), h, sp, removed1, removed2, removedt, o1.added_core.size(), o2.added_core.size(),
+      ot.added_core.size(), d_seed, d_tile);
+  // The same points removed in the core, up to the seed's variation.
+  const double removed_spread = std::abs(double(removed2) - double(removed1));
+  CHECK(std::abs(double(removedt) - double(removed1)) <= 2.0 * removed_spread + 0.01 * double(removed1) + 2.0);
+  // As many points added in the core, and as close to the whole cloud's output, as another seed.
+  const double added_spread = std::abs(double(o2.added_core.size()) - double(o1.added_core.size()));
+  CHECK(std::abs(double(ot.added_core.size()) - double(o1.added_core.size())) <=
+        2.0 * added_spread + 0.1 * double(o1.added_core.size()) + 2.0);
+  CHECK(d_tile <= 1.5 * d_seed + 0.05);
 }

@@ -32,6 +32,7 @@
 #ifndef ICON_INTERNAL_CONSOLIDATION_ENGINE_H
 #define ICON_INTERNAL_CONSOLIDATION_ENGINE_H
 
+#include <Iterative_consolidation/Orientation_policy.h>
 #include <Iterative_consolidation/internal/apss_repulsion_engine.h>
 #include <Iterative_consolidation/internal/callback.h>
 #include <Iterative_consolidation/internal/far_point_engine.h>
@@ -80,7 +81,8 @@ struct Consolidation_iteration {
 /// The report of iterative_consolidation().
 struct Consolidation_report {
   std::vector<Consolidation_iteration> iterations;
-  std::size_t input_points = 0;          ///< |P0|
+  std::size_t input_points = 0;          ///< |P0| (context points included)
+  std::size_t context_points = 0;        ///< context-only points among them (never moved, removed or output)
   std::size_t removed_input_points = 0;  ///< input points removed (sample noise)
   std::size_t added_points = 0;          ///< up-sampled points appended
   std::size_t output_points = 0;         ///< the container's size afterwards
@@ -130,6 +132,14 @@ constexpr double consolidation_noise_threshold_over_h = 0.375;
 /// selected points were then farther than 1% of the diagonal from the mesh.
 constexpr double consolidation_max_elevation_sine = 0.5;
 constexpr std::size_t consolidation_elevation_neighbors = 6;
+/// Default orientation of the estimated normals when the input has none: PRIORITY_PROPAGATION
+/// (normals.md), measured on the test suite's cow scan (grid 220, 0.25% noise, 2% outliers +
+/// clusters): the driver's output was 98.92% outward with the MST policy (344 kept input points
+/// flipped, most on the horns, a thin part the tree crosses, and 48 of 220 added points), 99.22%
+/// with this one (232 input points flipped); the bear stays at 100%.
+constexpr Orientation_policy consolidation_default_orientation_policy = Orientation_policy::PRIORITY_PROPAGATION;
+/// Rounds (propagation + OAPCA) of the priority policy: 1, orient_normals()'s default.
+constexpr std::size_t consolidation_orientation_rounds = 1;
 /// Cap on the points one up-sampling may insert, as a multiple of |P0| (memory guard only).
 constexpr std::size_t consolidation_max_growth = 64;
 
@@ -157,6 +167,9 @@ struct Consolidation_settings {
 struct Consolidation_data {
   Vec3_array points, normals;
   std::vector<std::uint8_t> anchor;
+  /// Context-only flags (empty: none): in every sum (WLOP reference, neighbourhoods, spacing), never
+  /// a particle, never removed, and an up-sampled point whose nearest point of P is one is not kept.
+  std::vector<std::uint8_t> context;
   std::vector<std::uint8_t> removed;
   Vec3_array added_points, added_normals;
 };
@@ -170,16 +183,29 @@ template <typename ConcurrencyTag>
 bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, Consolidation_report& rep,
                         Progress& progress) {
   using Clock = std::chrono::steady_clock;
-  const std::size_t N0 = d.points.size();
-  rep.input_points = N0;
+  const std::size_t N_all = d.points.size();
+  rep.input_points = N_all;
   rep.iterations.clear();
 
   // P: the current point set; src[k] = input index of P's point k, or npos for added points.
   constexpr std::size_t npos = std::numeric_limits<std::size_t>::max();
   Vec3_array P = d.points, PN = d.normals;
-  std::vector<std::uint8_t> PA = d.anchor.empty() ? std::vector<std::uint8_t>(N0, 0) : d.anchor;
-  std::vector<std::size_t> src(N0);
-  for (std::size_t i = 0; i < N0; ++i) src[i] = i;
+  std::vector<std::uint8_t> PA = d.anchor.empty() ? std::vector<std::uint8_t>(N_all, 0) : d.anchor;
+  // PX: the points next to which no up-sampled point is kept and that are never removed (anchors
+  // and context points); owned: the indices of the points that are not context (particles come
+  // from them, and |P0| in m_i and in the termination rule counts them).
+  std::vector<std::uint8_t> PX = PA;
+  std::vector<std::size_t> owned;
+  owned.reserve(N_all);
+  for (std::size_t i = 0; i < N_all; ++i) {
+    const bool ctx = !d.context.empty() && d.context[i];
+    if (ctx) PX[i] = 1;
+    if (!ctx) owned.push_back(i);
+  }
+  const std::size_t N0 = owned.size();
+  rep.context_points = N_all - N0;
+  std::vector<std::size_t> src(N_all);
+  for (std::size_t i = 0; i < N_all; ++i) src[i] = i;
 
   Kd_tree tree;
   tree.build<ConcurrencyTag>(P.data(), P.size());
@@ -193,9 +219,9 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
   const std::size_t m = static_cast<std::size_t>(double(N0) * (s.select_percentage / 100.0));
   Vec3_array X, XN;
   std::vector<std::uint8_t> XS;  // 1: static (an earlier iteration's particle, or an anchor)
-  for (std::size_t i : random_subset(N0, m, rng)) {
-    X.push_back(P[i]);
-    XN.push_back(PN[i]);
+  for (std::size_t k : random_subset(N0, m, rng)) {
+    X.push_back(P[owned[k]]);
+    XN.push_back(PN[owned[k]]);
   }
   XS.assign(X.size(), 0);
 
@@ -306,7 +332,7 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
       if (std::isfinite(threshold) && threshold > 0.0) {
         const Uniform_grid grid(st.points.data(), st.points.size(), threshold);
         std::vector<std::uint8_t> test(P.size());
-        for (std::size_t k = 0; k < P.size(); ++k) test[k] = PA[k] ? 0 : 1;
+        for (std::size_t k = 0; k < P.size(); ++k) test[k] = PX[k] ? 0 : 1;
         const std::vector<Index> order = spatial_order<ConcurrencyTag>(P);
         std::vector<std::uint8_t> far;
         Progress sub = stage(0.9, 0.95);
@@ -317,6 +343,7 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
           P[w] = P[k];
           PN[w] = PN[k];
           PA[w] = PA[k];
+          PX[w] = PX[k];
           src[w] = src[k];
           ++w;
         }
@@ -324,6 +351,7 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
         P.resize(w);
         PN.resize(w);
         PA.resize(w);
+        PX.resize(w);
         src.resize(w);
         tree.build<ConcurrencyTag>(P.data(), P.size());
       }
@@ -334,7 +362,7 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
     // ---- selection of the up-sampled points where P lacks samples; P grows
     Vec3_array up(st.points.begin() + std::ptrdiff_t(st.original_count), st.points.end());
     std::vector<std::uint8_t> keep;
-    select_far_from_input<ConcurrencyTag>(up, tree, PA, selection_radius, keep);
+    select_far_from_input<ConcurrencyTag>(up, tree, PX, selection_radius, keep);
     if (s.max_elevation_sine < 1.0) {
       Per_thread<Knn_buffer> bufs;
       for_each_index<ConcurrencyTag>(up.size(), [&](std::size_t k) {
@@ -360,6 +388,7 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
       P.push_back(up[k]);
       PN.push_back(st.normals[st.original_count + k]);
       PA.push_back(0);
+      PX.push_back(0);
       src.push_back(npos);
     }
     const std::size_t added = P.size() - first_new;
@@ -398,7 +427,7 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
   }
 
   // ---- hand back
-  d.removed.assign(N0, 1);
+  d.removed.assign(N_all, 1);
   d.added_points.clear();
   d.added_normals.clear();
   for (std::size_t k = 0; k < P.size(); ++k) {

@@ -53,3 +53,4 @@ ICON_add_named_parameter(repulsion_weight_t, repulsion_weight, repulsion_weight)
                     ICON_add_named_parameter(termination_drop_ratio_t, termination_drop_ratio, termination_drop_ratio)
                         ICON_add_named_parameter(termination_min_new_fraction_t, termination_min_new_fraction,
                                                  termination_min_new_fraction)
+                            ICON_add_named_parameter(point_is_context_map_t, point_is_context_map, point_is_context_map)
