@@ -37,7 +37,12 @@ expect 0 "sphere to xyz, 1 thread, seed" "$dir/out.xyz" -- "$dir/sphere.xyz" "$d
 n_in=$(wc -l < "$dir/sphere.xyz"); n_out=$(wc -l < "$dir/out.xyz")
 [ "$n_out" -gt "$n_in" ] || fail "expected points added to the holed sphere ($n_in in, $n_out out)"
 [ "$(awk 'NF != 6' "$dir/out.xyz" | wc -l)" -eq 0 ] || fail "xyz output without normals"
+seq 0 999 > "$dir/context.txt"
+expect 0 "context points, mst policy" "$dir/ctx.xyz" -- "$dir/sphere.xyz" "$dir/ctx.xyz" --context "$dir/context.txt" \
+  --orientation-policy mst --mean-shift-factor 3 --quiet
+[ "$(wc -l < "$dir/ctx.xyz")" -gt 3000 ] || fail "context run: too few points written"
 expect 0 "help" "$dir/none" -- --help
+grep -q -- "--context" "$dir/stdout" || fail "--help does not explain --context"
 grep -q -- "--particles" "$dir/stdout" || fail "--help does not explain the options"
 
 # Bad arguments and bad inputs.
@@ -57,6 +62,8 @@ expect nonzero "empty input" "$dir/x.ply" -- "$dir/empty.xyz" "$dir/x.ply"
 expect nonzero "too few points" "$dir/x.ply" -- "$dir/tiny.xyz" "$dir/x.ply"
 expect nonzero "unwritable output" "$dir/no_such_dir/x.ply" -- "$dir/sphere.xyz" "$dir/no_such_dir/x.ply"
 expect nonzero "bad output extension" "$dir/x.obj" -- "$dir/sphere.xyz" "$dir/x.obj"
+expect nonzero "bad context file" "$dir/x.ply" -- "$dir/sphere.xyz" "$dir/x.ply" --context "$dir/malformed.xyz"
+expect nonzero "bad orientation policy" "$dir/x.ply" -- "$dir/sphere.xyz" "$dir/x.ply" --orientation-policy best
 expect nonzero "bad anchor file" "$dir/x.ply" -- "$dir/sphere.xyz" "$dir/x.ply" --anchors "$dir/malformed.xyz"
 
 if [ "$failures" -ne 0 ]; then echo "$failures check(s) failed"; exit 1; fi

@@ -52,7 +52,8 @@ const char* usage_text =
     "  --plain-wlop             plain WLOP instead of orientation-aware WLOP\n"
     "  --no-particle-outliers   skip the mean-shift removal of particle outliers\n"
     "  --no-noise-removal       skip the removal of input points far from the up-sampled set\n"
-    "  --noise-distance D       distance of that removal (default h of the first iteration)\n"
+    "  --noise-distance D       distance of that removal (default 3h/8, h of the first iteration)\n"
+    "  --mean-shift-factor F    mean-shift outlier factor (default 3)\n"
     "  --repulsion-passes N     APSS repulsion passes per iteration (default 2)\n"
     "  --selection-radius R     up-sampled points closer than R to a point are dropped\n"
     "                           (default 2 x the input's mean nearest-neighbour spacing)\n"
@@ -61,6 +62,10 @@ const char* usage_text =
     "  --drop-ratio F           stop when new points drop by less than F per iteration (default 0.4)\n"
     "  --min-new-fraction F     stop when an iteration adds at most F x input points (default 0.001)\n"
     "  --anchors FILE           indices (0-based, whitespace separated) of points kept as they are\n"
+    "  --context FILE           indices (0-based) of context-only points: used in every sum, never\n"
+    "                           moved, removed or written differently, no point added next to them\n"
+    "                           (a tile's halo)\n"
+    "  --orientation-policy P   orientation of estimated normals: priority (default) or mst\n"
     "  --seed N                 random seed (default fixed: runs are reproducible)\n"
     "  --threads N              worker threads (default all)\n"
     "  --report FILE.json       write the per-iteration report, the settings and the timings\n"
@@ -73,8 +78,10 @@ struct Bad_arguments : std::runtime_error {
 };
 
 struct Options {
-  std::string input, output, report, anchors;
-  std::optional<double> particles, noise_distance, selection_radius, spacing, radius, drop_ratio, min_new_fraction;
+  std::string input, output, report, anchors, context;
+  ICon::Orientation_policy policy = ICon::Orientation_policy::PRIORITY_PROPAGATION;
+  std::optional<double> mean_shift_factor, particles, noise_distance, selection_radius, spacing, radius, drop_ratio,
+      min_new_fraction;
   std::optional<long long> iterations, wlop_iterations, repulsion_passes, threads;
   std::optional<unsigned long long> seed;
   bool plain_wlop = false, no_particle_outliers = false, no_noise_removal = false, quiet = false, ascii = false;
@@ -137,7 +144,19 @@ Options parse(int argc, char** argv, bool& help) {
       o.min_new_fraction = parse_real(a, value());
     else if (a == "--anchors")
       o.anchors = value();
-    else if (a == "--seed") {
+    else if (a == "--context")
+      o.context = value();
+    else if (a == "--mean-shift-factor")
+      o.mean_shift_factor = parse_real(a, value());
+    else if (a == "--orientation-policy") {
+      const std::string v = value();
+      if (v == "priority")
+        o.policy = ICon::Orientation_policy::PRIORITY_PROPAGATION;
+      else if (v == "mst")
+        o.policy = ICon::Orientation_policy::MINIMUM_SPANNING_TREE;
+      else
+        throw Bad_arguments("--orientation-policy must be priority or mst, got '" + v + "'");
+    } else if (a == "--seed") {
       const long long s = parse_integer(a, value());
       if (s < 0) throw Bad_arguments("--seed must be non-negative");
       o.seed = static_cast<unsigned long long>(s);
@@ -172,9 +191,9 @@ std::string extension_of(const std::string& path) {
   return e;
 }
 
-std::vector<std::uint8_t> read_anchors(const std::string& path, std::size_t n) {
+std::vector<std::uint8_t> read_indices(const std::string& path, std::size_t n, const char* what = "anchor") {
   std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot read the anchor file '" + path + "'");
+  if (!in) throw std::runtime_error(std::string("cannot read the ") + what + " file '" + path + "'");
   std::vector<std::uint8_t> flags(n, 0);
   std::string token;
   while (in >> token) {
@@ -182,8 +201,8 @@ std::vector<std::uint8_t> read_anchors(const std::string& path, std::size_t n) {
     errno = 0;
     const long long i = std::strtoll(token.c_str(), &end, 10);
     if (*end != '\0' || errno != 0 || i < 0 || std::size_t(i) >= n)
-      throw std::runtime_error("anchor file '" + path + "': '" + token + "' is not a point index in [0, " +
-                               std::to_string(n) + ")");
+      throw std::runtime_error(std::string(what) + " file '" + path + "': '" + token +
+                               "' is not a point index in [0, " + std::to_string(n) + ")");
     flags[std::size_t(i)] = 1;
   }
   return flags;
@@ -214,14 +233,17 @@ std::string json_report(const Options& o, const ICon::Consolidation_report& r) {
     << ", \"noise_distance\": " << r.noise_threshold << ", \"repulsion_passes\": " << o.repulsion_passes.value_or(2)
     << ", \"selection_radius\": " << r.selection_radius << ", \"spacing\": " << r.spacing
     << ", \"drop_ratio\": " << o.drop_ratio.value_or(0.4)
-    << ", \"min_new_fraction\": " << o.min_new_fraction.value_or(1e-3) << ", \"seed\": ";
+    << ", \"min_new_fraction\": " << o.min_new_fraction.value_or(1e-3)
+    << ", \"mean_shift_factor\": " << o.mean_shift_factor.value_or(3.0) << ", \"orientation_policy\": \""
+    << (o.policy == ICon::Orientation_policy::MINIMUM_SPANNING_TREE ? "mst" : "priority") << "\", \"seed\": ";
   if (o.seed)
     s << *o.seed;
   else
     s << "null";
   s << "},\n";
-  s << "  \"input_points\": " << r.input_points << ", \"removed_input_points\": " << r.removed_input_points
-    << ", \"added_points\": " << r.added_points << ", \"output_points\": " << r.output_points
+  s << "  \"input_points\": " << r.input_points << ", \"context_points\": " << r.context_points
+    << ", \"removed_input_points\": " << r.removed_input_points << ", \"added_points\": " << r.added_points
+    << ", \"output_points\": " << r.output_points
     << ",\n  \"input_normals_used\": " << (r.input_normals_used ? "true" : "false") << ", \"termination\": \""
     << termination_name(r.termination) << "\", \"time_normals\": " << r.time_normals
     << ", \"time_total\": " << r.time_total << ",\n  \"iterations\": [";
@@ -273,7 +295,7 @@ struct Anchor_map {
 
 template <typename NP>
 ICon::Consolidation_report run(std::vector<Point_with_normal>& points, const Options& o, const NP& base,
-                               const std::vector<std::uint8_t>& anchors) {
+                               const std::vector<std::uint8_t>& anchors, const std::vector<std::uint8_t>& context) {
   // Optional numbers become named parameters only when given (the driver then uses its defaults).
   auto np = base.select_percentage(o.particles.value_or(5.0))
                 .maximum_number_of_iterations(o.iterations.value_or(6))
@@ -284,17 +306,22 @@ ICon::Consolidation_report run(std::vector<Point_with_normal>& points, const Opt
                 .number_of_repulsion_passes(o.repulsion_passes.value_or(2))
                 .termination_drop_ratio(o.drop_ratio.value_or(0.4))
                 .termination_min_new_fraction(o.min_new_fraction.value_or(1e-3))
+                .mean_shift_factor(o.mean_shift_factor.value_or(3.0))
+                .orientation_policy(o.policy)
                 .random_seed(static_cast<unsigned int>(o.seed.value_or(20120901ull)));
   auto with_radius = [&](const auto& p1) {
     auto with_spacing = [&](const auto& p2) {
       auto with_selection = [&](const auto& p3) {
         auto with_noise = [&](const auto& p4) {
-          if (!anchors.empty()) {
-            // The anchor flags are indexed by position: the map reads the flag of a point through its address.
-            return ICon::iterative_consolidation(points,
-                                                 p4.point_is_constrained_map(Anchor_map{points.data(), &anchors}));
-          }
-          return ICon::iterative_consolidation(points, p4);
+          // The flags are indexed by position: the maps read the flag of a point through its address.
+          auto with_context = [&](const auto& p5) {
+            if (!anchors.empty())
+              return ICon::iterative_consolidation(points,
+                                                   p5.point_is_constrained_map(Anchor_map{points.data(), &anchors}));
+            return ICon::iterative_consolidation(points, p5);
+          };
+          return context.empty() ? with_context(p4)
+                                 : with_context(p4.point_is_context_map(Anchor_map{points.data(), &context}));
         };
         return o.noise_distance ? with_noise(p3.threshold_distance(*o.noise_distance)) : with_noise(p3);
       };
@@ -335,7 +362,9 @@ int main(int argc, char** argv) {
                           .normal_map(CGAL::Second_of_pair_property_map<Point_with_normal>());
     ICon::IO::read_points(o.input, std::back_inserter(points), maps);
     const std::vector<std::uint8_t> anchors =
-        o.anchors.empty() ? std::vector<std::uint8_t>() : read_anchors(o.anchors, points.size());
+        o.anchors.empty() ? std::vector<std::uint8_t>() : read_indices(o.anchors, points.size());
+    const std::vector<std::uint8_t> context =
+        o.context.empty() ? std::vector<std::uint8_t>() : read_indices(o.context, points.size(), "context");
     const bool progress_bar = !o.quiet && ::isatty(2);
     int last = -1;
     auto callback = [&](double f) {
@@ -347,7 +376,8 @@ int main(int argc, char** argv) {
       }
       return true;
     };
-    const ICon::Consolidation_report r = run(points, o, maps.callback(std::function<bool(double)>(callback)), anchors);
+    const ICon::Consolidation_report r =
+        run(points, o, maps.callback(std::function<bool(double)>(callback)), anchors, context);
     ICon::IO::write_points(o.output, points, maps.use_binary_mode(!o.ascii));
     if (!o.report.empty()) write_text_atomically(o.report, json_report(o, r));
     if (!o.quiet)

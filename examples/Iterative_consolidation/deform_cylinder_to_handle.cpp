@@ -8,7 +8,10 @@
 //    where it stretched most (Algorithm 5);
 // 2. bend: H is rotated by 180 degrees about an axis across the cylinder, which bends D into an
 //    arch, the shape of a mug handle; points are inserted again where the outer side stretched;
-// 3. one relaxation pass (WLOP with S and H static) evens out the insertion "patterns".
+// 3. one consolidation pass of the driver (ICon::iterative_consolidation) on D, with S and H as
+//    context points (in every sum, never moved, removed or changed, no point added next to them):
+//    it fills the gaps the insertion left in D (the points' own normals are used);
+// 4. one relaxation pass (WLOP with S and H static) evens out the insertion "patterns".
 // Each stage is written as a PLY file with normals into the folder given as the first argument
 // (default: the current directory); the program prints the figures of each stage.
 // Usage: deform_cylinder_to_handle [output_folder]
@@ -16,6 +19,7 @@
 #include <Iterative_consolidation/build_insertion_table.h>
 #include <Iterative_consolidation/deform_points.h>
 #include <Iterative_consolidation/insert_points_after_deformation.h>
+#include <Iterative_consolidation/iterative_consolidation.h>
 #include <Iterative_consolidation/wlop_simplify_and_regularize.h>
 
 #include "support/deformation_fixtures.h"
@@ -58,6 +62,18 @@ double deform_region_cv(const Point_with_normal_vector& pwn, const std::vector<R
   const double m = s / double(n);
   return std::sqrt(std::max(0.0, s2 / double(n) - m * m)) / m;
 }
+
+// Context-only flags of the driver, read by position in the vector (the driver reads them on the
+// elements in place, before it changes anything).
+struct Context_map {
+  using key_type = Point_with_normal;
+  using value_type = bool;
+  using reference = bool;
+  using category = boost::readable_property_map_tag;
+  const Point_with_normal* first;
+  const std::vector<bool>* flags;
+  friend bool get(const Context_map& m, const Point_with_normal& p) { return (*m.flags)[std::size_t(&p - m.first)]; }
+};
 
 // Deforms `pwn` (roles carried along), then inserts points into D; returns how many.
 std::size_t deform_and_insert(Point_with_normal_vector& pwn, std::vector<Role>& roles, const ICon::Deformation& d,
@@ -109,7 +125,24 @@ int main(int argc, char** argv) {
     std::printf("2 bent         : %6zu points (+%zu inserted, kmd %.4f), NN CV in D %.3f\n", pwn.size(), added, kmd,
                 cv_before);
 
-    // 3. One relaxation pass: every point is a particle, S and H static (they did not change
+    // 3. The driver on D, S and H as context (read through the roles, by position in the vector).
+    {
+      std::vector<bool> context;
+      for (Role r : roles) context.push_back(r != Role::DEFORM_REGION);
+      // The deformed set has no scan noise: no sample-noise removal, so every input point is kept in
+      // its order and the added points (which fill D) follow.
+      const ICon::Consolidation_report rep = ICon::iterative_consolidation(
+          pwn, pwn_np().remove_sample_noise(false).point_is_context_map(Context_map{pwn.data(), &context}));
+      roles.resize(pwn.size(), Role::DEFORM_REGION);
+      ICon::IO::write_points(folder + "handle_3_consolidated.ply", pwn, pwn_np());
+      std::printf(
+          "3 consolidated : %6zu points (+%zu added, %zu removed, %zu context, %zu iterations), NN CV in D "
+          "%.3f\n",
+          pwn.size(), rep.added_points, rep.removed_input_points, rep.context_points, rep.iterations.size(),
+          deform_region_cv(pwn, roles));
+    }
+
+    // 4. One relaxation pass: every point is a particle, S and H static (they did not change
     // shape), D and the inserted points move under WLOP's attraction to the current points and
     // their mutual repulsion.
     // Particles and points are the same elements, (point, normal, is static), read through the
@@ -125,9 +158,9 @@ int main(int argc, char** argv) {
                                            .initial_particles(particles)
                                            .particle_is_static_map(CGAL::Nth_of_tuple_property_map<2, Particle>())
                                            .number_of_iterations(20));
-    ICon::IO::write_points(folder + "handle_3_relaxed.ply", relaxed, pwn_np());
+    ICon::IO::write_points(folder + "handle_4_relaxed.ply", relaxed, pwn_np());
     const double cv_after = deform_region_cv(relaxed, roles);
-    std::printf("3 relaxed      : %6zu points, NN CV in D %.3f -> %.3f\n", relaxed.size(), cv_before, cv_after);
+    std::printf("4 relaxed      : %6zu points, NN CV in D %.3f -> %.3f\n", relaxed.size(), cv_before, cv_after);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s\n", e.what());
     return 1;

@@ -26,6 +26,10 @@
 //         else every particle becomes static and m_i = round(2 m |P^{i+1}| / |P0|) new alive
 //         particles (at least consolidation_min_new_particles, at most |P^{i+1}|) are drawn from
 //         P^{i+1} with their normals.
+// Context points (Consolidation_data::context, DESIGN.md section 12): part of P in every sum (the WLOP
+// reference, the spacing, the selection's and the elevation guard's neighbours), never drawn as
+// particles, never removed, and an up-sampled point whose nearest point of P is a context point is
+// not selected (as for anchors); |P0| in m, m_i and the termination rule counts the other points.
 // Everything works on copies: a cancel returns false and the caller's data are untouched.
 // Deterministic: every engine is bit-identical for any ConcurrencyTag and thread count, and the
 // random subsets come from one seeded generator.
