@@ -1,0 +1,80 @@
+// Copyright (c) 2026 The Iterative Consolidation authors.
+// SPDX-License-Identifier: GPL-3.0-or-later
+//
+// The thesis' POS pipeline: consolidate a scan (ICon::iterative_consolidation: outliers removed,
+// holes filled, oriented normals), then reconstruct a surface from the consolidated points with
+// CGAL's Poisson surface reconstruction, and write it as OFF.
+// Usage: consolidate_and_reconstruct [INPUT [OUTPUT.off]]
+//   INPUT   .xyz / .pwn / .off / .ply (default: CGAL's kitten.xyz scan from the data set);
+//   OUTPUT  default consolidated_poisson.off.
+#include <Iterative_consolidation/IO/read_points.h>
+#include <Iterative_consolidation/iterative_consolidation.h>
+
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Surface_mesh.h>
+#include <CGAL/compute_average_spacing.h>
+#include <CGAL/poisson_surface_reconstruction.h>
+#include <CGAL/property_map.h>
+
+#include <chrono>
+#include <cstdio>
+#include <exception>
+#include <fstream>
+#include <iterator>
+#include <string>
+#include <utility>
+#include <vector>
+
+using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+using Pwn = std::pair<K::Point_3, K::Vector_3>;
+using Mesh = CGAL::Surface_mesh<K::Point_3>;
+
+/// Neighbours of CGAL's average spacing, the scale of the Poisson meshing (CGAL's Poisson example).
+constexpr unsigned spacing_neighbors = 6;
+
+int main(int argc, char** argv) {
+#ifdef ICON_DATA_DIR
+  const std::string default_input = std::string(ICON_DATA_DIR) + "/points_3/kitten.xyz";
+#else
+  const std::string default_input = "kitten.xyz";
+#endif
+  const std::string input = argc >= 2 ? argv[1] : default_input;
+  const std::string output = argc >= 3 ? argv[2] : "consolidated_poisson.off";
+  const auto pmap = CGAL::First_of_pair_property_map<Pwn>();
+  const auto nmap = CGAL::Second_of_pair_property_map<Pwn>();
+  const auto maps = ICon::parameters::point_map(pmap).normal_map(nmap);
+  try {
+    std::vector<Pwn> points;
+    ICon::IO::read_points(input, std::back_inserter(points), maps);
+    const std::size_t n_in = points.size();
+    // 1. Consolidation, default settings.
+    const ICon::Consolidation_report report = ICon::iterative_consolidation(points, maps);
+    std::printf("consolidation: %zu points in, %zu removed, %zu added, %zu iterations, %.2f s\n", n_in,
+                report.removed_input_points, report.added_points, report.iterations.size(), report.time_total);
+    // 2. Poisson reconstruction from the consolidated points and their oriented normals.
+    const auto t0 = std::chrono::steady_clock::now();
+    const double spacing = CGAL::compute_average_spacing<CGAL::Sequential_tag>(points, spacing_neighbors,
+                                                                               CGAL::parameters::point_map(pmap));
+    Mesh mesh;
+    if (!CGAL::poisson_surface_reconstruction_delaunay(points.begin(), points.end(), pmap, nmap, mesh, spacing)) {
+      std::fprintf(stderr, "consolidate_and_reconstruct: the Poisson reconstruction failed\n");
+      return 1;
+    }
+    const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::ofstream out(output);
+    out.precision(17);
+    out << mesh;  // OFF
+    out.close();
+    if (!out) {
+      std::fprintf(stderr, "consolidate_and_reconstruct: cannot write %s\n", output.c_str());
+      return 1;
+    }
+    std::printf("Poisson: %zu vertices, %zu faces (average spacing %.4g), %.2f s; written to %s\n",
+                std::size_t(mesh.number_of_vertices()), std::size_t(mesh.number_of_faces()), spacing, t,
+                output.c_str());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "consolidate_and_reconstruct: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
