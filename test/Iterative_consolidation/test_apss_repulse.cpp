@@ -400,3 +400,93 @@ TEST_CASE("apss_repulse: the documented defaults are the code's", "[apss]") {
                      pwn_np().number_of_iterations(2).repulsion_weight(0.45).repulsion_angle_factor(1.0 / (2.0 * pi)));
   CHECK(bits_equal(a, b));
 }
+
+TEST_CASE("apss_repulse: orientation_reference signs the re-estimated normals from a reference set", "[apss]") {
+  const auto input = dense_cap_sphere(600, 400, 8);
+  const auto reference = sample_shape(Sphere(Point_3(0, 0, 0), 1.0), 5000, 9);  // outward normals
+  auto inward = input;
+  for (auto& p : inward) p.second = -p.second;
+  auto count_outward = [](const Point_with_normal_vector& p) {
+    std::size_t n = 0;
+    for (const auto& x : p) n += (x.first - CGAL::ORIGIN) * x.second > 0.0;
+    return n;
+  };
+  // Without the option the re-estimated normals keep the particles' (inward) sign.
+  auto plain = inward;
+  ICon::apss_repulse(plain, pwn_np());
+  CHECK(count_outward(plain) == 0);
+  // With an outward reference every normal comes out outward; the positions are those of the
+  // inward run (a consistently oriented APSS does not depend on the sign of its normals).
+  auto signed_by_ref = inward;
+  ICon::apss_repulse(signed_by_ref, pwn_np().orientation_reference(reference));
+  CHECK(count_outward(signed_by_ref) == signed_by_ref.size());
+  double worst = 0.0, worst_normal = 0.0;
+  for (std::size_t i = 0; i < plain.size(); ++i) {
+    worst = std::max(worst, std::sqrt(CGAL::squared_distance(plain[i].first, signed_by_ref[i].first)));
+    worst_normal = std::max(worst_normal, std::sqrt((plain[i].second + signed_by_ref[i].second).squared_length()));
+  }
+  CHECK(worst == 0.0);          // the reference only changes signs: positions bit for bit
+  CHECK(worst_normal < 1e-12);  // and the normals are the negated ones
+  // The documented default of orientation_neighbors (18) is the code's; another k still orients.
+  auto k18 = inward, k1 = inward;
+  ICon::apss_repulse(k18, pwn_np().orientation_reference(reference).orientation_neighbors(18));
+  CHECK(bits_equal(k18, signed_by_ref));
+  ICon::apss_repulse(k1, pwn_np().orientation_reference(reference).orientation_neighbors(1));
+  CHECK(count_outward(k1) == k1.size());
+  // Deterministic across tags with the option.
+  auto seq = inward, par = inward;
+  ICon::apss_repulse<CGAL::Sequential_tag>(seq, pwn_np().orientation_reference(reference));
+  ICon::apss_repulse<CGAL::Parallel_tag>(par, pwn_np().orientation_reference(reference));
+  CHECK(bits_equal(seq, par));
+  CHECK(bits_equal(seq, signed_by_ref));
+  // Point_set_3 particles with a Point_set_3 reference: the pairs' result.
+  CGAL::Point_set_3<Point_3, Vector_3> ps, ref_ps;
+  ps.add_normal_map();
+  ref_ps.add_normal_map();
+  for (const auto& x : inward) ps.insert(x.first, x.second);
+  for (const auto& x : reference) ref_ps.insert(x.first, x.second);
+  ICon::apss_repulse(ps, ICon::parameters::orientation_reference(ref_ps));
+  bool same = true;
+  std::size_t i = 0;
+  for (auto it = ps.begin(); it != ps.end(); ++it, ++i)
+    same = same && ps.point(*it) == signed_by_ref[i].first && ps.normal(*it) == signed_by_ref[i].second;
+  CHECK(same);
+}
+
+TEST_CASE("apss_repulse: a bad orientation_reference throws before anything is modified", "[apss]") {
+  auto p = dense_cap_sphere(300, 200, 12);
+  const auto p0 = p;
+  const auto reference = sample_shape(Sphere(Point_3(0, 0, 0), 1.0), 500, 13);
+  auto expect_throw = [&](auto&& f, const char* what, const char* message) {
+    INFO(what);
+    CHECK_THROWS_WITH(f(), Catch::Contains(message));
+    CHECK_THROWS_AS(f(), ICon::Invalid_input);
+    CHECK(bits_equal(p, p0));
+  };
+  const Point_with_normal_vector empty;
+  expect_throw([&] { ICon::apss_repulse(p, pwn_np().orientation_reference(empty)); }, "empty", "is empty");
+  auto zero = reference;
+  zero[7].second = Vector_3(0, 0, 0);
+  expect_throw([&] { ICon::apss_repulse(p, pwn_np().orientation_reference(zero)); }, "zero normal",
+               "orientation_reference normal 7 is zero");
+  auto nan_point = reference;
+  nan_point[3].first = Point_3(std::nan(""), 0, 0);
+  expect_throw([&] { ICon::apss_repulse(p, pwn_np().orientation_reference(nan_point)); }, "NaN point",
+               "orientation_reference point");
+  auto nan_normal = reference;
+  nan_normal[4].second = Vector_3(0, std::numeric_limits<double>::infinity(), 0);
+  expect_throw([&] { ICon::apss_repulse(p, pwn_np().orientation_reference(nan_normal)); }, "inf normal",
+               "orientation_reference normal");
+  expect_throw([&] { ICon::apss_repulse(p, pwn_np().orientation_reference(reference).orientation_neighbors(0)); },
+               "k_ref = 0", "orientation_neighbors");
+  expect_throw([&] { ICon::apss_repulse(p, pwn_np().orientation_reference(reference).orientation_neighbors(-1)); },
+               "k_ref = -1", "orientation_neighbors");
+  CGAL::Point_set_3<Point_3, Vector_3> ps, no_normals;
+  ps.add_normal_map();
+  for (const auto& x : p) ps.insert(x.first, x.second);
+  for (const auto& x : reference) no_normals.insert(x.first);
+  const auto ps0 = std::vector<Point_3>(ps.points().begin(), ps.points().end());
+  CHECK_THROWS_WITH(ICon::apss_repulse(ps, ICon::parameters::orientation_reference(no_normals)),
+                    Catch::Contains("orientation_reference has no normals"));
+  CHECK(std::equal(ps0.begin(), ps0.end(), ps.points().begin()));
+}

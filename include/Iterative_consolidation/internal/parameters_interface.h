@@ -29,6 +29,7 @@ ICON_add_named_parameter(repulsion_weight_t, repulsion_weight, repulsion_weight)
     // APSS projection and APSS-based repulsion (section 4)
     ICON_add_named_parameter(projection_tolerance_t, projection_tolerance, projection_tolerance)
         ICON_add_named_parameter(repulsion_angle_factor_t, repulsion_angle_factor, repulsion_angle_factor)
+            ICON_add_named_parameter(orientation_reference_t, orientation_reference, orientation_reference)
 
     // Up-sampling and selection of the up-sampled points (section 5)
     ICON_add_named_parameter(target_spacing_t, target_spacing, target_spacing)
