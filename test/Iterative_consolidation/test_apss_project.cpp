@@ -247,6 +247,252 @@ TEST_CASE("apss fit: the closed form agrees with the explicit 4n x 5 system of E
   CHECK(worst_1e10 < worst_1e6 / 100.0);
 }
 
+namespace {
+
+/// The closed form's coefficients (u_c, u_l, u_q) relative to the basis, dimensionless
+/// (u_c / h, u_l, u_q h), in the explicit_fit() layout.
+template <class Fit>
+Eigen::Matrix<double, 5, 1> dimensionless(const Fit& fit, double h) {
+  Eigen::Matrix<double, 5, 1> u;
+  u << fit.constant_coefficient() / h, fit.linear_coefficient().x(), fit.linear_coefficient().y(),
+      fit.linear_coefficient().z(), fit.quadratic_coefficient() * h;
+  return u;
+}
+
+Eigen::Matrix<double, 5, 1> dimensionless(Eigen::Matrix<double, 5, 1> u, double h) {
+  u(0) /= h;
+  u(4) *= h;
+  return u;
+}
+
+/// The samples of `all` within `radius` of `c`, moved to `scale * p + offset`.
+Point_with_normal_vector patch_of(const Point_with_normal_vector& all, const Point_3& c, double radius, double scale,
+                                  const Vector_3& offset) {
+  Point_with_normal_vector out;
+  for (const auto& p : all)
+    if (CGAL::squared_distance(p.first, c) < radius * radius)
+      out.emplace_back(CGAL::ORIGIN + scale * (p.first - CGAL::ORIGIN) + offset, p.second);
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("apss fit: general inputs against the explicit system: many points, noise, tori, planes, offsets, scales",
+          "[apss]") {
+  // Patches of analytic shapes (a sphere, an inward sphere, a torus, a plane) cut by a ball of
+  // 1.25 h around a surface point (so points beyond h are given and must get weight 0), with or
+  // without noise (positions 2% of h along random directions, normals 5 degrees, lengths scaled by
+  // random factors in [0.01, 100]), few (about 15) or many (about 3000) points, at scale 1 and 1000
+  // and offsets 0 and 1e6; query 0.1 h off the patch's centre. Oracle: the explicit 4n x 5 system at
+  // beta = 1e10 h^2, solved by Eigen's QR. Also: the number of points of positive weight, and the
+  // dimensionless coefficients do not depend on the scale and offset.
+  const double h = 0.3;
+  struct Shape_case {
+    const char* name;
+    Point_with_normal_vector samples_many, samples_few;
+    Point_3 centre;
+    bool inward;
+  };
+  std::vector<Shape_case> shapes;
+  {
+    const Sphere sphere(Point_3(0, 0, 0), 0.7);
+    const Torus torus(Point_3(0, 0, 0), Vector_3(0, 0, 1), 1.0, 0.35);
+    const Plane_patch plane = Plane_patch::with_normal(Point_3(0, 0, 0), Vector_3(0.3, -0.2, 1.0), 1.0);
+    shapes.push_back({"sphere", sample_shape(sphere, 60000, 1), sample_shape(sphere, 300, 2),
+                      sphere.closest(Point_3(0.2, 0.5, 0.4)).point, false});
+    shapes.push_back({"inward sphere", sample_shape(sphere, 60000, 3), sample_shape(sphere, 300, 4),
+                      sphere.closest(Point_3(-0.3, 0.1, -0.5)).point, true});
+    // Torus, at a saddle (inner equator) point: no sphere fits exactly.
+    shapes.push_back(
+        {"torus", sample_shape(torus, 260000, 5), sample_shape(torus, 1300, 6), Point_3(0.65, 0, 0), false});
+    shapes.push_back(
+        {"plane", sample_shape(plane, 150000, 7), sample_shape(plane, 750, 8), Point_3(0.1, 0.2, -0.02), false});
+  }
+  double worst = 0.0, worst_transform = 0.0;
+  std::size_t cases = 0;
+  for (auto& sc : shapes) {
+    if (sc.inward)
+      for (auto* v : {&sc.samples_many, &sc.samples_few})
+        for (auto& p : *v) p.second = -p.second;
+    for (bool many : {false, true})
+      for (bool noisy : {false, true}) {
+        Eigen::Matrix<double, 5, 1> reference_u = Eigen::Matrix<double, 5, 1>::Zero();
+        for (double scale : {1.0, 1000.0})
+          for (double offset : {0.0, 1e6}) {
+            const Vector_3 off(offset, -offset, 0.5 * offset);
+            auto pts = patch_of(many ? sc.samples_many : sc.samples_few, sc.centre, 1.25 * h, scale, off);
+            if (noisy) {
+              Random rng(77);
+              for (auto& p : pts) p.first = p.first + (0.02 * h * scale) * rng.unit_vector();
+              add_normal_noise(pts, 5.0, 78);
+              for (auto& p : pts) p.second = std::exp(rng.uniform(std::log(0.01), std::log(100.0))) * p.second;
+            }
+            const Point_3 q = CGAL::ORIGIN + scale * (sc.centre - CGAL::ORIGIN) + off +
+                              (0.1 * h * scale) * normalized(Vector_3(1, 2, 3));
+            const double hs = h * scale;
+            INFO(sc.name << (many ? " many" : " few") << (noisy ? " noisy" : " clean") << " scale " << scale
+                         << " offset " << offset << " n " << pts.size());
+            const auto fit = ICon::fit_algebraic_sphere(q, pts, pwn_np().neighbor_radius(hs));
+            REQUIRE(fit.is_defined());
+            CHECK(finite_fit(fit.fit()));
+            std::size_t inside = 0;
+            for (const auto& p : pts) inside += CGAL::squared_distance(p.first, q) < hs * hs;
+            CHECK(fit.number_of_neighbors() == inside);
+            CHECK(inside < pts.size());  // points beyond h were given
+            CHECK(inside >= (many ? 1500u : 8u));
+            const auto u = dimensionless(fit, hs);
+            const double e = (dimensionless(explicit_fit(pts, q, hs, 1e10), hs) - u).cwiseAbs().maxCoeff();
+            CHECK(e < 1e-7);
+            worst = std::max(worst, e);
+            if (scale == 1.0 && offset == 0.0)
+              reference_u = u;
+            else
+              worst_transform = std::max(worst_transform, (u - reference_u).cwiseAbs().maxCoeff());
+            ++cases;
+          }
+      }
+  }
+  std::cout << "[apss] fit on " << cases
+            << " general patches: max dimensionless difference to the explicit system (beta = 1e10 h^2) " << worst
+            << ", max change under x1000 and +1e6 " << worst_transform << "\n";
+  CHECK(worst_transform < 1e-8);
+}
+
+TEST_CASE("apss fit: weights, duplicates, far points, the default support and small or degenerate sets", "[apss]") {
+  const Sphere sphere(Point_3(0.2, -0.1, 0.3), 0.8);
+  const Vector_3 d = normalized(Vector_3(1, -1, 2));
+  auto pts = sphere_cap(sphere, d, 0.35, 200, 31);
+  add_normal_noise(pts, 3.0, 32);
+  const Point_3 q = sphere.center + 0.8 * d + 0.02 * normalized(Vector_3(0, 1, 1));
+  const double h = 0.25;
+  const auto base = ICon::fit_algebraic_sphere(q, pts, pwn_np().neighbor_radius(h));
+  REQUIRE(base.is_sphere());
+  const auto base_u = dimensionless(base, h);
+  auto diff = [&](const auto& fit) { return (dimensionless(fit, h) - base_u).cwiseAbs().maxCoeff(); };
+  // The closed form is homogeneous in the weights: every point three times gives the same sphere.
+  Point_with_normal_vector tripled;
+  for (const auto& p : pts)
+    for (int k = 0; k < 3; ++k) tripled.push_back(p);
+  const auto f3 = ICon::fit_algebraic_sphere(q, tripled, pwn_np().neighbor_radius(h));
+  CHECK(f3.number_of_neighbors() == 3 * base.number_of_neighbors());
+  CHECK(diff(f3) < 1e-12);
+  // Points at h or beyond (with wild normals) change nothing: weight 0.
+  auto with_far = pts;
+  Random rng(33);
+  for (int i = 0; i < 50; ++i) {
+    const Vector_3 u = rng.unit_vector();
+    with_far.emplace_back(q + (h * (1.0 + rng.uniform()) + 1e-9) * u, rng.unit_vector());
+  }
+  const auto ff = ICon::fit_algebraic_sphere(q, with_far, pwn_np().neighbor_radius(h));
+  CHECK(ff.number_of_neighbors() == base.number_of_neighbors());
+  CHECK(diff(ff) < 1e-12);
+  // The weights are phi(r / h) = (1 - r^2/h^2)^4 (Eq. 3.9): the explicit system with those weights
+  // agrees.
+  CHECK((dimensionless(explicit_fit(pts, q, h, 1e10), h) - base_u).cwiseAbs().maxCoeff() < 1e-7);
+  // The default support is twice the largest distance from the query to a point: the same fit as
+  // that neighbor_radius given explicitly, with every point taking part.
+  double dmax = 0.0;
+  for (const auto& p : pts) dmax = std::max(dmax, std::sqrt(CGAL::squared_distance(p.first, q)));
+  const auto fd = ICon::fit_algebraic_sphere(q, pts, pwn_np());
+  const auto fe = ICon::fit_algebraic_sphere(q, pts, pwn_np().neighbor_radius(2.0 * dmax));
+  CHECK(fd.number_of_neighbors() == pts.size());
+  CHECK((dimensionless(fd, 2.0 * dmax) - dimensionless(fe, 2.0 * dmax)).cwiseAbs().maxCoeff() < 1e-12);
+  CHECK((dimensionless(explicit_fit(pts, q, 2.0 * dmax, 1e10), 2.0 * dmax) - dimensionless(fd, 2.0 * dmax))
+            .cwiseAbs()
+            .maxCoeff() < 1e-7);
+  // Exactly 3 points (the minimum) with consistent normals: defined, and the oracle agrees.
+  const Point_with_normal_vector three(pts.begin(), pts.begin() + 3);
+  const auto f_three = ICon::fit_algebraic_sphere(q, three, pwn_np().neighbor_radius(1.0));
+  REQUIRE(f_three.is_defined());
+  CHECK((dimensionless(explicit_fit(three, q, 1.0, 1e10), 1.0) - dimensionless(f_three, 1.0)).cwiseAbs().maxCoeff() <
+        1e-7);
+  // A planar ring with the sphere's normals (a coplanar, degenerate-looking set): the sphere itself.
+  const Sphere unit(Point_3(1e6, 1e6, 1e6), 0.5);
+  Point_with_normal_vector ring;
+  for (int i = 0; i < 24; ++i) {
+    const double a = 2.0 * pi * i / 24.0, z = 0.3;
+    const Vector_3 u(std::sqrt(1 - z * z) * std::cos(a), std::sqrt(1 - z * z) * std::sin(a), z);
+    ring.emplace_back(unit.center + 0.5 * u, u);
+  }
+  const auto fr = ICon::fit_algebraic_sphere(unit.center + Vector_3(0, 0, 0.5), ring, pwn_np().neighbor_radius(1.0));
+  REQUIRE(fr.is_sphere());
+  CHECK(std::sqrt(CGAL::squared_distance(fr.center(), unit.center)) < 1e-9);
+  CHECK(std::abs(fr.radius() - 0.5) < 1e-9);
+  // Collinear points with one normal (perpendicular to the line): the plane containing the line.
+  Point_with_normal_vector line;
+  const Vector_3 nz = normalized(Vector_3(0, 1, 1));
+  for (int i = 0; i < 7; ++i) line.emplace_back(Point_3(0.1 * i, 0.5, -0.5), nz);
+  const auto fl = ICon::fit_algebraic_sphere(Point_3(0.3, 0.5, -0.4), line, pwn_np().neighbor_radius(2.0));
+  REQUIRE(fl.is_plane());
+  CHECK(finite_fit(fl.fit()));
+  CHECK(angle_degrees(fl.normal(Point_3(0.3, 0.5, -0.5)), nz) < 1e-9);
+  CHECK(std::abs(fl.signed_distance(Point_3(0.3, 0.5, -0.4)) - 0.1 * (nz * Vector_3(0, 0, 1))) < 1e-12);
+  // Every point at the query and no neighbor_radius: the support cannot be derived.
+  const Point_with_normal_vector at_q(4, Point_with_normal(q, d));
+  CHECK_THROWS_WITH(ICon::fit_algebraic_sphere(q, at_q, pwn_np()), Catch::Contains("cannot derive neighbor_radius"));
+  // Empty range, NaN query, zero normal, non-positive support.
+  const Point_with_normal_vector none;
+  CHECK_THROWS_AS(ICon::fit_algebraic_sphere(q, none, pwn_np().neighbor_radius(h)), ICon::Invalid_input);
+  CHECK_THROWS_AS(ICon::fit_algebraic_sphere(Point_3(std::nan(""), 0, 0), pts, pwn_np().neighbor_radius(h)),
+                  ICon::Invalid_input);
+  auto zero = pts;
+  zero[3].second = Vector_3(0, 0, 0);
+  CHECK_THROWS_AS(ICon::fit_algebraic_sphere(q, zero, pwn_np().neighbor_radius(h)), ICon::Invalid_input);
+  CHECK_THROWS_AS(ICon::fit_algebraic_sphere(q, pts, pwn_np().neighbor_radius(0.0)), ICon::Invalid_input);
+  CHECK_THROWS_AS(ICon::fit_algebraic_sphere(q, pts, pwn_np().neighbor_radius(-h)), ICon::Invalid_input);
+}
+
+TEST_CASE("apss fit: every range type gives the pairs' fit", "[apss]") {
+  const Sphere sphere(Point_3(0, 0, 0), 1.0);
+  auto pts = sphere_cap(sphere, Vector_3(0, 0, 1), 0.4, 150, 41);
+  add_normal_noise(pts, 4.0, 42);
+  const Point_3 q(0.05, -0.02, 1.03);
+  const double h = 0.3;
+  const auto expected = dimensionless(ICon::fit_algebraic_sphere(q, pts, pwn_np().neighbor_radius(h)), h);
+  // A const range.
+  const Point_with_normal_vector& cpts = pts;
+  CHECK(dimensionless(ICon::fit_algebraic_sphere(q, cpts, pwn_np().neighbor_radius(h)), h) == expected);
+  // Tuples.
+  using T = std::tuple<Point_3, Vector_3, int>;
+  std::vector<T> tuples;
+  for (const auto& p : pts) tuples.emplace_back(p.first, p.second, 0);
+  const auto ft = ICon::fit_algebraic_sphere(q, tuples,
+                                             ICon::parameters::point_map(CGAL::Nth_of_tuple_property_map<0, T>())
+                                                 .normal_map(CGAL::Nth_of_tuple_property_map<1, T>())
+                                                 .neighbor_radius(h));
+  CHECK(dimensionless(ft, h) == expected);
+  // Point_set_3 with normals; without normals it throws.
+  CGAL::Point_set_3<Point_3, Vector_3> ps, bare;
+  ps.add_normal_map();
+  for (const auto& p : pts) {
+    ps.insert(p.first, p.second);
+    bare.insert(p.first);
+  }
+  CHECK(dimensionless(ICon::fit_algebraic_sphere(q, ps, ICon::parameters::neighbor_radius(h)), h) == expected);
+  CHECK_THROWS_AS(ICon::fit_algebraic_sphere(q, bare, ICon::parameters::neighbor_radius(h)), ICon::Invalid_input);
+  CHECK(!bare.has_normal_map());
+  // A user struct read through function property maps (points in an array, normals as floats:
+  // compared with pairs holding the same float-rounded normals).
+  struct Sample {
+    double xyz[3];
+    float n[3];
+  };
+  std::vector<Sample> user;
+  Point_with_normal_vector rounded;
+  for (const auto& p : pts) {
+    Sample s{{p.first.x(), p.first.y(), p.first.z()}, {float(p.second.x()), float(p.second.y()), float(p.second.z())}};
+    user.push_back(s);
+    rounded.emplace_back(p.first, Vector_3(s.n[0], s.n[1], s.n[2]));
+  }
+  const auto pm = boost::make_function_property_map<Sample, Point_3>(
+      [](const Sample& s) { return Point_3(s.xyz[0], s.xyz[1], s.xyz[2]); });
+  const auto nm = boost::make_function_property_map<Sample, Vector_3>(
+      [](const Sample& s) { return Vector_3(s.n[0], s.n[1], s.n[2]); });
+  const auto fu =
+      ICon::fit_algebraic_sphere(q, user, ICon::parameters::point_map(pm).normal_map(nm).neighbor_radius(h));
+  CHECK(dimensionless(fu, h) == dimensionless(ICon::fit_algebraic_sphere(q, rounded, pwn_np().neighbor_radius(h)), h));
+}
+
 // ------------------------------------------------------------------------------------------------
 // Projection
 
