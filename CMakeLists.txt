@@ -12,6 +12,11 @@ endif()
 option(ICON_BUILD_TESTS "Build the Catch2 test suite" ${ICON_IS_TOP_LEVEL})
 option(ICON_BUILD_EXAMPLES "Build the examples and the consolidate tool" ${ICON_IS_TOP_LEVEL})
 option(ICON_BUILD_BENCHMARKS "Build the side-by-side benchmarks against CGAL" ${ICON_IS_TOP_LEVEL})
+# The consolidate command-line tool is built with the examples; by default `cmake --install` then
+# installs it (to CMAKE_INSTALL_BINDIR) with the package. Off (and not settable) without the examples.
+include(CMakeDependentOption)
+cmake_dependent_option(ICON_INSTALL_TOOLS "Install the consolidate command-line tool with the package" ON
+                       "ICON_BUILD_EXAMPLES" OFF)
 
 # Contributors' memory and undefined-behaviour check of the whole suite (scripts/test-sanitizers.sh).
 option(ICON_SANITIZE "Build tests and examples with AddressSanitizer + UBSan (-O1 -g)" OFF)

@@ -61,6 +61,40 @@ double derive_apss_support(const char* fn, const Vec3_array& local_points) {
   return h;
 }
 
+/// The set-up both apss_project() overloads share: the options, the oriented points (validated,
+/// in a local frame) and the support h (given, or derived from the points).
+struct Apss_project_input {
+  Apss_project_options options;
+  Operator_input input;
+};
+
+template <typename ConcurrencyTag, typename Access, typename NamedParameters>
+Apss_project_input read_apss_project_input(const char* fn, const Access& access, const NamedParameters& np) {
+  static_assert(Access::may_have_normals(), "apss_project needs oriented normals: give a normal_map");
+  Apss_project_input r;
+  r.options = read_apss_project_options(fn, np);
+  r.input =
+      read_operator_input(fn, access, Input_requirements{apss_min_fit_points, 1, true, false}, Normal_use::REQUIRED);
+  if constexpr (!is_given<NamedParameters, CGAL::internal_np::neighbor_radius_t>())
+    r.options.h = derive_apss_support<ConcurrencyTag>(fn, r.input.points);
+  return r;
+}
+
+/// Projects the local `queries` onto the APSS of `in` (apss_project_all), reporting to the
+/// `callback` of `np`; a cancel throws ICon::Operation_cancelled before anything is returned.
+template <typename ConcurrencyTag, typename NamedParameters>
+void project_onto_apss(const char* fn, const Apss_project_input& in, const Vec3_array& queries,
+                       const NamedParameters& np, Vec3_array& out_points, Vec3_array& out_normals,
+                       std::vector<std::uint8_t>& defined) {
+  Progress progress(np);
+  report_or_throw(progress, 0.0, fn);
+  Apss_surface surface;
+  surface.build<ConcurrencyTag>(in.input.points, in.input.normals, in.options.h);
+  if (!apss_project_all<ConcurrencyTag>(surface, queries, in.options.projection, out_points, out_normals, defined,
+                                        [&](double f) { return progress.report(f); }))
+    throw_cancelled(fn);
+}
+
 }  // namespace internal
 
 /// \ingroup PkgIconRef
@@ -96,24 +130,12 @@ template <typename ConcurrencyTag = CGAL::Parallel_if_available_tag, typename Po
 std::size_t apss_project(PointRange& points, const NamedParameters& np = parameters::default_values()) {
   using namespace internal;
   const char* fn = "apss_project";
-  using Access = Point_range_access<PointRange, NamedParameters>;
-  static_assert(Access::may_have_normals(), "apss_project needs oriented normals: give a normal_map");
-  Apss_project_options o = read_apss_project_options(fn, np);
-  Access access(points, np);
-  const Operator_input in =
-      read_operator_input(fn, access, Input_requirements{apss_min_fit_points, 1, true, false}, Normal_use::REQUIRED);
-  if constexpr (!is_given<NamedParameters, CGAL::internal_np::neighbor_radius_t>())
-    o.h = derive_apss_support<ConcurrencyTag>(fn, in.points);
-
-  Progress progress(np);
-  report_or_throw(progress, 0.0, fn);
-  Apss_surface surface;
-  surface.build<ConcurrencyTag>(in.points, in.normals, o.h);
+  const Point_range_access<PointRange, NamedParameters> access(points, np);
+  const Apss_project_input setup = read_apss_project_input<ConcurrencyTag>(fn, access, np);
+  const Operator_input& in = setup.input;
   Vec3_array out_points, out_normals;
   std::vector<std::uint8_t> defined;
-  if (!apss_project_all<ConcurrencyTag>(surface, in.points, o.projection, out_points, out_normals, defined,
-                                        [&](double f) { return progress.report(f); }))
-    throw_cancelled(fn);
+  project_onto_apss<ConcurrencyTag>(fn, setup, in.points, np, out_points, out_normals, defined);
   // Unprojected points keep the caller's position and normal (read back unchanged).
   Vec3_array world_points, world_normals;
   access.read_points(world_points);
@@ -155,27 +177,16 @@ OutputIterator apss_project(PointRange& points, const QueryRange& queries, Outpu
   using namespace internal;
   const char* fn = "apss_project";
   using Access = Point_range_access<PointRange, NamedParameters>;
-  static_assert(Access::may_have_normals(), "apss_project needs oriented normals: give a normal_map");
-  Apss_project_options o = read_apss_project_options(fn, np);
-  Access access(points, np);
-  const Operator_input in =
-      read_operator_input(fn, access, Input_requirements{apss_min_fit_points, 1, true, false}, Normal_use::REQUIRED);
+  const Access access(points, np);
+  const Apss_project_input setup = read_apss_project_input<ConcurrencyTag>(fn, access, np);
+  const Operator_input& in = setup.input;
   Vec3_array qs;
   for (const auto& q : queries) qs.emplace_back(CGAL::to_double(q.x()), CGAL::to_double(q.y()), CGAL::to_double(q.z()));
   check_finite(fn, qs, "query");
   to_local(in.frame, qs);
-  if constexpr (!is_given<NamedParameters, CGAL::internal_np::neighbor_radius_t>())
-    o.h = derive_apss_support<ConcurrencyTag>(fn, in.points);
-
-  Progress progress(np);
-  report_or_throw(progress, 0.0, fn);
-  Apss_surface surface;
-  surface.build<ConcurrencyTag>(in.points, in.normals, o.h);
   Vec3_array out_points, out_normals;
   std::vector<std::uint8_t> defined;
-  if (!apss_project_all<ConcurrencyTag>(surface, qs, o.projection, out_points, out_normals, defined,
-                                        [&](double f) { return progress.report(f); }))
-    throw_cancelled(fn);
+  project_onto_apss<ConcurrencyTag>(fn, setup, qs, np, out_points, out_normals, defined);
   for (std::size_t i = 0; i < qs.size(); ++i)
     *output++ = std::make_pair(Access::to_point(in.frame.to_world(out_points[i])), Access::to_vector(out_normals[i]));
   return output;

@@ -36,9 +36,11 @@ namespace ICon {
 /// \param np named parameters: `point_map`, `normal_map`, `geom_traits` (as in CGAL), and
 ///   `view_direction` (default: none): when given, only front-facing points
 ///   (`n . view_direction > 0`, needs normals) can be picked.
-/// \throws ICon::Invalid_input when a coordinate, a normal, the matrix or the cursor is not finite,
+/// The points (and, with `view_direction`, the normals) are read and validated as by every
+/// operator (`internal::read_operator_input`); an empty range picks nothing.
+/// \throws ICon::Invalid_input when a coordinate, the matrix or the cursor is not finite,
 ///   `pick_radius` is negative or not finite, or `view_direction` is zero, not finite, or given
-///   for points without normals.
+///   for points without normals or with a zero or non-finite normal.
 template <typename PointRange, typename Point_2, typename NamedParameters = parameters::Default_named_parameters>
 std::optional<std::size_t> pick_point(const PointRange& points, const std::array<double, 16>& view_projection,
                                       const Point_2& cursor, double pick_radius,
@@ -48,28 +50,15 @@ std::optional<std::size_t> pick_point(const PointRange& points, const std::array
   using Access = Point_range_access<const PointRange, NamedParameters>;
   constexpr bool has_view = is_given<NamedParameters, ICon::internal_np::view_direction_t>();
   Access access(points, np);
-  Vec3_array pts, normals;
-  access.read_points(pts);
-  check_finite(fn, pts, "point");
   const View_projection vp(view_projection);
   require(vp.finite(), fn, "the view-projection matrix is not finite");
   const Eigen::Vector2d c = to_vec2(cursor);
   require(c.allFinite(), fn, "the cursor is not finite");
   require(std::isfinite(pick_radius) && pick_radius >= 0.0, fn, "pick_radius must be finite and >= 0");
-  Vec3 view = Vec3::Zero();
-  if constexpr (has_view) {
-    const auto& vd = parameters::get_parameter(np, ICon::internal_np::view_direction);
-    const Vec3 u(CGAL::to_double(vd.x()), CGAL::to_double(vd.y()), CGAL::to_double(vd.z()));
-    require(u.allFinite() && u != Vec3::Zero(), fn, "view_direction must be finite and non-zero");
-    view = safe_normalized(u);
-    if constexpr (Access::may_have_normals()) {
-      require(access.has_normals(), fn, "view_direction needs normals: the point set has none");
-      access.read_normals(normals);
-      check_finite(fn, normals, "normal");
-    } else {
-      require(false, fn, "view_direction needs normals: give a normal_map");
-    }
-  }
+  const Vec3 view = read_view_direction(fn, np);
+  const Selection_input in = read_selection_input(fn, access, has_view);
+  const Vec3_array& pts = in.points;
+  const Vec3_array& normals = in.normals;
   const double r2 = pick_radius * pick_radius;
   std::optional<std::size_t> best;
   double best_depth = std::numeric_limits<double>::infinity();

@@ -10,6 +10,7 @@
 #include <Iterative_consolidation/internal/neighbor_search.h>
 #include <Iterative_consolidation/internal/parallel.h>
 #include <Iterative_consolidation/internal/point_range.h>
+#include <Iterative_consolidation/internal/selection_engine.h>
 #include <Iterative_consolidation/internal/validation.h>
 #include <Iterative_consolidation/named_parameters.h>
 
@@ -41,12 +42,10 @@ OutputIterator select_points_in_ball(const PointRange& points, const Point_3& ce
   using namespace internal;
   const char* fn = "select_points_in_ball";
   Point_range_access<const PointRange, NamedParameters> access(points, np);
-  Vec3_array pts;
-  access.read_points(pts);
-  check_finite(fn, pts, "point");
   const Vec3 c(CGAL::to_double(center.x()), CGAL::to_double(center.y()), CGAL::to_double(center.z()));
   require(c.allFinite(), fn, "the centre is not finite");
   require(std::isfinite(radius) && radius >= 0.0, fn, "radius must be finite and >= 0");
+  const Vec3_array pts = read_selection_input(fn, access, false).points;
   const double r2 = radius * radius;
   std::vector<std::uint8_t> in(pts.size(), 0);
   for_each_index<ConcurrencyTag>(

@@ -51,9 +51,11 @@ namespace ICon {
 ///    scene towards the viewer (the thesis' v_v); when given only front-facing points,
 ///    `n . view_direction > 0`, are selected (needs normals).
 /// \returns the output iterator past the last index written.
-/// \throws ICon::Invalid_input before anything is written when a coordinate, a normal, the
-///   matrix or a polygon vertex is not finite, the polygon has fewer than 3 vertices, or
-///   `view_direction` is zero, not finite, or given for points without normals.
+/// The points (and, with `view_direction`, the normals) are read and validated as by every
+/// operator (`internal::read_operator_input`); an empty range selects nothing.
+/// \throws ICon::Invalid_input before anything is written when a coordinate, the matrix or a
+///   polygon vertex is not finite, the polygon has fewer than 3 vertices, or `view_direction` is
+///   zero, not finite, or given for points without normals or with a zero or non-finite normal.
 template <typename ConcurrencyTag = CGAL::Parallel_if_available_tag, typename PointRange, typename PolygonRange,
           typename OutputIterator, typename NamedParameters = parameters::Default_named_parameters>
 OutputIterator select_points_in_polygon(const PointRange& points, const std::array<double, 16>& view_projection,
@@ -64,26 +66,13 @@ OutputIterator select_points_in_polygon(const PointRange& points, const std::arr
   using Access = Point_range_access<const PointRange, NamedParameters>;
   constexpr bool has_view = is_given<NamedParameters, ICon::internal_np::view_direction_t>();
   Access access(points, np);
-  Vec3_array pts, normals;
-  access.read_points(pts);
-  check_finite(fn, pts, "point");
   const View_projection vp(view_projection);
   require(vp.finite(), fn, "the view-projection matrix is not finite");
   const Polygon_tester tester(read_polygon(fn, polygon));
-  Vec3 view = Vec3::Zero();
-  if constexpr (has_view) {
-    const auto& vd = parameters::get_parameter(np, ICon::internal_np::view_direction);
-    const Vec3 u(CGAL::to_double(vd.x()), CGAL::to_double(vd.y()), CGAL::to_double(vd.z()));
-    require(u.allFinite() && u != Vec3::Zero(), fn, "view_direction must be finite and non-zero");
-    view = safe_normalized(u);
-    if constexpr (Access::may_have_normals()) {
-      require(access.has_normals(), fn, "view_direction needs normals: the point set has none");
-      access.read_normals(normals);
-      check_finite(fn, normals, "normal");
-    } else {
-      require(false, fn, "view_direction needs normals: give a normal_map");
-    }
-  }
+  const Vec3 view = read_view_direction(fn, np);
+  const Selection_input in = read_selection_input(fn, access, has_view);
+  const Vec3_array& pts = in.points;
+  const Vec3_array& normals = in.normals;
   std::vector<std::uint8_t> selected(pts.size(), 0);
   for_each_index<ConcurrencyTag>(
       pts.size(),

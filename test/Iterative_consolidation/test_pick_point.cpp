@@ -91,3 +91,41 @@ TEST_CASE("pick_point: front-facing filter, bad input, range types", "[deformati
   CHECK(ICon::pick_point(as_point_set(sphere, true), camera, Point_2(0.05, 0), 0.02) == ref);
   CHECK(ICon::pick_point(as_point_set(sphere, false), camera, Point_2(0.05, 0), 0.02) == ref);
 }
+
+TEST_CASE("pick_point: read through read_operator_input: zero normals refused, empty range picks nothing, offsets",
+          "[deformation]") {
+  Point_with_normal_vector sphere = sample_shape(Sphere(), 2000, 10);
+  const auto np = ICon::parameters::point_map(CGAL::First_of_pair_property_map<Point_with_normal>())
+                      .normal_map(CGAL::Second_of_pair_property_map<Point_with_normal>());
+  // With view_direction the normals are validated as by every operator: a zero or non-finite
+  // normal is refused, naming it; without view_direction the normals are not read.
+  auto zero = sphere;
+  zero[17].second = Vector_3(0, 0, 0);
+  CHECK_THROWS_WITH(ICon::pick_point(zero, camera, Point_2(0, 0), 0.02, np.view_direction(Vector_3(0, 0, 1))),
+                    Catch::Contains("normal 17 is zero"));
+  auto inf = sphere;
+  inf[3].second = Vector_3(0, std::numeric_limits<double>::infinity(), 0);
+  CHECK_THROWS_AS(ICon::pick_point(inf, camera, Point_2(0, 0), 0.02, np.view_direction(Vector_3(0, 0, 1))),
+                  ICon::Invalid_input);
+  CHECK(ICon::pick_point(zero, camera, Point_2(0, 0), 0.02, np) ==
+        ICon::pick_point(points_only(sphere), camera, Point_2(0, 0), 0.02));
+  // Non-unit normals: the same pick as unit ones.
+  auto scaled = sphere;
+  for (auto& p : scaled) p.second = 1e-3 * p.second;
+  CHECK(ICon::pick_point(scaled, camera, Point_2(0.05, 0), 0.02, np.view_direction(Vector_3(0, 0, -1))) ==
+        ICon::pick_point(sphere, camera, Point_2(0.05, 0), 0.02, np.view_direction(Vector_3(0, 0, -1))));
+  // An empty range picks nothing (and bad arguments still throw).
+  const Point_with_normal_vector empty;
+  CHECK(!ICon::pick_point(empty, camera, Point_2(0, 0), 0.02, np));
+  CHECK(!ICon::pick_point(empty, camera, Point_2(0, 0), 0.02, np.view_direction(Vector_3(0, 0, 1))));
+  CHECK_THROWS_AS(ICon::pick_point(empty, camera, Point_2(0, 0), -1.0, np), ICon::Invalid_input);
+  CHECK_THROWS_AS(ICon::pick_point(std::vector<Point_3>(), camera, Point_2(0, 0), 0.02,
+                                   ICon::parameters::view_direction(Vector_3(0, 0, 1))),
+                  ICon::Invalid_input);  // no normals
+  // A non-const range gives the const range's pick.
+  std::vector<Point_3> pts = points_only(sphere);
+  const std::vector<Point_3>& cpts = pts;
+  CHECK(ICon::pick_point(pts, camera, Point_2(0.1, 0.1), 0.03) ==
+        ICon::pick_point(cpts, camera, Point_2(0.1, 0.1), 0.03));
+  CHECK(ICon::pick_point(pts, camera, Point_2(0.1, 0.1), 0.03) == brute_pick(pts, 0.1, 0.1, 0.03));
+}

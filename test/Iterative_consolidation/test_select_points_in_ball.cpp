@@ -68,3 +68,12 @@ TEST_CASE("select_points_in_ball: bad input, range types", "[deformation]") {
   ICon::select_points_in_ball<CGAL::Sequential_tag>(points_only(c.pwn), centre, 0.4, std::back_inserter(seq));
   CHECK(seq == ref);
 }
+
+TEST_CASE("select_points_in_ball: an empty range selects nothing, bad arguments still throw", "[deformation]") {
+  const std::vector<Point_3> empty;
+  std::vector<std::size_t> out;
+  ICon::select_points_in_ball(empty, Point_3(0, 0, 0), 1.0, std::back_inserter(out));
+  CHECK(out.empty());
+  CHECK_THROWS_AS(ICon::select_points_in_ball(empty, Point_3(0, 0, 0), -1.0, std::back_inserter(out)),
+                  ICon::Invalid_input);
+}

@@ -217,3 +217,31 @@ TEST_CASE("select_points_in_polygon: five range types and polygon types, tags ag
   ICon::select_points_in_polygon<CGAL::Sequential_tag>(points_only(pwn), identity, ell, std::back_inserter(seq));
   CHECK(seq == ref);
 }
+
+TEST_CASE("select_points_in_polygon: read through read_operator_input: zero normals refused, empty range",
+          "[deformation]") {
+  Point_with_normal_vector pts;
+  for (int i = 0; i < 50; ++i)
+    pts.emplace_back(Point_3(0.02 * i, 0.5, 0), i % 2 ? Vector_3(0, 0, 2) : Vector_3(0, 0, -0.5));
+  const auto np = ICon::parameters::point_map(CGAL::First_of_pair_property_map<Point_with_normal>())
+                      .normal_map(CGAL::Second_of_pair_property_map<Point_with_normal>());
+  std::vector<std::size_t> out;
+  ICon::select_points_in_polygon(pts, identity, square, std::back_inserter(out), np.view_direction(Vector_3(0, 0, 1)));
+  std::vector<std::size_t> expected;
+  for (std::size_t i = 0; i < pts.size(); ++i)
+    if (i % 2 && pts[i].first.x() >= 0 && pts[i].first.x() < 1) expected.push_back(i);
+  CHECK(out == expected);  // front-facing only, non-unit normals
+  auto zero = pts;
+  zero[6].second = Vector_3(0, 0, 0);
+  out.clear();
+  CHECK_THROWS_WITH(ICon::select_points_in_polygon(zero, identity, square, std::back_inserter(out),
+                                                   np.view_direction(Vector_3(0, 0, 1))),
+                    Catch::Contains("normal 6 is zero"));
+  CHECK(out.empty());
+  const Point_with_normal_vector empty;
+  ICon::select_points_in_polygon(empty, identity, square, std::back_inserter(out), np);
+  CHECK(out.empty());
+  CHECK_THROWS_AS(ICon::select_points_in_polygon(empty, identity, std::vector<Point_2>{{0, 0}, {1, 1}},
+                                                 std::back_inserter(out), np),
+                  ICon::Invalid_input);
+}

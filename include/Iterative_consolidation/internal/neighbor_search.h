@@ -9,6 +9,8 @@
 //  - Kd_tree: k-nearest-neighbour queries (PCA, mean-shift, spacing, orientation). A flat
 //    nanoflann-style tree, median split on the widest axis, the k best in a caller-owned buffer
 //    (sorted insertion for small k, a bounded max-heap for large k).
+//  - Nearest_distance_tree (nearest_distance_tree.h, included at the end): the exact nearest
+//    distance for queries far from the set (bounds by exact node boxes), used by shape modelling.
 //
 // Both are built from `const Vec3*` + count, copy the points they need (so the caller may move or
 // free its array after build), never allocate in a query once the caller's buffers are warm, and
@@ -938,5 +940,8 @@ class Grid_knn_cursor {
 
 }  // namespace internal
 }  // namespace ICon
+
+// The third search structure, in its own header (it needs squared_distance() above).
+#include <Iterative_consolidation/internal/nearest_distance_tree.h>
 
 #endif  // ICON_INTERNAL_NEIGHBOR_SEARCH_H

@@ -8,6 +8,9 @@
 #ifndef ICON_INTERNAL_SELECTION_ENGINE_H
 #define ICON_INTERNAL_SELECTION_ENGINE_H
 
+#include <Iterative_consolidation/internal/deformation_engine.h>
+#include <Iterative_consolidation/internal/operator_input.h>
+#include <Iterative_consolidation/internal/options.h>
 #include <Iterative_consolidation/internal/parallel.h>
 #include <Iterative_consolidation/internal/types.h>
 #include <Iterative_consolidation/internal/validation.h>
@@ -118,9 +121,51 @@ class Polygon_tester {
   Eigen::Vector2d lo_, hi_;
 };
 
-/// Reads an optional view direction for the front-facing filter: finite, non-zero, normalised.
+/// The front-facing test of the `view_direction` filter (`view_unit` from read_view_direction()).
 inline bool front_facing(const Vec3& normal, const Vec3& view_unit) {
   return normal.dot(view_unit) > 0.0;
+}
+
+/// The `view_direction` option of the selection tools, normalised (zero when not given); throws
+/// unless it is finite and non-zero.
+template <typename NamedParameters>
+Vec3 read_view_direction(const char* fn, const NamedParameters& np) {
+  if constexpr (is_given<NamedParameters, ICon::internal_np::view_direction_t>()) {
+    const auto& vd = parameters::get_parameter(np, ICon::internal_np::view_direction);
+    const Vec3 u(CGAL::to_double(vd.x()), CGAL::to_double(vd.y()), CGAL::to_double(vd.z()));
+    require(u.allFinite() && u != Vec3::Zero(), fn, "view_direction must be finite and non-zero");
+    return safe_normalized(u);
+  } else {
+    return Vec3::Zero();
+  }
+}
+
+/// A selection tool's input: the points in world coordinates (the projection matrix and the
+/// selection shapes are in world coordinates) and, for the `view_direction` filter, the unit normals.
+struct Selection_input {
+  Vec3_array points;
+  Vec3_array normals;  ///< empty unless needed
+};
+
+/// Reads and validates a selection tool's input through read_operator_input (finite coordinates;
+/// with `needs_normals`, normals present, finite and non-zero). An empty range is no error: it
+/// selects nothing (the tools are called on whatever a user has loaded).
+template <typename Access>
+Selection_input read_selection_input(const char* fn, const Access& access, bool needs_normals) {
+  Selection_input s;
+  if (needs_normals) {
+    if constexpr (Access::may_have_normals())
+      require(access.has_normals(), fn, "view_direction needs normals: the point set has none");
+    else
+      throw_invalid(fn, "view_direction needs normals: give a normal_map");
+  }
+  if (access.size() == 0) return s;
+  Operator_input in = read_operator_input(fn, access, Input_requirements{1, 1, false, false},
+                                          needs_normals ? Normal_use::REQUIRED : Normal_use::NONE);
+  s.points = std::move(in.points);
+  for (Vec3& p : s.points) p = in.frame.to_world(p);
+  s.normals = std::move(in.normals);
+  return s;
 }
 
 }  // namespace internal
