@@ -10,6 +10,7 @@
 #include <Iterative_consolidation/fit_algebraic_sphere.h>
 
 #include <support/shapes.h>
+#include "test_helpers.h"
 
 #include <CGAL/Point_set_3.h>
 #include <CGAL/property_map.h>
@@ -31,15 +32,9 @@
 namespace {
 
 using namespace ICon_test;
-using Pmap = CGAL::First_of_pair_property_map<Point_with_normal>;
-using Nmap = CGAL::Second_of_pair_property_map<Point_with_normal>;
 using ICon::internal::Vec3;
 using ICon_test::detail::any_orthogonal;
 using ICon_test::detail::normalized;
-
-auto pwn_np() {
-  return ICon::parameters::point_map(Pmap()).normal_map(Nmap());
-}
 
 Vec3 vec(const Point_3& p) {
   return Vec3(p.x(), p.y(), p.z());
@@ -65,13 +60,6 @@ Point_with_normal_vector sphere_cap(const Sphere& sphere, const Vector_3& d, dou
     out.emplace_back(sphere.center + sphere.radius * u, inward ? -u : u);
   }
   return out;
-}
-
-double bits_equal(const std::vector<Point_with_normal>& a, const std::vector<Point_with_normal>& b) {
-  if (a.size() != b.size()) return false;
-  for (std::size_t i = 0; i < a.size(); ++i)
-    if (a[i].first != b[i].first || a[i].second != b[i].second) return false;
-  return true;
 }
 
 double angle_degrees(const Vector_3& a, const Vector_3& b) {
@@ -580,7 +568,7 @@ TEST_CASE("apss_project: queries off a clean sphere land on it, order of the poi
   std::vector<Point_with_normal> out2;
   const auto& const_reversed = reversed;  // read-only functions take const ranges too
   ICon::apss_project(const_reversed, queries, std::back_inserter(out2), pwn_np());
-  CHECK(bits_equal(out, out2));
+  CHECK(same_bits(out, out2));
 
   // In place: permuting the input permutes the output, bit for bit.
   auto a = pts;
@@ -604,7 +592,7 @@ TEST_CASE("apss_project: deterministic across tags, scale and offset invariant",
   auto seq = pts, par = pts;
   ICon::apss_project<CGAL::Sequential_tag>(seq, pwn_np());
   ICon::apss_project<CGAL::Parallel_tag>(par, pwn_np());
-  CHECK(bits_equal(seq, par));
+  CHECK(same_bits(seq, par));
 
   const double scale = 1000.0;
   const Vector_3 offset(1e6, -2e6, 3e6);
@@ -630,7 +618,7 @@ TEST_CASE("apss_project: bad input throws before anything is modified", "[apss]"
   auto expect_throw = [&](auto&& f, const char* what) {
     INFO(what);
     CHECK_THROWS_AS(f(), ICon::Invalid_input);
-    CHECK(bits_equal(pts, original));
+    CHECK(same_bits(pts, original));
   };
   expect_throw([&] { ICon::apss_project(pts, pwn_np().neighbor_radius(0.0)); }, "h = 0");
   expect_throw([&] { ICon::apss_project(pts, pwn_np().neighbor_radius(-1.0)); }, "h < 0");
@@ -646,7 +634,7 @@ TEST_CASE("apss_project: bad input throws before anything is modified", "[apss]"
   zero[17].second = Vector_3(0, 0, 0);
   const auto zero_copy = zero;
   CHECK_THROWS_WITH(ICon::apss_project(zero, pwn_np()), Catch::Contains("normal 17 is zero"));
-  CHECK(bits_equal(zero, zero_copy));
+  CHECK(same_bits(zero, zero_copy));
   auto nan = pts;
   nan[3].second = Vector_3(std::nan(""), 0, 0);
   CHECK_THROWS_AS(ICon::apss_project(nan, pwn_np()), ICon::Invalid_input);
@@ -665,7 +653,7 @@ TEST_CASE("apss_project: bad input throws before anything is modified", "[apss]"
   CHECK_THROWS_AS(
       ICon::apss_project(c, pwn_np().callback(std::function<bool(double)>([](double f) { return f < 0.5; }))),
       ICon::Operation_cancelled);
-  CHECK(bits_equal(c, c0));
+  CHECK(same_bits(c, c0));
   std::vector<Point_with_normal> none;
   const std::vector<Point_3> one_query = {Point_3(0, 0, 1)};
   CHECK_THROWS_AS(ICon::apss_project(c, one_query, std::back_inserter(none),
@@ -744,7 +732,7 @@ TEST_CASE("apss_project: every range type gives the pairs' result", "[apss]") {
   Point_with_normal_vector radial_pairs;
   for (const auto& p : plain) radial_pairs.emplace_back(p, get(radial, p));
   ICon::apss_project(radial_pairs, pwn_np());
-  CHECK(bits_equal(from_plain, radial_pairs));
+  CHECK(same_bits(from_plain, radial_pairs));
 
   // A user struct with float coordinates: same as the pairs made of the same floats.
   std::vector<User_point> user;
@@ -769,7 +757,7 @@ TEST_CASE("apss_project: the documented defaults are the code's", "[apss]") {
   auto a = pts, b = pts;
   ICon::apss_project(a, pwn_np());
   ICon::apss_project(b, pwn_np().number_of_iterations(16).projection_tolerance(1e-3));
-  CHECK(bits_equal(a, b));
+  CHECK(same_bits(a, b));
   // Default h = 2 L_avg (20 nearest points): the same bits as giving it.
   ICon::internal::Vec3_array local;
   for (const auto& p : pts) local.emplace_back(p.first.x(), p.first.y(), p.first.z());
@@ -778,5 +766,5 @@ TEST_CASE("apss_project: the documented defaults are the code's", "[apss]") {
   const double h = 2.0 * ICon::internal::order_independent_mean_knn_spacing<CGAL::Sequential_tag>(local, 20);
   auto c = pts;
   ICon::apss_project(c, pwn_np().neighbor_radius(h));
-  CHECK(bits_equal(a, c));
+  CHECK(same_bits(a, c));
 }

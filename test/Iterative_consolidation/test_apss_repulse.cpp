@@ -8,6 +8,7 @@
 #include <Iterative_consolidation/apss_repulse.h>
 
 #include <support/shapes.h>
+#include "test_helpers.h"
 
 #include <CGAL/Point_set_3.h>
 #include <CGAL/property_map.h>
@@ -25,19 +26,6 @@
 namespace {
 
 using namespace ICon_test;
-using Pmap = CGAL::First_of_pair_property_map<Point_with_normal>;
-using Nmap = CGAL::Second_of_pair_property_map<Point_with_normal>;
-
-auto pwn_np() {
-  return ICon::parameters::point_map(Pmap()).normal_map(Nmap());
-}
-
-bool bits_equal(const std::vector<Point_with_normal>& a, const std::vector<Point_with_normal>& b) {
-  if (a.size() != b.size()) return false;
-  for (std::size_t i = 0; i < a.size(); ++i)
-    if (a[i].first != b[i].first || a[i].second != b[i].second) return false;
-  return true;
-}
 
 /// Unit sphere: `dense` particles on the cap z > 0.5 (a quarter of the area), `sparse` on the rest,
 /// exact outward normals.
@@ -60,15 +48,15 @@ Point_with_normal_vector dense_cap_sphere(std::size_t dense, std::size_t sparse,
   return out;
 }
 
-struct Uniformity {
+struct Repulsion_uniformity {
   double cv = 0.0;               ///< coefficient of variation of the nearest-neighbour distance
   double coverage = 0.0;         ///< fraction of a uniform probe set within `radius` of a particle
   double sparse_fraction = 0.0;  ///< particles outside the cap
   double max_surface = 0.0;      ///< max | |x| - 1 |
 };
 
-Uniformity measure(const Point_with_normal_vector& p, double coverage_radius) {
-  Uniformity u;
+Repulsion_uniformity measure(const Point_with_normal_vector& p, double coverage_radius) {
+  Repulsion_uniformity u;
   const std::size_t n = p.size();
   std::vector<double> nn(n, std::numeric_limits<double>::infinity());
   for (std::size_t i = 0; i < n; ++i)
@@ -107,14 +95,14 @@ Uniformity measure(const Point_with_normal_vector& p, double coverage_radius) {
 TEST_CASE("apss_repulse: a sphere with a dense cap becomes more uniform and stays on the sphere", "[apss]") {
   const auto input = dense_cap_sphere(1200, 800, 1);
   const double ideal_spacing = std::sqrt(4.0 * pi / 2000.0);  // uniform spacing of 2000 particles
-  const Uniformity none = measure(input, ideal_spacing);
+  const Repulsion_uniformity none = measure(input, ideal_spacing);
   std::cout << "[apss] repulsion, dense cap sphere (1200 + 800): passes 0: CV " << none.cv << ", coverage "
             << none.coverage << ", outside the cap " << none.sparse_fraction << "\n";
-  Uniformity prev = none;
+  Repulsion_uniformity prev = none;
   for (unsigned passes : {2u, 10u, 30u}) {
     auto p = input;
     ICon::apss_repulse(p, pwn_np().number_of_iterations(passes));
-    const Uniformity u = measure(p, ideal_spacing);
+    const Repulsion_uniformity u = measure(p, ideal_spacing);
     std::cout << "[apss] repulsion passes " << passes << ": CV " << u.cv << ", coverage " << u.coverage
               << ", outside the cap " << u.sparse_fraction << ", max distance to the sphere " << u.max_surface << "\n";
     INFO("passes " << passes);
@@ -196,7 +184,7 @@ TEST_CASE("apss_repulse: deterministic across tags, independent of the order, sc
   auto seq = input, par = input;
   ICon::apss_repulse<CGAL::Sequential_tag>(seq, pwn_np());
   ICon::apss_repulse<CGAL::Parallel_tag>(par, pwn_np());
-  CHECK(bits_equal(seq, par));
+  CHECK(same_bits(seq, par));
   auto rev = input;
   std::reverse(rev.begin(), rev.end());
   ICon::apss_repulse(rev, pwn_np());
@@ -229,7 +217,7 @@ TEST_CASE("apss_repulse: bad input throws before anything is modified, cancel le
   auto expect_throw = [&](auto&& f, const char* what) {
     INFO(what);
     CHECK_THROWS_AS(f(), ICon::Invalid_input);
-    CHECK(bits_equal(p, p0));
+    CHECK(same_bits(p, p0));
   };
   expect_throw([&] { ICon::apss_repulse(p, pwn_np().neighbor_radius(0.0)); }, "h = 0");
   expect_throw([&] { ICon::apss_repulse(p, pwn_np().neighbor_radius(-0.1)); }, "h < 0");
@@ -244,7 +232,7 @@ TEST_CASE("apss_repulse: bad input throws before anything is modified, cancel le
   zero[5].second = Vector_3(0, 0, 0);
   const auto zero0 = zero;
   CHECK_THROWS_WITH(ICon::apss_repulse(zero, pwn_np()), Catch::Contains("normal 5 is zero"));
-  CHECK(bits_equal(zero, zero0));
+  CHECK(same_bits(zero, zero0));
   Point_with_normal_vector same(10, Point_with_normal(Point_3(1, 2, 3), Vector_3(0, 0, 1)));
   CHECK_THROWS_AS(ICon::apss_repulse(same, pwn_np()), ICon::Invalid_input);
   CGAL::Point_set_3<Point_3, Vector_3> ps;
@@ -253,11 +241,11 @@ TEST_CASE("apss_repulse: bad input throws before anything is modified, cancel le
 
   // 0 passes: unchanged. Cancel: unchanged.
   ICon::apss_repulse(p, pwn_np().number_of_iterations(0));
-  CHECK(bits_equal(p, p0));
+  CHECK(same_bits(p, p0));
   CHECK_THROWS_AS(
       ICon::apss_repulse(p, pwn_np().callback(std::function<bool(double)>([](double f) { return f < 0.4; }))),
       ICon::Operation_cancelled);
-  CHECK(bits_equal(p, p0));
+  CHECK(same_bits(p, p0));
 }
 
 TEST_CASE("apss_repulse: Point_set_3 with normals gives the pairs' result", "[apss]") {
@@ -398,7 +386,7 @@ TEST_CASE("apss_repulse: the documented defaults are the code's", "[apss]") {
   ICon::apss_repulse(a, pwn_np());
   ICon::apss_repulse(b,
                      pwn_np().number_of_iterations(2).repulsion_weight(0.45).repulsion_angle_factor(1.0 / (2.0 * pi)));
-  CHECK(bits_equal(a, b));
+  CHECK(same_bits(a, b));
 }
 
 TEST_CASE("apss_repulse: orientation_reference signs the re-estimated normals from a reference set", "[apss]") {
@@ -430,15 +418,15 @@ TEST_CASE("apss_repulse: orientation_reference signs the re-estimated normals fr
   // The documented default of orientation_neighbors (18) is the code's; another k still orients.
   auto k18 = inward, k1 = inward;
   ICon::apss_repulse(k18, pwn_np().orientation_reference(reference).orientation_neighbors(18));
-  CHECK(bits_equal(k18, signed_by_ref));
+  CHECK(same_bits(k18, signed_by_ref));
   ICon::apss_repulse(k1, pwn_np().orientation_reference(reference).orientation_neighbors(1));
   CHECK(count_outward(k1) == k1.size());
   // Deterministic across tags with the option.
   auto seq = inward, par = inward;
   ICon::apss_repulse<CGAL::Sequential_tag>(seq, pwn_np().orientation_reference(reference));
   ICon::apss_repulse<CGAL::Parallel_tag>(par, pwn_np().orientation_reference(reference));
-  CHECK(bits_equal(seq, par));
-  CHECK(bits_equal(seq, signed_by_ref));
+  CHECK(same_bits(seq, par));
+  CHECK(same_bits(seq, signed_by_ref));
   // Point_set_3 particles with a Point_set_3 reference: the pairs' result.
   CGAL::Point_set_3<Point_3, Vector_3> ps, ref_ps;
   ps.add_normal_map();
@@ -461,7 +449,7 @@ TEST_CASE("apss_repulse: a bad orientation_reference throws before anything is m
     INFO(what);
     CHECK_THROWS_WITH(f(), Catch::Contains(message));
     CHECK_THROWS_AS(f(), ICon::Invalid_input);
-    CHECK(bits_equal(p, p0));
+    CHECK(same_bits(p, p0));
   };
   const Point_with_normal_vector empty;
   expect_throw([&] { ICon::apss_repulse(p, pwn_np().orientation_reference(empty)); }, "empty", "is empty");

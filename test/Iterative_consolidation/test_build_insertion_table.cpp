@@ -4,6 +4,7 @@
 #include <Iterative_consolidation/build_insertion_table.h>
 
 #include "support/deformation_fixtures.h"
+#include "test_helpers.h"
 
 #include <CGAL/property_map.h>
 
@@ -19,10 +20,6 @@ using namespace ICon_test;
 using ICon::Deformation_role;
 
 namespace {
-
-auto pmap() {
-  return ICon::parameters::point_map(CGAL::First_of_pair_property_map<Point_with_normal>());
-}
 
 // Brute force: kmd and the undirected edges from each point of D to its k nearest other points of
 // the whole cloud (ties by index).
@@ -52,8 +49,8 @@ std::pair<double, std::set<std::pair<std::uint32_t, std::uint32_t>>> brute_table
 TEST_CASE("build_insertion_table: kmd and undirected 6-NN edges equal brute force", "[deformation]") {
   const Region_cloud c = cylinder_cloud(2500);
   for (std::size_t k : {6u, 3u}) {
-    const ICon::Insertion_table t =
-        ICon::build_insertion_table(c.pwn, CGAL::make_property_map(c.roles), pmap().number_of_neighbors(int(k)));
+    const ICon::Insertion_table t = ICon::build_insertion_table(c.pwn, CGAL::make_property_map(c.roles),
+                                                                pwn_point_np().number_of_neighbors(int(k)));
     const auto ref = brute_table(c, k);
     INFO("k = " << k << ": kmd " << t.mean_distance() << " (brute force " << ref.first << "), edges "
                 << t.edges().size() << " (brute force " << ref.second.size() << ")");
@@ -74,30 +71,36 @@ TEST_CASE("build_insertion_table: kmd and undirected 6-NN edges equal brute forc
 
 TEST_CASE("build_insertion_table: deterministic across tags, H and S may be empty", "[deformation]") {
   const Region_cloud c = cylinder_cloud(20000);
-  const auto a = ICon::build_insertion_table<CGAL::Sequential_tag>(c.pwn, CGAL::make_property_map(c.roles), pmap());
-  const auto b = ICon::build_insertion_table<CGAL::Parallel_tag>(c.pwn, CGAL::make_property_map(c.roles), pmap());
+  const auto a =
+      ICon::build_insertion_table<CGAL::Sequential_tag>(c.pwn, CGAL::make_property_map(c.roles), pwn_point_np());
+  const auto b =
+      ICon::build_insertion_table<CGAL::Parallel_tag>(c.pwn, CGAL::make_property_map(c.roles), pwn_point_np());
   CHECK(a.edges() == b.edges());
   CHECK(std::memcmp(&a.graph().kmd, &b.graph().kmd, sizeof(double)) == 0);
   const std::vector<Deformation_role> all_d(c.pwn.size(), Deformation_role::DEFORM_REGION);
-  CHECK_NOTHROW(ICon::build_insertion_table(c.pwn, CGAL::make_property_map(all_d), pmap()));
+  CHECK_NOTHROW(ICon::build_insertion_table(c.pwn, CGAL::make_property_map(all_d), pwn_point_np()));
 }
 
 TEST_CASE("build_insertion_table: bad input throws Invalid_input", "[deformation]") {
   const Region_cloud c = cylinder_cloud(300);
   const auto roles = CGAL::make_property_map(c.roles);
   const std::vector<Deformation_role> no_d(c.pwn.size(), Deformation_role::STATIC_REGION);
-  CHECK_THROWS_AS(ICon::build_insertion_table(c.pwn, CGAL::make_property_map(no_d), pmap()), ICon::Invalid_input);
-  CHECK_THROWS_AS(ICon::build_insertion_table(c.pwn, roles, pmap().number_of_neighbors(0)), ICon::Invalid_input);
-  CHECK_THROWS_AS(ICon::build_insertion_table(c.pwn, roles, pmap().number_of_neighbors(-3)), ICon::Invalid_input);
+  CHECK_THROWS_AS(ICon::build_insertion_table(c.pwn, CGAL::make_property_map(no_d), pwn_point_np()),
+                  ICon::Invalid_input);
+  CHECK_THROWS_AS(ICon::build_insertion_table(c.pwn, roles, pwn_point_np().number_of_neighbors(0)),
+                  ICon::Invalid_input);
+  CHECK_THROWS_AS(ICon::build_insertion_table(c.pwn, roles, pwn_point_np().number_of_neighbors(-3)),
+                  ICon::Invalid_input);
   Point_with_normal_vector nan_pts = c.pwn;
   nan_pts[2].first = Point_3(std::numeric_limits<double>::quiet_NaN(), 0, 0);
-  CHECK_THROWS_AS(ICon::build_insertion_table(nan_pts, roles, pmap()), ICon::Invalid_input);
+  CHECK_THROWS_AS(ICon::build_insertion_table(nan_pts, roles, pwn_point_np()), ICon::Invalid_input);
   std::vector<Deformation_role> bad = c.roles;
   bad[0] = static_cast<Deformation_role>(9);
-  CHECK_THROWS_AS(ICon::build_insertion_table(c.pwn, CGAL::make_property_map(bad), pmap()), ICon::Invalid_input);
+  CHECK_THROWS_AS(ICon::build_insertion_table(c.pwn, CGAL::make_property_map(bad), pwn_point_np()),
+                  ICon::Invalid_input);
   Point_with_normal_vector same(10, Point_with_normal(Point_3(1, 2, 3), Vector_3(0, 0, 1)));
   const std::vector<Deformation_role> d10(10, Deformation_role::DEFORM_REGION);
-  CHECK_THROWS_AS(ICon::build_insertion_table(same, CGAL::make_property_map(d10), pmap()), ICon::Invalid_input);
+  CHECK_THROWS_AS(ICon::build_insertion_table(same, CGAL::make_property_map(d10), pwn_point_np()), ICon::Invalid_input);
   const std::vector<Point_3> empty;
   CHECK_THROWS_AS(ICon::build_insertion_table(empty, CGAL::make_property_map(d10)), ICon::Invalid_input);
 }
@@ -105,7 +108,7 @@ TEST_CASE("build_insertion_table: bad input throws Invalid_input", "[deformation
 TEST_CASE("build_insertion_table: the five range types give the same table", "[deformation]") {
   const Region_cloud c = cylinder_cloud(1000);
   const auto roles = CGAL::make_property_map(c.roles);
-  const auto ref = ICon::build_insertion_table(c.pwn, roles, pmap());
+  const auto ref = ICon::build_insertion_table(c.pwn, roles, pwn_point_np());
   CHECK(ICon::build_insertion_table(points_only(c.pwn), roles).edges() == ref.edges());
   const auto tup = as_tuples(c.pwn);
   CHECK(ICon::build_insertion_table(tup, roles,

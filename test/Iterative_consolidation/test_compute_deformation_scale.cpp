@@ -4,6 +4,7 @@
 #include <Iterative_consolidation/compute_deformation_scale.h>
 
 #include "support/deformation_fixtures.h"
+#include "test_helpers.h"
 
 #include <CGAL/property_map.h>
 
@@ -19,13 +20,9 @@ using namespace ICon_test;
 using ICon::Deformation_role;
 
 namespace {
-auto pmap() {
-  return ICon::parameters::point_map(CGAL::First_of_pair_property_map<Point_with_normal>());
-}
-
 std::vector<double> scale(const Region_cloud& c) {
   std::vector<double> t;
-  ICon::compute_deformation_scale(c.pwn, CGAL::make_property_map(c.roles), std::back_inserter(t), pmap());
+  ICon::compute_deformation_scale(c.pwn, CGAL::make_property_map(c.roles), std::back_inserter(t), pwn_point_np());
   return t;
 }
 }  // namespace
@@ -78,8 +75,8 @@ TEST_CASE("compute_deformation_scale: deterministic, bad input, range types", "[
   const Region_cloud c = cylinder_cloud(20000);
   const auto roles = CGAL::make_property_map(c.roles);
   std::vector<double> a, b;
-  ICon::compute_deformation_scale<CGAL::Sequential_tag>(c.pwn, roles, std::back_inserter(a), pmap());
-  ICon::compute_deformation_scale<CGAL::Parallel_tag>(c.pwn, roles, std::back_inserter(b), pmap());
+  ICon::compute_deformation_scale<CGAL::Sequential_tag>(c.pwn, roles, std::back_inserter(a), pwn_point_np());
+  ICon::compute_deformation_scale<CGAL::Parallel_tag>(c.pwn, roles, std::back_inserter(b), pwn_point_np());
   CHECK(a == b);
 
   std::vector<double> out;
@@ -90,16 +87,17 @@ TEST_CASE("compute_deformation_scale: deterministic, bad input, range types", "[
     if (r == Deformation_role::STATIC_REGION) r = Deformation_role::HANDLE_REGION;
   bad[3] = static_cast<Deformation_role>(3);
   CHECK_THROWS_AS(
-      ICon::compute_deformation_scale(c.pwn, CGAL::make_property_map(no_h), std::back_inserter(out), pmap()),
+      ICon::compute_deformation_scale(c.pwn, CGAL::make_property_map(no_h), std::back_inserter(out), pwn_point_np()),
       ICon::Invalid_input);
   CHECK_THROWS_AS(
-      ICon::compute_deformation_scale(c.pwn, CGAL::make_property_map(no_s), std::back_inserter(out), pmap()),
+      ICon::compute_deformation_scale(c.pwn, CGAL::make_property_map(no_s), std::back_inserter(out), pwn_point_np()),
       ICon::Invalid_input);
-  CHECK_THROWS_AS(ICon::compute_deformation_scale(c.pwn, CGAL::make_property_map(bad), std::back_inserter(out), pmap()),
-                  ICon::Invalid_input);
+  CHECK_THROWS_AS(
+      ICon::compute_deformation_scale(c.pwn, CGAL::make_property_map(bad), std::back_inserter(out), pwn_point_np()),
+      ICon::Invalid_input);
   Point_with_normal_vector nan_pts = c.pwn;
   nan_pts[0].first = Point_3(0, 0, std::numeric_limits<double>::quiet_NaN());
-  CHECK_THROWS_AS(ICon::compute_deformation_scale(nan_pts, roles, std::back_inserter(out), pmap()),
+  CHECK_THROWS_AS(ICon::compute_deformation_scale(nan_pts, roles, std::back_inserter(out), pwn_point_np()),
                   ICon::Invalid_input);
   CHECK(out.empty());
 

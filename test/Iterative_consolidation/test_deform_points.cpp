@@ -6,6 +6,7 @@
 #include <Iterative_consolidation/deform_points.h>
 
 #include "support/deformation_fixtures.h"
+#include "test_helpers.h"
 
 #include <CGAL/property_map.h>
 
@@ -31,11 +32,6 @@ std::vector<double> scale_of(const Point_with_normal_vector& pwn, const std::vec
   ICon::compute_deformation_scale(pwn, CGAL::make_property_map(roles), std::back_inserter(t),
                                   ICon::parameters::point_map(CGAL::First_of_pair_property_map<Point_with_normal>()));
   return t;
-}
-
-auto pwn_np() {
-  return ICon::parameters::point_map(CGAL::First_of_pair_property_map<Point_with_normal>())
-      .normal_map(CGAL::Second_of_pair_property_map<Point_with_normal>());
 }
 
 Deformation bend_and_stretch() {

@@ -7,6 +7,7 @@
 #include <Iterative_consolidation/insert_points_after_deformation.h>
 
 #include "support/deformation_fixtures.h"
+#include "test_helpers.h"
 
 #include <CGAL/property_map.h>
 
@@ -23,11 +24,6 @@ using ICon::Deformation;
 using ICon::Deformation_role;
 
 namespace {
-
-auto pwn_np() {
-  return ICon::parameters::point_map(CGAL::First_of_pair_property_map<Point_with_normal>())
-      .normal_map(CGAL::Second_of_pair_property_map<Point_with_normal>());
-}
 
 // The largest gap of a planar sampling (z = 0) over the rectangle [x0, x1] x [y0, y1]: the
 // diameter of the largest empty disk centred there, 2 max_q min_p |q - p|, by brute force on a

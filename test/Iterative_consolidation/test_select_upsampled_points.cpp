@@ -13,6 +13,7 @@
 #include <support/metrics.h>
 #include <support/scanner.h>
 #include <support/shapes.h>
+#include "test_helpers.h"
 
 #include <CGAL/Point_set_3.h>
 #include <CGAL/property_map.h>
@@ -38,18 +39,6 @@ std::vector<Point_3> points_of(const Point_with_normal_vector& pwn) {
   return out;
 }
 
-double p_min(const std::vector<Point_3>& pts) {
-  const std::vector<double> d = nearest_neighbour_distances(pts);
-  double s = 0;
-  std::size_t n = 0;
-  for (double x : d)
-    if (x > 0) {
-      s += x;
-      ++n;
-    }
-  return n ? s / double(n) : 0.0;
-}
-
 /// A user type with its own point map (the fifth range type).
 struct Sample {
   double xyz[3];
@@ -62,19 +51,6 @@ struct Sample_map {
   using category = boost::readable_property_map_tag;
   friend Point_3 get(Sample_map, const Sample& s) { return Point_3(s.xyz[0], s.xyz[1], s.xyz[2]); }
 };
-
-/// Near-uniform points on the unit sphere (Fibonacci spiral).
-Point_with_normal_vector sphere_spiral(std::size_t n) {
-  Point_with_normal_vector out;
-  const double golden = pi * (3.0 - std::sqrt(5.0));
-  for (std::size_t i = 0; i < n; ++i) {
-    const double z = 1.0 - (2.0 * double(i) + 1.0) / double(n);
-    const double r = std::sqrt(std::max(0.0, 1.0 - z * z));
-    const Vector_3 d(r * std::cos(golden * double(i)), r * std::sin(golden * double(i)), z);
-    out.emplace_back(Point_3(0, 0, 0) + d, d);
-  }
-  return out;
-}
 
 double polar_angle(const Point_3& p) {
   return std::acos(detail::clamp(p.z() / std::sqrt(p.x() * p.x() + p.y() * p.y() + p.z() * p.z()), -1.0, 1.0));

@@ -10,6 +10,7 @@
 
 #include <support/metrics.h>
 #include <support/shapes.h>
+#include "test_helpers.h"
 
 #include <CGAL/Point_set_3.h>
 #include <CGAL/edge_aware_upsample_point_set.h>
@@ -40,29 +41,7 @@ std::vector<Point_3> points_of(const Point_with_normal_vector& pwn) {
   return out;
 }
 
-bool same_bits(const Point_with_normal_vector& a, const Point_with_normal_vector& b) {
-  if (a.size() != b.size()) return false;
-  for (std::size_t i = 0; i < a.size(); ++i)
-    for (int c = 0; c < 3; ++c)
-      if (std::memcmp(&a[i].first[c], &b[i].first[c], sizeof(double)) != 0 ||
-          std::memcmp(&a[i].second[c], &b[i].second[c], sizeof(double)) != 0)
-        return false;
-  return true;
-}
-
 /// Mean positive nearest-neighbour distance (T-3.18, E8), brute force over a kd-tree.
-double p_min(const std::vector<Point_3>& pts) {
-  const std::vector<double> d = nearest_neighbour_distances(pts);
-  double s = 0;
-  std::size_t n = 0;
-  for (double x : d)
-    if (x > 0) {
-      s += x;
-      ++n;
-    }
-  return n ? s / double(n) : 0.0;
-}
-
 /// Jittered hexagonal-ish grid on the square [-1, 1]^2 (z = 0), spacing `s`, without the points
 /// within `hole_r` of `hole_c` (2D): a planar scan with a known hole.
 Point_with_normal_vector planar_grid(double s, const Point_3& hole_c, double hole_r, std::uint64_t seed) {
@@ -78,22 +57,6 @@ Point_with_normal_vector planar_grid(double s, const Point_3& hole_c, double hol
       if (dx * dx + dy * dy < hole_r * hole_r) continue;
       out.emplace_back(Point_3(x, y, 0), Vector_3(0, 0, 1));
     }
-  return out;
-}
-
-/// Near-uniform points on the unit sphere (Fibonacci spiral), without the cap of angular radius
-/// `cap` (radians) around +z.
-Point_with_normal_vector sphere_spiral(std::size_t n, double cap = 0.0) {
-  Point_with_normal_vector out;
-  const double golden = pi * (3.0 - std::sqrt(5.0));
-  for (std::size_t i = 0; i < n; ++i) {
-    const double z = 1.0 - (2.0 * double(i) + 1.0) / double(n);
-    const double r = std::sqrt(std::max(0.0, 1.0 - z * z));
-    const double phi = golden * double(i);
-    if (std::acos(z) < cap) continue;
-    const Vector_3 d(r * std::cos(phi), r * std::sin(phi), z);
-    out.emplace_back(Point_3(0, 0, 0) + d, d);
-  }
   return out;
 }
 

@@ -9,6 +9,7 @@
 #include <support/metrics.h>
 #include <support/scanner.h>
 #include <support/shapes.h>
+#include "test_helpers.h"
 
 #include <CGAL/IO/read_points.h>
 #include <CGAL/Point_set_3.h>
@@ -67,24 +68,6 @@ double max_distance(const std::vector<Point_3>& a, const std::vector<Point_3>& b
   double d = 0.0;
   for (std::size_t i = 0; i < a.size(); ++i) d = std::max(d, std::sqrt(CGAL::squared_distance(a[i], b[i])));
   return d;
-}
-
-bool same_bits(const std::vector<Point_with_normal>& a, const std::vector<Point_with_normal>& b) {
-  if (a.size() != b.size()) return false;
-  for (std::size_t i = 0; i < a.size(); ++i)
-    for (int c = 0; c < 3; ++c)
-      if (std::memcmp(&a[i].first[c], &b[i].first[c], sizeof(double)) != 0 ||
-          std::memcmp(&a[i].second[c], &b[i].second[c], sizeof(double)) != 0)
-        return false;
-  return true;
-}
-
-bool same_bits(const std::vector<Point_3>& a, const std::vector<Point_3>& b) {
-  if (a.size() != b.size()) return false;
-  for (std::size_t i = 0; i < a.size(); ++i)
-    for (int c = 0; c < 3; ++c)
-      if (std::memcmp(&a[i][c], &b[i][c], sizeof(double)) != 0) return false;
-  return true;
 }
 
 struct Quality {
