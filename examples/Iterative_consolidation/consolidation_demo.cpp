@@ -139,10 +139,11 @@ int main(int argc, char** argv) {
   ICon::IO::write_points(opt.output_dir + "/" + mesh_name + "_scan.ply", points,
                          ICon::parameters::point_map(point_map));
 
-  // ---- normals: PCA, then a consistent outward orientation
+  // ---- normals: PCA, then a consistent outward orientation (priority propagation: the
+  // driver's own choice when it estimates normals, more robust than the MST on thin parts)
   auto t0 = Clock::now();
   ICon::estimate_pca_normals(points, 18, maps);
-  ICon::orient_normals(points, 18, maps);
+  ICon::orient_normals(points, 18, maps.orientation_policy(ICon::Orientation_policy::PRIORITY_PROPAGATION));
   const double t_normals = seconds_since(t0);
   // the scan's own normals, for the "before" column
   const ICon_test::Cloud_report before = ICon_test::evaluate(points, reference);

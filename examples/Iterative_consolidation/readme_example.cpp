@@ -12,11 +12,12 @@ int main(int argc, char** argv) {
   }
   auto maps = ICon::parameters::point_map(CGAL::First_of_pair_property_map<Pwn>())
                   .normal_map(CGAL::Second_of_pair_property_map<Pwn>());
-  std::vector<Pwn> points, particles;
+  std::vector<Pwn> points;
   ICon::IO::read_points(argv[1], std::back_inserter(points), maps);
-  ICon::estimate_pca_normals(points, 18, maps);  // unoriented PCA normals
-  ICon::orient_normals(points, 18, maps);        // consistent, outward
-  ICon::wlop_simplify_and_regularize(points, std::back_inserter(particles), maps.select_percentage(10));
-  ICon::IO::write_points("particles.ply", particles, maps);  // evenly spread, oriented
-  std::cout << points.size() << " points -> " << particles.size() << " particles\n";
+  // In place: outliers removed, holes filled, an oriented normal for every point (estimated
+  // when the file has none).
+  const ICon::Consolidation_report report = ICon::iterative_consolidation(points, maps);
+  ICon::IO::write_points("consolidated.ply", points, maps);
+  std::cout << report.input_points << " points in, " << report.removed_input_points << " removed, "
+            << report.added_points << " added, " << report.iterations.size() << " iterations\n";
 }
