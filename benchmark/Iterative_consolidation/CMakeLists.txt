@@ -10,3 +10,7 @@ foreach(src ${ICON_BENCH_SOURCES})
   target_compile_options(${name} PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang,AppleClang>:-O3>)
   target_compile_definitions(${name} PRIVATE NDEBUG)
 endforeach()
+# bench_consolidation scans a mesh of CGAL's data set when it is there (else a generated torus).
+if(TARGET bench_consolidation)
+  target_compile_definitions(bench_consolidation PRIVATE ICON_DATA_DIR="${ICON_DATA_DIR}/data")
+endif()

@@ -331,6 +331,28 @@ double outlier_fraction(const std::vector<Point_3>& points, const Reference& ref
   return double(far) / double(points.size());
 }
 
+/// Recovered area (issue 12): of the `n_samples` area-uniform samples of `ref` (seeded) that no
+/// point of `baseline` covers within tau_fraction * diag (the area the baseline, e.g. the raw scan,
+/// misses), the fraction that some point of `points` covers. `missed` (optional) receives the
+/// baseline's missed fraction. 0 if the baseline misses nothing.
+template <class Reference>
+double recovered_fraction(const std::vector<Point_3>& baseline, const std::vector<Point_3>& points,
+                          const Reference& ref, double tau_fraction = 0.01, std::size_t n_samples = 200000,
+                          std::uint64_t seed = 7, double* missed = nullptr) {
+  const std::vector<Point_3> s = detail::surface_samples(ref, n_samples, seed);
+  const double tau = tau_fraction * bbox_diagonal(ref);
+  const std::vector<double> b = nearest_within(baseline, s, tau);
+  std::vector<Point_3> holes;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (!std::isfinite(b[i])) holes.push_back(s[i]);
+  if (missed) *missed = s.empty() ? 0.0 : double(holes.size()) / double(s.size());
+  if (holes.empty()) return 0.0;
+  const std::vector<double> d = nearest_within(points, holes, tau);
+  std::size_t covered = 0;
+  for (double x : d) covered += std::isfinite(x) ? 1 : 0;
+  return double(covered) / double(holes.size());
+}
+
 // ---------------------------------------------------------------------------------------------
 // The report.
 

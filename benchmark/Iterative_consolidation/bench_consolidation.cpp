@@ -1,0 +1,163 @@
+// Copyright (c) 2026 The Iterative Consolidation authors.
+// SPDX-License-Identifier: GPL-3.0-or-later
+//
+// The whole pipeline end to end (issue 12, "Benchmark"): ICon::iterative_consolidation with default
+// settings beside CGAL's WLOP consolidation ("CON") and a CGAL cleaning pipeline
+// (evaluation/support/pipelines.h: the same code as the end-to-end tests) on one simulated scan of
+// about N points (support/scanner.h: the bear of CGAL's data set, or a torus when the data set is
+// absent, 6 viewpoints, 0.25% depth noise, 2% uniform outliers and 3 clusters of 30; the grid
+// resolution is chosen from a small trial scan to give about N points), at most `threads` threads.
+// Each method runs in a fresh child process of this program (the scan is regenerated there, seeded,
+// so identically), which reports its stages' times and its peak resident memory (VmHWM) before and
+// after the method: the growth is the method's own peak working memory beyond the scan's.
+//
+//   bench_consolidation [N=200000] [threads=2] [methods=ours,con,cleaning]
+//   bench_consolidation --run <method> <N> <threads>        (internal: one method, one line)
+#include <support/pipelines.h>
+#include <support/scanner.h>
+
+#include <tbb/global_control.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+using namespace ICon_test;
+
+namespace {
+
+long vm_hwm_kib() {
+  std::ifstream f("/proc/self/status");
+  std::string line;
+  while (std::getline(f, line))
+    if (line.rfind("VmHWM:", 0) == 0) return std::atol(line.c_str() + 6);
+  return -1;
+}
+
+Surface_mesh bench_mesh(std::string& name) {
+  if (std::optional<Surface_mesh> m = load_development_mesh("bear")) {
+    name = "bear";
+    return *m;
+  }
+  name = "torus";
+  return make_torus_mesh(Point_3(0, 0, 0), 1.0, 0.35, 384, 128);
+}
+
+Scanner_options bench_scanner(std::size_t resolution) {
+  Scanner_options so;
+  so.n_viewpoints = 6;
+  so.grid_resolution = resolution;
+  so.depth_noise = 0.0025;
+  so.outlier_fraction = 0.02;
+  so.n_clusters = 3;
+  so.cluster_size = 30;
+  so.seed = 1;
+  return so;
+}
+
+/// A scan of about n points: the hit count grows with the square of the grid resolution.
+Scan bench_scan(std::size_t n, std::string& name) {
+  const Surface_mesh mesh = bench_mesh(name);
+  constexpr std::size_t trial_resolution = 100;
+  const Scan trial = scan(mesh, bench_scanner(trial_resolution));
+  const std::size_t res = std::size_t(
+      std::llround(double(trial_resolution) * std::sqrt(double(n) / double(std::max<std::size_t>(1, trial.size())))));
+  return scan(mesh, bench_scanner(std::max<std::size_t>(8, res)));
+}
+
+Method parse_method(const std::string& s) {
+  if (s == "ours") return Method::OURS;
+  if (s == "con") return Method::CGAL_CON;
+  if (s == "cleaning") return Method::CGAL_CLEANING;
+  if (s == "raw") return Method::RAW;
+  std::fprintf(stderr, "bench_consolidation: unknown method %s\n", s.c_str());
+  std::exit(2);
+}
+
+/// Child: one method on the scan; prints one line:
+/// `points seconds hwm_before_kib hwm_after_kib output_points iterations stage=seconds...`.
+int run_one(const std::string& method, std::size_t n, int threads) {
+  tbb::global_control gc(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
+  std::string name;
+  const Scan s = bench_scan(n, name);
+  const long before = vm_hwm_kib();
+  const Pipeline_result r = run_method<CGAL::Parallel_tag>(parse_method(method), s.points);
+  const long after = vm_hwm_kib();
+  std::printf("%zu %.4f %ld %ld %zu %zu", s.size(), r.seconds, before, after, r.points.size(),
+              r.report ? r.report->iterations.size() : std::size_t(0));
+  for (const Pipeline_stage& st : r.stages) {
+    std::string label = st.name;
+    for (char& c : label)
+      if (c == ' ') c = '_';
+    std::printf(" %s=%.4f", label.c_str(), st.seconds);
+  }
+  std::printf("\n");
+  return 0;
+}
+
+struct Child_result {
+  bool ok = false;
+  std::size_t points = 0, output = 0, iterations = 0;
+  double seconds = 0;
+  long before = 0, after = 0;
+  std::string stages;
+};
+
+Child_result run_child(const char* self, const std::string& method, std::size_t n, int threads) {
+  Child_result c;
+  const std::string cmd =
+      std::string(self) + " --run " + method + " " + std::to_string(n) + " " + std::to_string(threads);
+  FILE* f = popen(cmd.c_str(), "r");
+  if (!f) return c;
+  char buf[4096];
+  std::string out;
+  while (std::fgets(buf, sizeof buf, f)) out += buf;
+  if (pclose(f) != 0) return c;
+  std::istringstream in(out);
+  in >> c.points >> c.seconds >> c.before >> c.after >> c.output >> c.iterations;
+  std::getline(in, c.stages);
+  c.ok = c.points > 0;
+  return c;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc >= 5 && std::strcmp(argv[1], "--run") == 0)
+    return run_one(argv[2], std::size_t(std::atoll(argv[3])), std::atoi(argv[4]));
+  const std::size_t n = argc > 1 ? std::size_t(std::atoll(argv[1])) : 200000;
+  const int threads = argc > 2 ? std::atoi(argv[2]) : 2;
+  const std::string methods = argc > 3 ? argv[3] : "ours,con,cleaning";
+  std::string name;
+  {
+    const Scan s = bench_scan(n, name);
+    std::printf("scan of the %s: %zu points (%zu inliers), %d threads\n", name.c_str(), s.size(), s.n_inliers, threads);
+  }
+  std::fflush(stdout);
+  double ours_seconds = 0;
+  std::stringstream list(methods);
+  std::string m;
+  while (std::getline(list, m, ',')) {
+    const Child_result c = run_child(argv[0], m, n, threads);
+    if (!c.ok) {
+      std::printf("%-9s FAILED\n", m.c_str());
+      continue;
+    }
+    if (m == "ours") ours_seconds = c.seconds;
+    const double growth_bytes = 1024.0 * double(std::max(0L, c.after - c.before));
+    std::printf("%-9s %8.2f s", m.c_str(), c.seconds);
+    if (m != "ours" && ours_seconds > 0) std::printf(" (%.2fx ours)", c.seconds / ours_seconds);
+    std::printf(" | output %zu points", c.output);
+    if (m == "ours") std::printf(", %zu iterations", c.iterations);
+    std::printf(" | peak RSS %.0f MB -> %.0f MB, growth %.0f bytes per input point\n  stages:%s\n",
+                double(c.before) / 1024.0, double(c.after) / 1024.0, growth_bytes / double(c.points), c.stages.c_str());
+    std::fflush(stdout);
+  }
+  return 0;
+}
