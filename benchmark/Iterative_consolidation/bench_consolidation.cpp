@@ -8,8 +8,9 @@
 // absent, 6 viewpoints, 0.25% depth noise, 2% uniform outliers and 3 clusters of 30; the grid
 // resolution is chosen from a small trial scan to give about N points), at most `threads` threads.
 // Each method runs in a fresh child process of this program (the scan is regenerated there, seeded,
-// so identically), which reports its stages' times and its peak resident memory (VmHWM) before and
-// after the method: the growth is the method's own peak working memory beyond the scan's.
+// so identically), which reports its stages' times, its resident memory (VmRSS) before the method
+// and its peak (VmHWM, reset to VmRSS just before the method) after it: the growth is the method's
+// own peak working memory beyond the scan held in memory.
 //
 //   bench_consolidation [N=200000] [threads=2] [methods=ours,con,cleaning]
 //   bench_consolidation --run <method> <N> <threads>        (internal: one method, one line)
@@ -32,12 +33,17 @@ using namespace ICon_test;
 
 namespace {
 
-long vm_hwm_kib() {
+long status_kib(const char* key) {
   std::ifstream f("/proc/self/status");
   std::string line;
   while (std::getline(f, line))
-    if (line.rfind("VmHWM:", 0) == 0) return std::atol(line.c_str() + 6);
+    if (line.rfind(key, 0) == 0) return std::atol(line.c_str() + std::strlen(key));
   return -1;
+}
+
+/// Resets the peak resident set size (VmHWM) to the current one (Linux >= 4.0).
+void reset_peak() {
+  std::ofstream("/proc/self/clear_refs") << "5";
 }
 
 Surface_mesh bench_mesh(std::string& name) {
@@ -86,9 +92,10 @@ int run_one(const std::string& method, std::size_t n, int threads) {
   tbb::global_control gc(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
   std::string name;
   const Scan s = bench_scan(n, name);
-  const long before = vm_hwm_kib();
+  reset_peak();  // the scan's own peak (AABB tree, rays) is not the method's
+  const long before = status_kib("VmRSS:");
   const Pipeline_result r = run_method<CGAL::Parallel_tag>(parse_method(method), s.points);
-  const long after = vm_hwm_kib();
+  const long after = status_kib("VmHWM:");
   std::printf("%zu %.4f %ld %ld %zu %zu", s.size(), r.seconds, before, after, r.points.size(),
               r.report ? r.report->iterations.size() : std::size_t(0));
   for (const Pipeline_stage& st : r.stages) {
@@ -155,7 +162,7 @@ int main(int argc, char** argv) {
     if (m != "ours" && ours_seconds > 0) std::printf(" (%.2fx ours)", c.seconds / ours_seconds);
     std::printf(" | output %zu points", c.output);
     if (m == "ours") std::printf(", %zu iterations", c.iterations);
-    std::printf(" | peak RSS %.0f MB -> %.0f MB, growth %.0f bytes per input point\n  stages:%s\n",
+    std::printf(" | RSS %.0f MB before, peak %.0f MB: growth %.0f bytes per input point\n  stages:%s\n",
                 double(c.before) / 1024.0, double(c.after) / 1024.0, growth_bytes / double(c.points), c.stages.c_str());
     std::fflush(stdout);
   }

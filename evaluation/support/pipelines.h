@@ -48,6 +48,7 @@
 #include <cstdint>
 #include <limits>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -268,17 +269,23 @@ Pipeline_result run_method(Method m, const std::vector<Point_3>& scan) {
 
 /// CGAL::poisson_surface_reconstruction_delaunay of oriented points, with the spacing CGAL's
 /// example uses (compute_average_spacing, k = 6) and the default mesher criteria (angle 20
-/// degrees, radius 30 spacings, distance 0.375 spacing). nullopt if it fails or is empty.
+/// degrees, radius 30 spacings, distance 0.375 spacing). nullopt if it fails (or throws) or is empty.
 template <class ConcurrencyTag = CGAL::Parallel_if_available_tag>
 std::optional<Surface_mesh> poisson_reconstruction(const Point_with_normal_vector& points) {
   if (points.size() < 100) return std::nullopt;
   const double s = CGAL::compute_average_spacing<ConcurrencyTag>(points, pipeline_spacing_neighbors,
                                                                  CGAL::parameters::point_map(detail::Pwn_point_map()));
   Surface_mesh m;
-  if (!CGAL::poisson_surface_reconstruction_delaunay(points.begin(), points.end(), detail::Pwn_point_map(),
-                                                     detail::Pwn_normal_map(), m, s) ||
-      m.is_empty() || m.num_faces() == 0)
+  try {
+    if (!CGAL::poisson_surface_reconstruction_delaunay(points.begin(), points.end(), detail::Pwn_point_map(),
+                                                       detail::Pwn_normal_map(), m, s) ||
+        m.is_empty() || m.num_faces() == 0)
+      return std::nullopt;
+  } catch (const std::exception&) {
+    // CGAL's surface mesher can fail an internal check on a badly oriented input (measured on the
+    // raw cow scan: "already inserted on surface"): a failed reconstruction.
     return std::nullopt;
+  }
   return m;
 }
 
@@ -331,6 +338,7 @@ struct End_to_end_options {
   std::size_t chamfer_samples = 100000;       ///< samples of each surface for the Chamfer distance
   std::size_t watertight_samples = 400000;    ///< dense sampling of the watertight reference
   bool poisson = true;                        ///< run the Poisson route
+  bool poisson_raw = true;                    ///< ... on the raw scan too (its normals are jet + MST's)
 };
 
 /// The whole table of one scan.
@@ -372,7 +380,7 @@ End_to_end_evaluation evaluate_end_to_end(const Mesh_reference& ref, const Scan&
     }
     r.recovered = recovered_fraction(scan.points, pts, ref, 0.01, o.completeness_samples, 7,
                                      m == Method::RAW ? &e.raw_missed : nullptr);
-    if (o.poisson) {
+    if (o.poisson && (o.poisson_raw || m != Method::RAW)) {
       const auto t0 = std::chrono::steady_clock::now();
       const std::optional<Surface_mesh> surface = poisson_reconstruction<ConcurrencyTag>(out.points);
       r.poisson_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

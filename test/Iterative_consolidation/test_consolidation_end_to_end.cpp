@@ -54,7 +54,12 @@ Measured measure(const std::string& name, std::size_t resolution) {
   if (!m.mesh) return m;
   const Mesh_reference ref(*m.mesh);
   const Scan s = scan(*m.mesh, end_to_end_scanner(resolution));
-  m.e = evaluate_end_to_end(ref, s);
+  End_to_end_options o;
+  // CGAL's Poisson of the raw scan (jet + MST normals, outliers included) is not run: on the cow
+  // scan its surface mesher ran more than 5 minutes (2 GB) and then failed a check ("already
+  // inserted on surface"); on the bear it gave a Chamfer distance of 10.3% of the diagonal.
+  o.poisson_raw = false;
+  m.e = evaluate_end_to_end(ref, s, o);
   std::printf("%s", print(m.e, name + " (resolution " + std::to_string(resolution) + ")").c_str());
   std::fflush(stdout);
   return m;
