@@ -10,7 +10,7 @@
 // * RAW: the scan as it is. It has no normals; for the Poisson reconstruction only, they are
 //   estimated with CGAL's jet_estimate_normals and oriented with mst_orient_normals (k = 18, the
 //   k of CGAL's examples and of the driver's own estimation), one MST per connected component of
-//   the k-NN graph (see detail::jet_and_mst; the points of components smaller than k are dropped).
+//   the k-NN graph (see detail::jet_and_mst; components with less than 1% of the points dropped).
 // * CGAL_CON: the thesis' "CON": CGAL::wlop_simplify_and_regularize_point_set with its defaults
 //   (5% of the points, neighbor_radius 8 times the mean 6-NN distance, 35 iterations), then
 //   jet_estimate_normals and mst_orient_normals (k = 18, per component as for RAW).
@@ -105,6 +105,10 @@ constexpr double pipeline_upsample_factor = 2.0;
 /// Rounds of mst_orient_normals on the still unoriented points (one per connected component of the
 /// k-NN graph: the object and the outlier clusters; see detail::jet_and_mst).
 constexpr std::size_t pipeline_max_mst_rounds = 32;
+/// Components of the k-NN graph with fewer than this fraction of the points are dropped (outlier
+/// clusters): kept, they cost edge_aware_upsample_point_set minutes (measured on the cow scan of
+/// the end-to-end test: 157 s for 19k points, against 2 s on the bear scan without them).
+constexpr double pipeline_min_component_fraction = 0.01;
 /// k of the mean spacing measures (CGAL's compute_average_spacing examples: 6).
 constexpr unsigned pipeline_spacing_neighbors = 6;
 
@@ -138,8 +142,9 @@ class Stage_timer {
 /// the others to the end: on a scan with clustered outliers the seed is often in a cluster, and a
 /// single call leaves the object itself unoriented (measured on the cow scan of the end-to-end
 /// test: 413 of 19480 points oriented). So the call is repeated on the unoriented rest, each
-/// component getting its own seed (at most pipeline_max_mst_rounds rounds); what is still
-/// unoriented after that is dropped.
+/// component getting its own seed (at most pipeline_max_mst_rounds rounds); components with fewer
+/// than pipeline_min_component_fraction of the points, and what is still unoriented after that,
+/// are dropped.
 template <class ConcurrencyTag>
 void jet_and_mst(Point_with_normal_vector& p) {
   CGAL::jet_estimate_normals<ConcurrencyTag>(p, pipeline_normal_neighbors, pwn_maps());
@@ -151,6 +156,11 @@ void jet_and_mst(Point_with_normal_vector& p) {
         std::size_t(CGAL::mst_orient_normals(rest, pipeline_normal_neighbors, pwn_maps()) - rest.begin());
     std::copy(rest.begin(), rest.end(), p.begin() + std::ptrdiff_t(oriented));
     if (done == 0) break;
+    if (double(done) < pipeline_min_component_fraction * double(p.size())) {
+      // A small component (an outlier cluster): dropped, as a user of the pipeline would.
+      p.erase(p.begin() + std::ptrdiff_t(oriented), p.begin() + std::ptrdiff_t(oriented + done));
+      continue;
+    }
     oriented += done;
   }
   p.resize(oriented);
