@@ -301,8 +301,10 @@ TEST_CASE("deform_points: bad input throws Invalid_input and changes nothing", "
   expect_throw(cloud.roles, good, pwn_np().normal_update(ICon::Deformation_normals::REESTIMATE).number_of_neighbors(1),
                cloud.pwn);
   std::vector<Point_3> empty;
-  const std::vector<Deformation_role> no_roles;
-  CHECK_THROWS_AS(ICon::deform_points(empty, CGAL::make_property_map(no_roles), good), ICon::Invalid_input);
+  // One role, never read: CGAL::make_property_map(v) takes &v[0], undefined on an empty vector
+  // (UBSan reports it).
+  const std::vector<Deformation_role> one_role{Deformation_role::STATIC_REGION};
+  CHECK_THROWS_AS(ICon::deform_points(empty, CGAL::make_property_map(one_role), good), ICon::Invalid_input);
 }
 
 TEST_CASE("deform_points: the five range types give the same result", "[deformation]") {
