@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Contributors: the whole test suite under AddressSanitizer and UndefinedBehaviorSanitizer
 # (-O1 -g). Run it before resolving an issue; any report fails the run. Takes several times the
-# Release suite's time (2 cores: about 30 minutes), so CI does not run it.
+# Release suite's time (2 cores: over an hour to build, 11 minutes of tests), so CI does not run it.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/install-dependencies.sh
