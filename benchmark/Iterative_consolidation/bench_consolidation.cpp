@@ -54,27 +54,17 @@ Surface_mesh bench_mesh(std::string& name) {
   name = "torus";
   return make_torus_mesh(Point_3(0, 0, 0), 1.0, 0.35, 384, 128);
 }
-
-Scanner_options bench_scanner(std::size_t resolution) {
-  Scanner_options so;
-  so.n_viewpoints = 6;
-  so.grid_resolution = resolution;
-  so.depth_noise = 0.0025;
-  so.outlier_fraction = 0.02;
-  so.n_clusters = 3;
-  so.cluster_size = 30;
-  so.seed = 1;
-  return so;
-}
+/// Six viewpoints: a fuller scan than the tests' four, as large scans are.
+constexpr std::size_t bench_viewpoints = 6;
 
 /// A scan of about n points: the hit count grows with the square of the grid resolution.
 Scan bench_scan(std::size_t n, std::string& name) {
   const Surface_mesh mesh = bench_mesh(name);
   constexpr std::size_t trial_resolution = 100;
-  const Scan trial = scan(mesh, bench_scanner(trial_resolution));
+  const Scan trial = scan(mesh, end_to_end_scanner(trial_resolution, bench_viewpoints));
   const std::size_t res = std::size_t(
       std::llround(double(trial_resolution) * std::sqrt(double(n) / double(std::max<std::size_t>(1, trial.size())))));
-  return scan(mesh, bench_scanner(std::max<std::size_t>(8, res)));
+  return scan(mesh, end_to_end_scanner(std::max<std::size_t>(8, res), bench_viewpoints));
 }
 
 Method parse_method(const std::string& s) {

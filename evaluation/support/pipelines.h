@@ -56,6 +56,21 @@ namespace ICon_test {
 
 enum class Method { RAW, CGAL_CON, CGAL_CLEANING, OURS };
 
+/// The scans of the end-to-end evaluation (tests and bench_consolidation): depth noise 0.25% of
+/// the diagonal, 2% uniform outliers plus 3 clusters of 30 points (issue 12: 0.2-0.5% noise,
+/// 1-5% outliers), seed 1; `viewpoints` and the grid resolution set the coverage and size.
+inline Scanner_options end_to_end_scanner(std::size_t resolution, std::size_t viewpoints) {
+  Scanner_options so;
+  so.n_viewpoints = viewpoints;
+  so.grid_resolution = resolution;
+  so.depth_noise = 0.0025;
+  so.outlier_fraction = 0.02;
+  so.n_clusters = 3;
+  so.cluster_size = 30;
+  so.seed = 1;
+  return so;
+}
+
 inline const char* method_name(Method m) {
   switch (m) {
     case Method::RAW:

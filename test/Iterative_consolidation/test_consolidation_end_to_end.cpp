@@ -26,22 +26,11 @@ using namespace ICon_test;
 
 namespace {
 
-/// The scanner settings of every end-to-end scan here (the driver test's, issue 12's ranges).
-Scanner_options end_to_end_scanner(std::size_t resolution) {
-  Scanner_options so;
-  so.n_viewpoints = 4;
-  so.grid_resolution = resolution;
-  so.depth_noise = 0.0025;
-  so.outlier_fraction = 0.02;
-  so.n_clusters = 3;
-  so.cluster_size = 30;
-  so.seed = 1;
-  return so;
-}
-
 /// Grid resolution of the CI scans: 25k-55k points per mesh, which keeps the four methods and
 /// their four Poisson reconstructions at about 25 s per mesh on this project's 2-core machine.
 constexpr std::size_t ci_resolution = 160;
+/// Four viewpoints (evaluation/support/pipelines.h, end_to_end_scanner): occlusion holes remain.
+constexpr std::size_t ci_viewpoints = 4;
 
 struct Measured {
   std::optional<Surface_mesh> mesh;
@@ -53,7 +42,7 @@ Measured measure(const std::string& name, std::size_t resolution) {
   m.mesh = load_development_mesh(name);
   if (!m.mesh) return m;
   const Mesh_reference ref(*m.mesh);
-  const Scan s = scan(*m.mesh, end_to_end_scanner(resolution));
+  const Scan s = scan(*m.mesh, end_to_end_scanner(resolution, ci_viewpoints));
   End_to_end_options o;
   // CGAL's Poisson of the raw scan (jet + MST normals, outliers included) is not run: on the cow
   // scan its surface mesher ran more than 5 minutes (2 GB) and then failed a check ("already
@@ -198,7 +187,7 @@ TEST_CASE("end to end on an open surface: the output does not grow past the open
   const Mesh_reference ref(half);
   const double diag = bbox_diagonal(ref);
   // Noise, no outliers: every point farther than 1% of the diagonal from the half mesh is growth.
-  Scanner_options so = end_to_end_scanner(ci_resolution);
+  Scanner_options so = end_to_end_scanner(ci_resolution, ci_viewpoints);
   so.outlier_fraction = 0;
   so.n_clusters = 0;
   const Scan s = scan(half, so);
