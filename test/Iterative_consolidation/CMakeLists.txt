@@ -1,5 +1,5 @@
-# One test binary (CGAL headers are heavy: every extra binary costs a full compile), one
-# translation unit per header under test, mirrored names: test_<header>.cpp.
+# One test binary (CGAL headers are heavy: every extra binary costs a full compile), one test file
+# per header under test, mirrored names: test_<header>.cpp (compiled in unity groups, below).
 find_package(Catch2 2.13 REQUIRED)
 include(Catch)
 
@@ -25,6 +25,36 @@ target_include_directories(icon_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(icon_tests PRIVATE ICON_DATA_DIR="${ICON_DATA_DIR}/data"
   ICON_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 target_compile_options(icon_tests PRIVATE -Wall -Wextra)
+# Unity build (CI time): the test files of one module share most of their template instantiations
+# (the same operators on the same point types), which each file would otherwise compile and
+# optimise again: 540 s of CPU for the 28 files in these five groups, against 1237 s for 27 of them
+# one by one (doc/Iterative_consolidation/testing.md, "Build time"). Each test file keeps its own
+# namespace so that files combine; a file in no group below is compiled on its own.
+# -DICON_TEST_UNITY=OFF compiles every file on its own (faster rebuilds while editing one test).
+option(ICON_TEST_UNITY "Compile the test files of a module together (unity build)" ON)
+if(ICON_TEST_UNITY)
+  # name:file,file,... (file names without test_ and .cpp)
+  set(_icon_test_groups
+    "driver:iterative_consolidation,consolidation_end_to_end"
+    "cleaning:remove_outliers_by_mean_shift,remove_points_far_from_reference,upsample_point_set,select_upsampled_points"
+    "normals:normals,wlop,apss_project,apss_repulse,conventions,parallel"
+    "modelling:deform_points,insert_points_after_deformation,compute_deformation_scale,build_insertion_table,make_deformation_roles,select_points_in_polygon,select_points_in_ball,pick_point"
+    "foundations:io,support,named_parameters,point_range,neighbor_search,spacing,validation,memory")
+  foreach(group ${_icon_test_groups})
+    string(REPLACE ":" ";" _parts "${group}")
+    string(REPLACE "," ";" _parts "${_parts}")
+    list(GET _parts 0 _name)
+    list(REMOVE_AT _parts 0)
+    foreach(stem ${_parts})
+      set(_file ${CMAKE_CURRENT_SOURCE_DIR}/test_${stem}.cpp)
+      if(NOT EXISTS ${_file})
+        message(FATAL_ERROR "ICON_TEST_UNITY: group ${_name} names test_${stem}.cpp, which does not exist")
+      endif()
+      set_source_files_properties(${_file} PROPERTIES UNITY_GROUP ${_name})
+    endforeach()
+  endforeach()
+  set_target_properties(icon_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
+endif()
 catch_discover_tests(icon_tests PROPERTIES TIMEOUT 900)
 
 # Every TEST_CASE is one CTest entry (no ';' in names, which would cut them).

@@ -29,6 +29,9 @@
 #include <tuple>
 #include <vector>
 
+// Its own namespace: test files are compiled together (unity build, see CMakeLists.txt).
+namespace test_apss_project_cpp {
+
 namespace {
 
 using namespace ICon_test;
@@ -768,3 +771,5 @@ TEST_CASE("apss_project: the documented defaults are the code's", "[apss]") {
   ICon::apss_project(c, pwn_np().neighbor_radius(h));
   CHECK(same_bits(a, c));
 }
+
+}  // namespace test_apss_project_cpp

@@ -23,6 +23,9 @@
 #include <tuple>
 #include <vector>
 
+// Its own namespace: test files are compiled together (unity build, see CMakeLists.txt).
+namespace test_apss_repulse_cpp {
+
 namespace {
 
 using namespace ICon_test;
@@ -478,3 +481,5 @@ TEST_CASE("apss_repulse: a bad orientation_reference throws before anything is m
                     Catch::Contains("orientation_reference has no normals"));
   CHECK(std::equal(ps0.begin(), ps0.end(), ps.points().begin()));
 }
+
+}  // namespace test_apss_repulse_cpp

@@ -16,6 +16,9 @@
 #include <set>
 #include <vector>
 
+// Its own namespace: test files are compiled together (unity build, see CMakeLists.txt).
+namespace test_build_insertion_table_cpp {
+
 using namespace ICon_test;
 using ICon::Deformation_role;
 
@@ -121,3 +124,5 @@ TEST_CASE("build_insertion_table: the five range types give the same table", "[d
     CHECK(ICon::build_insertion_table(ps, roles).edges() == ref.edges());
   }
 }
+
+}  // namespace test_build_insertion_table_cpp

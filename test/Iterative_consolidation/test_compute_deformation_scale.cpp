@@ -16,6 +16,9 @@
 #include <limits>
 #include <vector>
 
+// Its own namespace: test files are compiled together (unity build, see CMakeLists.txt).
+namespace test_compute_deformation_scale_cpp {
+
 using namespace ICon_test;
 using ICon::Deformation_role;
 
@@ -112,3 +115,5 @@ TEST_CASE("compute_deformation_scale: deterministic, bad input, range types", "[
   CHECK(run(as_point_set(c.pwn, true), ICon::parameters::default_values()) == a);
   CHECK(run(as_point_set(c.pwn, false), ICon::parameters::default_values()) == a);
 }
+
+}  // namespace test_compute_deformation_scale_cpp

@@ -22,6 +22,9 @@
 #include <string>
 #include <vector>
 
+// Its own namespace: test files are compiled together (unity build, see CMakeLists.txt).
+namespace test_consolidation_end_to_end_cpp {
+
 using namespace ICon_test;
 
 namespace {
@@ -211,3 +214,5 @@ TEST_CASE("end to end on an open surface: the output does not grow past the open
   CHECK(ours.report->added_points > 0);
   CHECK(max_d <= 0.01 * diag);
 }
+
+}  // namespace test_consolidation_end_to_end_cpp

@@ -30,6 +30,9 @@
 #include <string>
 #include <vector>
 
+// Its own namespace: test files are compiled together (unity build, see CMakeLists.txt).
+namespace test_conventions_cpp {
+
 namespace {
 
 using namespace ICon_test;
@@ -327,3 +330,5 @@ TEST_CASE("conventions: the later operators report a cancel the same way and cha
   CHECK_THROWS_AS(ICon::remove_outliers_by_mean_shift(pwn, 20, pn().number_of_iterations(-1)), ICon::Invalid_input);
   CHECK(pwn == before);
 }
+
+}  // namespace test_conventions_cpp

@@ -18,6 +18,9 @@
 #include <limits>
 #include <vector>
 
+// Its own namespace: test files are compiled together (unity build, see CMakeLists.txt).
+namespace test_deform_points_cpp {
+
 using namespace ICon_test;
 using ICon::Deformation;
 using ICon::Deformation_role;
@@ -357,3 +360,5 @@ TEST_CASE("deform_points: tiny and huge (non-unit) normals come out unit", "[def
       unit = std::max(unit, std::abs(std::sqrt(out[i].second.squared_length()) - 1.0));
   CHECK(unit <= 1e-15);
 }
+
+}  // namespace test_deform_points_cpp

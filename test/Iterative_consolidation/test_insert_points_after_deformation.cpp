@@ -19,6 +19,9 @@
 #include <limits>
 #include <vector>
 
+// Its own namespace: test files are compiled together (unity build, see CMakeLists.txt).
+namespace test_insert_points_after_deformation_cpp {
+
 using namespace ICon_test;
 using ICon::Deformation;
 using ICon::Deformation_role;
@@ -223,3 +226,5 @@ TEST_CASE("insert_points_after_deformation: the five range types give the same p
   ICon::insert_points_after_deformation(ps_plain.points(), s.table, std::back_inserter(p5));
   same_points(p5);
 }
+
+}  // namespace test_insert_points_after_deformation_cpp

@@ -25,6 +25,9 @@
 #include <utility>
 #include <vector>
 
+// Its own namespace: test files are compiled together (unity build, see CMakeLists.txt).
+namespace test_io_cpp {
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -563,3 +566,5 @@ TEST_CASE("io: failed writes leave no file and keep an existing target", "[io]")
   CHECK(tmp.entries() == before);
   CHECK(read_text(tmp / "keep.xyz") == "1 2 3\n4 5 6\n");
 }
+
+}  // namespace test_io_cpp

@@ -30,6 +30,9 @@
 #include <string>
 #include <vector>
 
+// Its own namespace: test files are compiled together (unity build, see CMakeLists.txt).
+namespace test_iterative_consolidation_cpp {
+
 using namespace ICon_test;
 
 namespace {
@@ -514,3 +517,5 @@ TEST_CASE("iterative_consolidation: a tile with its halo as context matches the 
         2.0 * added_spread + 0.1 * double(o1.added_core.size()) + 2.0);
   CHECK(d_tile <= 1.5 * d_seed + 0.05);
 }
+
+}  // namespace test_iterative_consolidation_cpp

@@ -6,6 +6,9 @@
 
 #include <vector>
 
+// Its own namespace: test files are compiled together (unity build, see CMakeLists.txt).
+namespace test_make_deformation_roles_cpp {
+
 using ICon::Deformation_role;
 
 TEST_CASE("make_deformation_roles: handle, deform, the rest static, overlap refused", "[deformation]") {
@@ -23,3 +26,5 @@ TEST_CASE("make_deformation_roles: handle, deform, the rest static, overlap refu
   CHECK_THROWS_AS(ICon::make_deformation_roles(7, std::vector<std::size_t>{}, std::vector<long>{9}),
                   ICon::Invalid_input);
 }
+
+}  // namespace test_make_deformation_roles_cpp

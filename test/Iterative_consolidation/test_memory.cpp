@@ -12,6 +12,9 @@
 #include <cstdint>
 #include <numeric>
 
+// Its own namespace: test files are compiled together (unity build, see CMakeLists.txt).
+namespace test_memory_cpp {
+
 using ICon::internal::Array;
 using ICon::internal::huge_page_size;
 using ICon::internal::huge_page_threshold;
@@ -60,3 +63,5 @@ TEST_CASE("memory: huge pages are opt-in, large arrays are huge-page aligned and
   CHECK_FALSE(d.get_allocator().huge);
   CHECK(d[large - 1] == 1.0);
 }
+
+}  // namespace test_memory_cpp

@@ -15,6 +15,9 @@
 #include <utility>
 #include <vector>
 
+// Its own namespace: test files are compiled together (unity build, see CMakeLists.txt).
+namespace test_named_parameters_cpp {
+
 namespace {
 
 using K = CGAL::Exact_predicates_inexact_constructions_kernel;
@@ -142,3 +145,5 @@ TEST_CASE("named_parameters: geom_traits given by the caller is the one resolved
       typename CGAL::internal_np::Lookup_named_param_def<inp::geom_traits_t, std::decay_t<decltype(pack)>, K>::type;
   STATIC_REQUIRE(std::is_same<GT, SC>::value);
 }
+
+}  // namespace test_named_parameters_cpp

@@ -18,6 +18,9 @@
 #include <utility>
 #include <vector>
 
+// Its own namespace: test files are compiled together (unity build, see CMakeLists.txt).
+namespace test_neighbor_search_cpp {
+
 namespace {
 
 using ICon::internal::Index;
@@ -559,3 +562,5 @@ TEST_CASE("neighbor_search: gather_in_ball equals for_each_in_ball and brute for
     }
   }
 }
+
+}  // namespace test_neighbor_search_cpp

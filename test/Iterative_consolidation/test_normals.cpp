@@ -36,6 +36,9 @@
 #include <tuple>
 #include <vector>
 
+// Its own namespace: test files are compiled together (unity build, see CMakeLists.txt).
+namespace test_normals_cpp {
+
 namespace {
 
 using ICon_test::Point_3;
@@ -810,3 +813,5 @@ TEST_CASE("normals: translation by 1e6 and scaling by 1000 give the same normals
   CHECK(worst < 1e-5);
   CHECK(same_sign == a.size());
 }
+
+}  // namespace test_normals_cpp

@@ -16,6 +16,9 @@
 #include <set>
 #include <vector>
 
+// Its own namespace: test files are compiled together (unity build, see CMakeLists.txt).
+namespace test_parallel_cpp {
+
 using namespace ICon::internal;
 
 TEST_CASE("parallel: for_each_index visits every index exactly once", "[parallel]") {
@@ -121,3 +124,5 @@ TEST_CASE("callback: progress is reported in order and a cancel sticks", "[callb
   Progress none(ICon::parameters::default_values());
   CHECK(none.report(1.0));
 }
+
+}  // namespace test_parallel_cpp

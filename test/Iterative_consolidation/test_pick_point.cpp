@@ -15,6 +15,9 @@
 #include <optional>
 #include <vector>
 
+// Its own namespace: test files are compiled together (unity build, see CMakeLists.txt).
+namespace test_pick_point_cpp {
+
 using namespace ICon_test;
 using Point_2 = Kernel::Point_2;
 
@@ -129,3 +132,5 @@ TEST_CASE("pick_point: read through read_operator_input: zero normals refused, e
         ICon::pick_point(cpts, camera, Point_2(0.1, 0.1), 0.03));
   CHECK(ICon::pick_point(pts, camera, Point_2(0.1, 0.1), 0.03) == brute_pick(pts, 0.1, 0.1, 0.03));
 }
+
+}  // namespace test_pick_point_cpp

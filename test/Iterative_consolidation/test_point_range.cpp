@@ -17,6 +17,9 @@
 #include <utility>
 #include <vector>
 
+// Its own namespace: test files are compiled together (unity build, see CMakeLists.txt).
+namespace test_point_range_cpp {
+
 namespace {
 
 using K = CGAL::Exact_predicates_inexact_constructions_kernel;
@@ -177,3 +180,5 @@ TEST_CASE("point_range: the local frame removes large offsets exactly", "[point_
   // differences are preserved exactly
   CHECK((pts[1] - pts[0]) == (original[1] - original[0]));
 }
+
+}  // namespace test_point_range_cpp

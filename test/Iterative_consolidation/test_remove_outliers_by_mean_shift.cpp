@@ -31,6 +31,9 @@
 #include <tuple>
 #include <vector>
 
+// Its own namespace: test files are compiled together (unity build, see CMakeLists.txt).
+namespace test_remove_outliers_by_mean_shift_cpp {
+
 namespace {
 
 using namespace ICon_test;
@@ -597,3 +600,5 @@ TEST_CASE("mean shift: vector of points, pairs, tuples, user struct, Point_set_3
 }
 
 }  // namespace
+
+}  // namespace test_remove_outliers_by_mean_shift_cpp

@@ -27,6 +27,9 @@
 #include <tuple>
 #include <vector>
 
+// Its own namespace: test files are compiled together (unity build, see CMakeLists.txt).
+namespace test_remove_points_far_from_reference_cpp {
+
 namespace {
 
 using namespace ICon_test;
@@ -306,3 +309,5 @@ TEST_CASE("far points: pairs, tuples, user struct, Point_set_3 with and without 
 }
 
 }  // namespace
+
+}  // namespace test_remove_points_far_from_reference_cpp

@@ -12,6 +12,9 @@
 #include <limits>
 #include <vector>
 
+// Its own namespace: test files are compiled together (unity build, see CMakeLists.txt).
+namespace test_select_points_in_ball_cpp {
+
 using namespace ICon_test;
 
 TEST_CASE("select_points_in_ball: equals brute force, inclusive, at any offset", "[deformation]") {
@@ -77,3 +80,5 @@ TEST_CASE("select_points_in_ball: an empty range selects nothing, bad arguments 
   CHECK_THROWS_AS(ICon::select_points_in_ball(empty, Point_3(0, 0, 0), -1.0, std::back_inserter(out)),
                   ICon::Invalid_input);
 }
+
+}  // namespace test_select_points_in_ball_cpp

@@ -17,6 +17,9 @@
 #include <limits>
 #include <vector>
 
+// Its own namespace: test files are compiled together (unity build, see CMakeLists.txt).
+namespace test_select_points_in_polygon_cpp {
+
 using namespace ICon_test;
 using Point_2 = Kernel::Point_2;
 
@@ -245,3 +248,5 @@ TEST_CASE("select_points_in_polygon: read through read_operator_input: zero norm
                                                  std::back_inserter(out), np),
                   ICon::Invalid_input);
 }
+
+}  // namespace test_select_points_in_polygon_cpp

@@ -26,6 +26,9 @@
 #include <tuple>
 #include <vector>
 
+// Its own namespace: test files are compiled together (unity build, see CMakeLists.txt).
+namespace test_select_upsampled_points_cpp {
+
 namespace {
 
 using namespace ICon_test;
@@ -366,3 +369,5 @@ TEST_CASE("select: radius measured on simulated scans of CGAL's meshes", "[.sele
     CHECK(c0.at_half_percent < 1.0);
   }
 }
+
+}  // namespace test_select_upsampled_points_cpp

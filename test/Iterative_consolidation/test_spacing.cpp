@@ -14,6 +14,9 @@
 #include <cmath>
 #include <vector>
 
+// Its own namespace: test files are compiled together (unity build, see CMakeLists.txt).
+namespace test_spacing_cpp {
+
 using namespace ICon::internal;
 
 namespace {
@@ -128,3 +131,5 @@ TEST_CASE("spacing: bounding box and diagonal", "[spacing]") {
   CHECK(bounding_box(Vec3_array{}).empty());
   CHECK(bounding_box(Vec3_array{}).diagonal() == 0.0);
 }
+
+}  // namespace test_spacing_cpp

@@ -19,6 +19,9 @@
 #include <string>
 #include <vector>
 
+// Its own namespace: test files are compiled together (unity build, see CMakeLists.txt).
+namespace test_support_cpp {
+
 using namespace ICon_test;
 
 namespace {
@@ -671,3 +674,5 @@ TEST_CASE("support: scanning CGAL's cow (development data)", "[support]") {
   CHECK(r.outlier_fraction < 0.001);
   CHECK(r.normals.orientation_consistency > 0.99);
 }
+
+}  // namespace test_support_cpp

@@ -27,6 +27,9 @@
 #include <tuple>
 #include <vector>
 
+// Its own namespace: test files are compiled together (unity build, see CMakeLists.txt).
+namespace test_upsample_point_set_cpp {
+
 namespace {
 
 using namespace ICon_test;
@@ -478,3 +481,5 @@ TEST_CASE("upsample: the five range types give the same points (or a clear refus
   CHECK_THROWS_AS(ICon::upsample_point_set(ps_bare, std::back_inserter(none)), ICon::Invalid_input);
   CHECK(none.empty());
 }
+
+}  // namespace test_upsample_point_set_cpp

@@ -7,6 +7,9 @@
 #include <cmath>
 #include <limits>
 
+// Its own namespace: test files are compiled together (unity build, see CMakeLists.txt).
+namespace test_validation_cpp {
+
 using Catch::Matchers::Contains;
 using ICon::Invalid_input;
 using ICon::internal::check_points;
@@ -102,3 +105,5 @@ TEST_CASE("validation: non-finite normals", "[validation]") {
   normals[3] = Vec3(std::nan(""), 0, 1);
   CHECK_THROWS_WITH(ICon::internal::check_finite("op", normals, "normal"), Contains("normal 3 has a non-finite"));
 }
+
+}  // namespace test_validation_cpp

@@ -31,6 +31,9 @@
 #include <map>
 #include <vector>
 
+// Its own namespace: test files are compiled together (unity build, see CMakeLists.txt).
+namespace test_wlop_cpp {
+
 namespace {
 
 using namespace ICon_test;
@@ -637,3 +640,5 @@ TEST_CASE("wlop: fast_exp is within 1 ulp of std::exp, exact at 0, monotone, and
     CHECK(std::abs(fast_exp(x) - ref) <= (std::nextafter(ref, std::numeric_limits<double>::infinity()) - ref));
   }
 }
+
+}  // namespace test_wlop_cpp
