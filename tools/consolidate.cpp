@@ -53,6 +53,9 @@ const char* usage_text =
     "  --no-particle-outliers   skip the mean-shift removal of particle outliers\n"
     "  --no-noise-removal       skip the removal of input points far from the up-sampled set\n"
     "  --noise-distance D       distance of that removal (default 3h/8, h of the first iteration)\n"
+    "  --min-component-fraction F  at the end, remove the points of connected components (points\n"
+    "                           closer than 3 spacings) with fewer than F x the input points\n"
+    "                           (default 0.01; 0: none; the largest component is always kept)\n"
     "  --mean-shift-factor F    mean-shift outlier factor (default 3)\n"
     "  --repulsion-passes N     APSS repulsion passes per iteration (default 2)\n"
     "  --selection-radius R     up-sampled points closer than R to a point are dropped\n"
@@ -81,7 +84,7 @@ struct Options {
   std::string input, output, report, anchors, context;
   ICon::Orientation_policy policy = ICon::Orientation_policy::PRIORITY_PROPAGATION;
   std::optional<double> mean_shift_factor, particles, noise_distance, selection_radius, spacing, radius, drop_ratio,
-      min_new_fraction;
+      min_new_fraction, min_component_fraction;
   std::optional<long long> iterations, wlop_iterations, repulsion_passes, threads;
   std::optional<unsigned long long> seed;
   bool plain_wlop = false, no_particle_outliers = false, no_noise_removal = false, quiet = false, ascii = false;
@@ -142,6 +145,8 @@ Options parse(int argc, char** argv, bool& help) {
       o.drop_ratio = parse_real(a, value());
     else if (a == "--min-new-fraction")
       o.min_new_fraction = parse_real(a, value());
+    else if (a == "--min-component-fraction")
+      o.min_component_fraction = parse_real(a, value());
     else if (a == "--anchors")
       o.anchors = value();
     else if (a == "--context")
@@ -234,6 +239,7 @@ std::string json_report(const Options& o, const ICon::Consolidation_report& r) {
     << ", \"selection_radius\": " << r.selection_radius << ", \"spacing\": " << r.spacing
     << ", \"drop_ratio\": " << o.drop_ratio.value_or(0.4)
     << ", \"min_new_fraction\": " << o.min_new_fraction.value_or(1e-3)
+    << ", \"min_component_fraction\": " << o.min_component_fraction.value_or(0.01)
     << ", \"mean_shift_factor\": " << o.mean_shift_factor.value_or(3.0) << ", \"orientation_policy\": \""
     << (o.policy == ICon::Orientation_policy::MINIMUM_SPANNING_TREE ? "mst" : "priority") << "\", \"seed\": ";
   if (o.seed)
@@ -242,7 +248,8 @@ std::string json_report(const Options& o, const ICon::Consolidation_report& r) {
     s << "null";
   s << "},\n";
   s << "  \"input_points\": " << r.input_points << ", \"context_points\": " << r.context_points
-    << ", \"removed_input_points\": " << r.removed_input_points << ", \"added_points\": " << r.added_points
+    << ", \"removed_input_points\": " << r.removed_input_points
+    << ", \"removed_component_points\": " << r.removed_component_points << ", \"added_points\": " << r.added_points
     << ", \"output_points\": " << r.output_points
     << ",\n  \"input_normals_used\": " << (r.input_normals_used ? "true" : "false") << ", \"termination\": \""
     << termination_name(r.termination) << "\", \"time_normals\": " << r.time_normals
@@ -306,6 +313,7 @@ ICon::Consolidation_report run(std::vector<Point_with_normal>& points, const Opt
                 .number_of_repulsion_passes(o.repulsion_passes.value_or(2))
                 .termination_drop_ratio(o.drop_ratio.value_or(0.4))
                 .termination_min_new_fraction(o.min_new_fraction.value_or(1e-3))
+                .min_component_fraction(o.min_component_fraction.value_or(0.01))
                 .mean_shift_factor(o.mean_shift_factor.value_or(3.0))
                 .orientation_policy(o.policy)
                 .random_seed(static_cast<unsigned int>(o.seed.value_or(20120901ull)));

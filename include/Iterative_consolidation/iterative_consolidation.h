@@ -48,7 +48,8 @@ namespace ICon {
 /// selection of the up-sampled points where P lacks samples and that lie near P's tangent plane
 /// there, which join P. The next iteration
 /// draws `m_i = 2 m |P^i| / |P^0|` alive particles from the points just added; the earlier
-/// particles become static. Termination: ALGORITHMS.md 6.3.
+/// particles become static. Termination: ALGORITHMS.md 6.3. After the loop, the points of small
+/// connected components are removed (`min_component_fraction`).
 ///
 /// \tparam ConcurrencyTag `CGAL::Sequential_tag`, `CGAL::Parallel_tag` or
 ///         `CGAL::Parallel_if_available_tag`; the result is bit-identical for all of them and for
@@ -69,6 +70,12 @@ namespace ICon {
 ///  - `select_percentage` (default 5): percentage of the input drawn as initial particles, in (0, 100].
 ///  - `number_of_iterations` (default 35, CGAL's): WLOP iterations per outer iteration, in [1, 1e6].
 ///  - `orientation_aware` (default `true`): OAWLOP (Eq. 3.4) or plain WLOP relaxation.
+///  - `min_component_fraction` (default 0.01): after the loop, the points (input and added) of the
+///    connected components of the graph linking points closer than 3 times the target spacing
+///    that hold fewer than this fraction of the input points are removed (outlier clusters,
+///    isolated outliers and the points added around them; never the largest component, never
+///    anchors or context points), in [0, 1) (0: no removal). A separate part of the scanned object
+///    with fewer points is removed too: lower it (or 0) for scenes of several objects.
 ///  - `remove_particle_outliers` (default `true`): mean-shift removal at iteration 0 (factor
 ///    `mean_shift_factor`, default 3).
 ///  - `remove_sample_noise` (default `true`): removal, at iteration 0, of the input points farther
@@ -136,6 +143,9 @@ Consolidation_report iterative_consolidation(PointRange& points,
   s.remove_particle_outliers = value_option(np, ICon::internal_np::remove_particle_outliers, true);
   s.mean_shift_factor = real_option(fn, "mean_shift_factor", np, ICon::internal_np::mean_shift_factor,
                                     mean_shift_default_factor, positive_reals());
+  s.min_component_fraction =
+      real_option(fn, "min_component_fraction", np, ICon::internal_np::min_component_fraction,
+                  consolidation_default_min_component_fraction, Real_range{0.0, 1.0, false, true});
   s.remove_sample_noise = value_option(np, ICon::internal_np::remove_sample_noise, true);
   s.repulsion_passes =
       unsigned(count_option(fn, "number_of_repulsion_passes", np, ICon::internal_np::number_of_repulsion_passes,

@@ -10,6 +10,7 @@
 //   refine_points                        (refinement_engine.h)      up-sampling, statics as neighbours
 //   points_far_from                      (far_point_engine.h)       sample-noise removal, i = 0
 //   select_far_from_input                (refinement_engine.h)      selection of up-sampled points
+//   small_component_flags                (this file)                small-component removal, after the loop
 //
 // Loop (ALGORITHMS.md 6.1):
 //   m = floor(rho |P0|); X = seeded random subset of P (alive, with P's normals); i = 0
@@ -26,6 +27,10 @@
 //         else every particle becomes static and m_i = round(2 m |P^{i+1}| / |P0|) new alive
 //         particles (at least consolidation_min_new_particles, at most |P^{i+1}|) are drawn from
 //         P^{i+1} with their normals.
+//   after the loop (ours, not in the thesis): remove the points of P (input points that are not
+//   anchors or context, and added points) in the connected components of the graph "closer than 3
+//   spacings" with fewer than min_component_fraction |P0| points, never the largest component
+//   (outlier clusters, isolated outliers, and the points added around them).
 // Context points (Consolidation_data::context, DESIGN.md section 12): part of P in every sum (the WLOP
 // reference, the spacing, the selection's and the elevation guard's neighbours), never drawn as
 // particles, never removed, and an up-sampled point whose nearest point of P is a context point is
@@ -87,7 +92,8 @@ struct Consolidation_report {
   std::vector<Consolidation_iteration> iterations;
   std::size_t input_points = 0;          ///< |P0| (context points included)
   std::size_t context_points = 0;        ///< context-only points among them (never moved, removed or output)
-  std::size_t removed_input_points = 0;  ///< input points removed (sample noise)
+  std::size_t removed_input_points = 0;      ///< input points removed (sample noise, small components)
+  std::size_t removed_component_points = 0;  ///< of them, removed after the loop as small components
   std::size_t added_points = 0;          ///< up-sampled points appended
   std::size_t output_points = 0;         ///< the container's size afterwards
   double noise_threshold = 0.0;          ///< distance of the sample-noise removal
@@ -144,6 +150,24 @@ constexpr std::size_t consolidation_elevation_neighbors = 6;
 constexpr Orientation_policy consolidation_default_orientation_policy = Orientation_policy::PRIORITY_PROPAGATION;
 /// Rounds (propagation + OAPCA) of the priority policy: 1, orient_normals()'s default.
 constexpr std::size_t consolidation_orientation_rounds = 1;
+/// Small-component removal (ours, not in the thesis; doc/Iterative_consolidation/consolidation.md,
+/// "Far points"): before the loop, the input points of the connected components of the graph
+/// linking points closer than consolidation_component_link_over_spacing * spacing that hold fewer
+/// than this fraction of the points (never the largest component) are removed. Measured on the
+/// end-to-end scans of the cow, bear, triceratops and homer (grid 160, 2% uniform outliers, 3
+/// clusters of 30 points): the outlier clusters (30 points, 0.11-0.20% of a scan) are the largest
+/// components after the object's, and no component of inliers has more than 2 points; the
+/// clusters and the kept uniform outliers were 43-73% of the driver's output points farther than 1% of
+/// the diagonal from the mesh (bear: one whole cluster 8-9% of the diagonal away that the particle
+/// mean shift kept). 1% leaves a margin of 5 over the clusters' size and is the threshold of the
+/// evaluation's CGAL pipelines (pipeline_min_component_fraction).
+constexpr double consolidation_default_min_component_fraction = 0.01;
+/// Link length of the small-component graph over the spacing (P0's mean nearest-neighbour
+/// distance). Measured on the same scans: at 3 spacings the components remove every cluster point
+/// and 379-533 of the 297-533 uniform outliers (all but one on the cow), and 0-6 inliers (isolated
+/// grazing samples, none farther than 1% from the mesh); at 2.5 spacings 1-17 inliers, at 2 spacings
+/// 11-46; at 4 spacings no inlier but 2-3% of the uniform outliers stay linked to the object.
+constexpr double consolidation_component_link_over_spacing = 3.0;
 /// Cap on the points one up-sampling may insert, as a multiple of |P0| (memory guard only).
 constexpr std::size_t consolidation_max_growth = 64;
 
@@ -163,6 +187,7 @@ struct Consolidation_settings {
   double selection_radius = 0.0;  ///< 0: selection_default_radius_over_spacing * spacing
   double noise_threshold = 0.0;   ///< sample-noise removal distance; 0: 3h/8 of iteration 0
   double max_elevation_sine = consolidation_max_elevation_sine;  ///< >= 1: no elevation guard
+  double min_component_fraction = consolidation_default_min_component_fraction;  ///< 0: no component removal
   std::uint64_t seed = 0;
 };
 
@@ -180,6 +205,40 @@ struct Consolidation_data {
 
 inline double seconds_between(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
+}
+
+/// Connected components of the graph linking the points closer than `link` (inclusive): `small[i]`
+/// = 1 when point i lies in a component with fewer than `min_size` points that is not the largest
+/// one (the first of the largest in index order on a tie). Sequential breadth-first search over a
+/// uniform grid, O(n + ball sizes); the labels depend only on the points (deterministic).
+inline void small_component_flags(const Vec3_array& points, double link, std::size_t min_size,
+                                  std::vector<std::uint8_t>& small) {
+  const std::size_t n = points.size();
+  small.assign(n, 0);
+  if (n == 0 || !(link > 0.0) || !std::isfinite(link) || min_size <= 1) return;
+  constexpr std::size_t none = std::numeric_limits<std::size_t>::max();
+  const Uniform_grid grid(points.data(), n, link);
+  std::vector<std::size_t> label(n, none), sizes, stack;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (label[i] != none) continue;
+    const std::size_t id = sizes.size();
+    sizes.push_back(0);
+    label[i] = id;
+    stack.assign(1, i);
+    while (!stack.empty()) {
+      const std::size_t q = stack.back();
+      stack.pop_back();
+      ++sizes[id];
+      grid.for_each_in_ball(points[q], link, [&](Index j, double) {
+        if (label[j] == none) {
+          label[j] = id;
+          stack.push_back(j);
+        }
+      });
+    }
+  }
+  const std::size_t largest = std::size_t(std::max_element(sizes.begin(), sizes.end()) - sizes.begin());
+  for (std::size_t i = 0; i < n; ++i) small[i] = label[i] != largest && sizes[label[i]] < min_size ? 1 : 0;
 }
 
 /// Runs the loop; false when the progress cancels (then `d`'s outputs are to be discarded).
@@ -430,6 +489,29 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
     }
   }
 
+  // ---- after the loop: small connected components of P (outlier clusters, isolated outliers, the
+  // points added around them); anchors and context points are never removed (they count in the
+  // components' sizes)
+  if (s.min_component_fraction > 0.0) {
+    const std::size_t min_size = static_cast<std::size_t>(std::ceil(s.min_component_fraction * double(N0)));
+    std::vector<std::uint8_t> small;
+    small_component_flags(P, consolidation_component_link_over_spacing * spacing, min_size, small);
+    std::size_t w = 0;
+    for (std::size_t k = 0; k < P.size(); ++k) {
+      if (small[k] && !PX[k]) {
+        if (src[k] != npos) ++rep.removed_component_points;
+        continue;
+      }
+      P[w] = P[k];
+      PN[w] = PN[k];
+      src[w] = src[k];
+      ++w;
+    }
+    P.resize(w);
+    PN.resize(w);
+    src.resize(w);
+  }
+
   // ---- hand back
   d.removed.assign(N_all, 1);
   d.added_points.clear();
@@ -442,6 +524,7 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
       d.added_normals.push_back(PN[k]);
     }
   }
+  rep.removed_input_points = rep.removed_component_points;
   for (const auto& ir : rep.iterations) rep.removed_input_points += ir.removed_input_points;
   rep.added_points = d.added_points.size();
   return true;
