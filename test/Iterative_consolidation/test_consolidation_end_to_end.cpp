@@ -89,7 +89,7 @@ TEST_CASE("end to end on a scan of the cow against the raw scan and CGAL CON and
     FAIL("CGAL's data set not found under ICON_DATA_DIR (libcgal-demo, installed by scripts/install-dependencies.sh)");
     return;
   }
-  Requirements req;  // all of issue 12's: outward measured 99.06% (priority-propagation normals)
+  Requirements req;  // all of issue 12's: outward measured 99.06% (priority-propagation normals), far 0.063%
   check_requirements(m.e, req);
 }
 
@@ -99,13 +99,12 @@ TEST_CASE("end to end on a scan of the bear against the raw scan and CGAL CON an
     FAIL("CGAL's data set not found under ICON_DATA_DIR (libcgal-demo, installed by scripts/install-dependencies.sh)");
     return;
   }
-  // Issue 12's far <= 0.2% and Poisson Chamfer below the cleaning pipeline's do not hold on this
-  // scan (measured: far 0.263%; Chamfer 0.088% against 0.057%): printed, not asserted.
+  // Issue 12's Poisson Chamfer below the cleaning pipeline's does not hold on this scan (measured:
+  // 0.0909% against 0.0577% of the diagonal; see consolidation.md, "Poisson Chamfer"): printed, not
+  // asserted. Far: 0.011% since the small-component removal (0.282% before).
   Requirements req;
-  req.far_at_most_0_2_percent = false;
   req.chamfer_below_cleaning = false;
   check_requirements(m.e, req);
-  CHECK(m.e.row(Method::OURS).far_fraction <= 0.003);
 }
 
 TEST_CASE("end to end on a scan of the triceratops against the raw scan and CGAL CON and cleaning", "[consolidation]") {
@@ -114,15 +113,12 @@ TEST_CASE("end to end on a scan of the triceratops against the raw scan and CGAL
     FAIL("CGAL's data set not found under ICON_DATA_DIR (libcgal-demo, installed by scripts/install-dependencies.sh)");
     return;
   }
-  // Issue 12's Poisson Chamfer below the cleaning pipeline's does not hold on this scan
-  // (measured: 0.1143% against 0.0995% of the diagonal), nor, since the driver orients estimated
-  // normals by priority propagation (cow 98.9% -> 99.2% outward), far <= 0.2% (measured 0.188%
-  // with the MST orientation, 0.395% with priority propagation): printed, not asserted.
+  // Issue 12's Poisson Chamfer below the cleaning pipeline's does not hold on this scan (measured:
+  // 0.1134% against 0.1005% of the diagonal): printed, not asserted. Far: 0.000% since the
+  // small-component removal (0.395% before: one outlier cluster and the points added around it).
   Requirements req;
   req.chamfer_below_cleaning = false;
-  req.far_at_most_0_2_percent = false;
   check_requirements(m.e, req);
-  CHECK(m.e.row(Method::OURS).far_fraction <= 0.005);
 }
 
 TEST_CASE("end to end on a scan of the homer against the raw scan and CGAL CON and cleaning", "[consolidation]") {
@@ -132,7 +128,7 @@ TEST_CASE("end to end on a scan of the homer against the raw scan and CGAL CON a
     return;
   }
   // Issue 12's Poisson Chamfer below the cleaning pipeline's does not hold on this scan
-  // (measured: 0.1190% against 0.0922% of the diagonal): printed, not asserted.
+  // (measured: 0.1150% against 0.0920% of the diagonal): printed, not asserted.
   Requirements req;
   req.chamfer_below_cleaning = false;
   check_requirements(m.e, req);

@@ -337,6 +337,9 @@ TEST_CASE("iterative_consolidation: bad input is refused before anything changes
   CHECK(refused(good, maps().neighbor_radius(std::numeric_limits<double>::infinity())));
   CHECK(refused(good, maps().threshold_distance(0.0)));
   CHECK(refused(good, maps().number_of_iterations(0)));
+  CHECK(refused(good, maps().min_component_fraction(-0.1)));
+  CHECK(refused(good, maps().min_component_fraction(1.0)));
+  CHECK(refused(good, maps().min_component_fraction(std::numeric_limits<double>::quiet_NaN())));
   // Invalid normals are not refused: they are re-estimated (input_normals_used false).
   std::vector<Point_with_normal> zero_normals = good;
   zero_normals[3].second = Vector_3(0, 0, 0);
@@ -513,4 +516,94 @@ TEST_CASE("iterative_consolidation: a tile with its halo as context matches the 
   CHECK(std::abs(double(ot.added_core.size()) - double(o1.added_core.size())) <=
         2.0 * added_spread + 0.1 * double(o1.added_core.size()) + 2.0);
   CHECK(d_tile <= 1.5 * d_seed + 0.05);
+}
+
+TEST_CASE("iterative_consolidation: the components of fewer than min_component_fraction points are removed",
+          "[consolidation]") {
+  // The engine's components against a brute-force union-find: 400 random points in the unit cube,
+  // link 0.09 (a few large components and many small ones).
+  {
+    ICon_test::Random rng(3);
+    ICon::internal::Vec3_array p;
+    for (int i = 0; i < 400; ++i) p.emplace_back(rng.uniform(), rng.uniform(), rng.uniform());
+    const double link = 0.09;
+    std::vector<std::size_t> parent(p.size());
+    for (std::size_t i = 0; i < p.size(); ++i) parent[i] = i;
+    std::function<std::size_t(std::size_t)> root = [&](std::size_t i) {
+      return parent[i] == i ? i : parent[i] = root(parent[i]);
+    };
+    for (std::size_t i = 0; i < p.size(); ++i)
+      for (std::size_t j = 0; j < i; ++j)
+        if ((p[i] - p[j]).squaredNorm() <= link * link) parent[root(i)] = root(j);
+    std::vector<std::size_t> size(p.size(), 0);
+    for (std::size_t i = 0; i < p.size(); ++i) ++size[root(i)];
+    const std::size_t largest = std::size_t(std::max_element(size.begin(), size.end()) - size.begin());
+    for (std::size_t min_size : {std::size_t(2), std::size_t(5), std::size_t(1000)}) {
+      std::vector<std::uint8_t> small;
+      ICon::internal::small_component_flags(p, link, min_size, small);
+      std::size_t mismatches = 0, flagged = 0;
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        const bool expected = root(i) != largest && size[root(i)] < min_size;
+        mismatches += (small[i] != 0) != expected ? 1 : 0;
+        flagged += small[i];
+      }
+      INFO("min_size " << min_size << ", flagged " << flagged);
+      CHECK(mismatches == 0);
+      CHECK((min_size == 2 ? flagged < p.size() : flagged > 0));
+    }
+  }
+  // The driver: a sampled unit sphere, an outlier cluster of 30 points (radius 0.05, centre 0.7
+  // off the surface) and 6 isolated points 0.8 off it. The other outlier stages are off, so that
+  // only the component removal can remove them; anchors are never removed.
+  const Surface_mesh sphere = make_sphere_mesh(Point_3(0, 0, 0), 1.0);
+  std::vector<Point_with_normal> cloud = sample_mesh(sphere, 3000, 7);
+  const std::size_t n_sphere = cloud.size();
+  const Point_3 centre(0, 0, 1.7);
+  ICon_test::Random rng(5);
+  for (int i = 0; i < 30; ++i) {
+    const Vector_3 d(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+    cloud.emplace_back(centre + 0.05 / std::sqrt(3.0) * d, Vector_3(0, 0, 1));
+  }
+  const std::vector<Point_3> isolated = {Point_3(1.8, 0, 0),  Point_3(-1.8, 0, 0), Point_3(0, 1.8, 0),
+                                         Point_3(0, -1.8, 0), Point_3(0, 0, -1.8), Point_3(1.3, 1.3, 0)};
+  for (const Point_3& q : isolated) cloud.emplace_back(q, Vector_3(1, 0, 0));
+  auto np = maps().remove_sample_noise(false).remove_particle_outliers(false);
+  auto near = [](const std::vector<Point_with_normal>& out, const Point_3& q, double r) {
+    std::size_t n = 0;
+    for (const auto& p : out) n += CGAL::squared_distance(p.first, q) <= r * r ? 1 : 0;
+    return n;
+  };
+  {
+    std::vector<Point_with_normal> out = cloud;
+    const auto rep = ICon::iterative_consolidation(out, np);
+    std::printf("components: %zu removed as small components (of 36 outliers), %zu added, %zu out\n",
+                rep.removed_component_points, rep.added_points, out.size());
+    CHECK(rep.removed_component_points == 36);
+    CHECK(rep.removed_input_points == 36);
+    CHECK(rep.output_points == cloud.size() - 36 + rep.added_points);
+    CHECK(near(out, centre, 0.3) == 0);  // the cluster and any point added around it
+    for (const Point_3& q : isolated) CHECK(near(out, q, 0.3) == 0);
+    // Every sphere sample kept, in order.
+    bool kept = true;
+    for (std::size_t i = 0; i < n_sphere; ++i) kept = kept && out[i].first == cloud[i].first;
+    CHECK(kept);
+  }
+  {
+    std::vector<Point_with_normal> out = cloud;
+    const auto rep = ICon::iterative_consolidation(out, np.min_component_fraction(0.0));
+    CHECK(rep.removed_component_points == 0);
+    CHECK(near(out, centre, 0.06) >= 30);
+    for (const Point_3& q : isolated) CHECK(near(out, q, 1e-9) == 1);
+  }
+  {
+    // The isolated points as anchors: kept; the cluster still removed.
+    std::vector<Point_with_normal> out = cloud;
+    std::vector<std::uint8_t> anchor(cloud.size(), 0);
+    for (std::size_t i = cloud.size() - isolated.size(); i < cloud.size(); ++i) anchor[i] = 1;
+    const auto rep =
+        ICon::iterative_consolidation(out, np.point_is_constrained_map(Context_of_pair_map{out.data(), &anchor}));
+    CHECK(rep.removed_component_points == 30);
+    CHECK(near(out, centre, 0.3) == 0);
+    for (const Point_3& q : isolated) CHECK(near(out, q, 1e-9) == 1);
+  }
 }

@@ -90,16 +90,16 @@ struct Consolidation_iteration {
 /// The report of iterative_consolidation().
 struct Consolidation_report {
   std::vector<Consolidation_iteration> iterations;
-  std::size_t input_points = 0;          ///< |P0| (context points included)
-  std::size_t context_points = 0;        ///< context-only points among them (never moved, removed or output)
+  std::size_t input_points = 0;              ///< |P0| (context points included)
+  std::size_t context_points = 0;            ///< context-only points among them (never moved, removed or output)
   std::size_t removed_input_points = 0;      ///< input points removed (sample noise, small components)
   std::size_t removed_component_points = 0;  ///< of them, removed after the loop as small components
-  std::size_t added_points = 0;          ///< up-sampled points appended
-  std::size_t output_points = 0;         ///< the container's size afterwards
-  double noise_threshold = 0.0;          ///< distance of the sample-noise removal
-  double spacing = 0.0;                  ///< target spacing of the up-sampling (P0's mean NN distance)
-  double selection_radius = 0.0;         ///< radius of the selection of up-sampled points
-  bool input_normals_used = false;       ///< false: normals were estimated (PCA) and oriented (MST)
+  std::size_t added_points = 0;              ///< up-sampled points appended
+  std::size_t output_points = 0;             ///< the container's size afterwards
+  double noise_threshold = 0.0;              ///< distance of the sample-noise removal
+  double spacing = 0.0;                      ///< target spacing of the up-sampling (P0's mean NN distance)
+  double selection_radius = 0.0;             ///< radius of the selection of up-sampled points
+  bool input_normals_used = false;           ///< false: normals were estimated (PCA) and oriented (MST)
   Consolidation_termination termination = Consolidation_termination::MAXIMUM_ITERATIONS;
   double time_normals = 0.0;  ///< normal estimation and orientation (0 when given)
   double time_total = 0.0;
@@ -151,22 +151,22 @@ constexpr Orientation_policy consolidation_default_orientation_policy = Orientat
 /// Rounds (propagation + OAPCA) of the priority policy: 1, orient_normals()'s default.
 constexpr std::size_t consolidation_orientation_rounds = 1;
 /// Small-component removal (ours, not in the thesis; doc/Iterative_consolidation/consolidation.md,
-/// "Far points"): before the loop, the input points of the connected components of the graph
-/// linking points closer than consolidation_component_link_over_spacing * spacing that hold fewer
-/// than this fraction of the points (never the largest component) are removed. Measured on the
-/// end-to-end scans of the cow, bear, triceratops and homer (grid 160, 2% uniform outliers, 3
-/// clusters of 30 points): the outlier clusters (30 points, 0.11-0.20% of a scan) are the largest
-/// components after the object's, and no component of inliers has more than 2 points; the
-/// clusters and the kept uniform outliers were 43-73% of the driver's output points farther than 1% of
-/// the diagonal from the mesh (bear: one whole cluster 8-9% of the diagonal away that the particle
-/// mean shift kept). 1% leaves a margin of 5 over the clusters' size and is the threshold of the
-/// evaluation's CGAL pipelines (pipeline_min_component_fraction).
+/// "Far points"): after the loop, the points of P (input and added) in the connected components of
+/// the graph linking points closer than consolidation_component_link_over_spacing * spacing that
+/// hold fewer than this fraction of |P0| are removed (never the largest component; anchors and
+/// context points are kept). Measured on the end-to-end scans of the cow, bear, triceratops and
+/// homer (grid 160, 2% uniform outliers at least 2% of the diagonal from the mesh, 3 clusters of 30
+/// points): without it, kept uniform outliers and whole kept clusters (bear, triceratops: 30 points
+/// each) were 69-96% of the output's points farther than 1% of the diagonal (0.135-0.395% of the
+/// output); the clusters (0.11-0.20% of a scan) are the largest components after the object's, so 1%
+/// (also the evaluation's pipeline_min_component_fraction) leaves a margin of 5; with it, 0-0.063%
+/// of the output is far and at most 1 point within 1% of the mesh is removed.
 constexpr double consolidation_default_min_component_fraction = 0.01;
-/// Link length of the small-component graph over the spacing (P0's mean nearest-neighbour
-/// distance). Measured on the same scans: at 3 spacings the components remove every cluster point
-/// and 379-533 of the 297-533 uniform outliers (all but one on the cow), and 0-6 inliers (isolated
-/// grazing samples, none farther than 1% from the mesh); at 2.5 spacings 1-17 inliers, at 2 spacings
-/// 11-46; at 4 spacings no inlier but 2-3% of the uniform outliers stay linked to the object.
+/// Link length of the small-component graph over the target spacing (P0's mean nearest-neighbour
+/// distance). Measured on the raw scans above: components at 3 spacings separate every cluster and
+/// all but 0-1 uniform outliers, with 0-6 inliers (isolated grazing samples) in small components; at
+/// 2.5 spacings 1-17 inliers, at 2 spacings 11-46; at 4 spacings no inlier, but 8-28 uniform outliers
+/// stay linked to the object.
 constexpr double consolidation_component_link_over_spacing = 3.0;
 /// Cap on the points one up-sampling may insert, as a multiple of |P0| (memory guard only).
 constexpr std::size_t consolidation_max_growth = 64;
@@ -186,7 +186,7 @@ struct Consolidation_settings {
   double spacing = 0.0;           ///< fixed target spacing of the up-sampling; 0: P0's mean NN distance
   double selection_radius = 0.0;  ///< 0: selection_default_radius_over_spacing * spacing
   double noise_threshold = 0.0;   ///< sample-noise removal distance; 0: 3h/8 of iteration 0
-  double max_elevation_sine = consolidation_max_elevation_sine;  ///< >= 1: no elevation guard
+  double max_elevation_sine = consolidation_max_elevation_sine;                  ///< >= 1: no elevation guard
   double min_component_fraction = consolidation_default_min_component_fraction;  ///< 0: no component removal
   std::uint64_t seed = 0;
 };
