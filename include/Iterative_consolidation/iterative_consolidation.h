@@ -74,7 +74,8 @@ namespace ICon {
 ///    connected components of the graph linking points closer than 3 times the target spacing
 ///    that hold fewer than this fraction of the input points are removed (outlier clusters,
 ///    isolated outliers and the points added around them; never the largest component, never
-///    anchors or context points), in [0, 1) (0: no removal). A separate part of the scanned object
+///    anchors or context points, nor a point within 2 target spacings of the tangent plane of its
+///    6 nearest points outside the small components), in [0, 1) (0: no removal). A separate part of the scanned object
 ///    with fewer points is removed too: lower it (or 0) for scenes of several objects.
 ///  - `remove_particle_outliers` (default `true`): mean-shift removal at iteration 0 (factor
 ///    `mean_shift_factor`, default 3).

@@ -89,7 +89,7 @@ TEST_CASE("end to end on a scan of the cow against the raw scan and CGAL CON and
     FAIL("CGAL's data set not found under ICON_DATA_DIR (libcgal-demo, installed by scripts/install-dependencies.sh)");
     return;
   }
-  Requirements req;  // all of issue 12's: outward measured 99.06% (priority-propagation normals), far 0.063%
+  Requirements req;  // all of issue 12's: outward measured 99.06% (priority-propagation normals), far 0.068%
   check_requirements(m.e, req);
 }
 
@@ -100,7 +100,7 @@ TEST_CASE("end to end on a scan of the bear against the raw scan and CGAL CON an
     return;
   }
   // Issue 12's Poisson Chamfer below the cleaning pipeline's does not hold on this scan (measured:
-  // 0.0909% against 0.0577% of the diagonal; see consolidation.md, "Poisson Chamfer"): printed, not
+  // 0.0906% against 0.0574% of the diagonal; see consolidation.md, "Poisson Chamfer"): printed, not
   // asserted. Far: 0.011% since the small-component removal (0.282% before).
   Requirements req;
   req.chamfer_below_cleaning = false;
@@ -114,7 +114,7 @@ TEST_CASE("end to end on a scan of the triceratops against the raw scan and CGAL
     return;
   }
   // Issue 12's Poisson Chamfer below the cleaning pipeline's does not hold on this scan (measured:
-  // 0.1134% against 0.1005% of the diagonal): printed, not asserted. Far: 0.000% since the
+  // 0.1119% against 0.0993% of the diagonal): printed, not asserted. Far: 0.000% since the
   // small-component removal (0.395% before: one outlier cluster and the points added around it).
   Requirements req;
   req.chamfer_below_cleaning = false;
@@ -128,7 +128,7 @@ TEST_CASE("end to end on a scan of the homer against the raw scan and CGAL CON a
     return;
   }
   // Issue 12's Poisson Chamfer below the cleaning pipeline's does not hold on this scan
-  // (measured: 0.1150% against 0.0920% of the diagonal): printed, not asserted.
+  // (measured: 0.1137% against 0.0922% of the diagonal): printed, not asserted.
   Requirements req;
   req.chamfer_below_cleaning = false;
   check_requirements(m.e, req);

@@ -30,7 +30,8 @@
 //   after the loop (ours, not in the thesis): remove the points of P (input points that are not
 //   anchors or context, and added points) in the connected components of the graph "closer than 3
 //   spacings" with fewer than min_component_fraction |P0| points, never the largest component
-//   (outlier clusters, isolated outliers, and the points added around them).
+//   (outlier clusters, isolated outliers, and the points added around them), except the points
+//   within 2 spacings of the tangent plane of their 6 nearest points outside the small components.
 // Context points (Consolidation_data::context, DESIGN.md section 12): part of P in every sum (the WLOP
 // reference, the spacing, the selection's and the elevation guard's neighbours), never drawn as
 // particles, never removed, and an up-sampled point whose nearest point of P is a context point is
@@ -168,6 +169,14 @@ constexpr double consolidation_default_min_component_fraction = 0.01;
 /// 2.5 spacings 1-17 inliers, at 2 spacings 11-46; at 4 spacings no inlier, but 8-28 uniform outliers
 /// stay linked to the object.
 constexpr double consolidation_component_link_over_spacing = 3.0;
+/// A point of a small component within this many target spacings of the tangent plane of its
+/// consolidation_elevation_neighbors nearest points outside the small components is kept (an
+/// isolated sample of the surface, e.g. a grazing sample in a hole). Measured: on the cow scan at
+/// grid 200 the removal without it took 2 inliers and the completeness at 1% fell from 0.9934 to
+/// 0.9924; with it every inlier is kept on the four end-to-end scans and the completeness equals
+/// the run without removal. Outliers lie at least 3.6 spacings from the mesh there; the inliers'
+/// distance to the plane of their 6 nearest points is at most 2.0 spacings.
+constexpr double consolidation_component_plane_tolerance_over_spacing = 2.0;
 /// Cap on the points one up-sampling may insert, as a multiple of |P0| (memory guard only).
 constexpr std::size_t consolidation_max_growth = 64;
 
@@ -496,6 +505,35 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
     const std::size_t min_size = static_cast<std::size_t>(std::ceil(s.min_component_fraction * double(N0)));
     std::vector<std::uint8_t> small;
     small_component_flags(P, consolidation_component_link_over_spacing * spacing, min_size, small);
+    // A point of a small component near the tangent plane of the rest (an isolated sample of the
+    // surface, e.g. in a hole) is kept: c and nbar the centroid and mean normal of its
+    // consolidation_elevation_neighbors nearest points outside the small components.
+    std::vector<std::size_t> rest_index;
+    Vec3_array rest;
+    for (std::size_t k = 0; k < P.size(); ++k)
+      if (!small[k]) {
+        rest_index.push_back(k);
+        rest.push_back(P[k]);
+      }
+    if (!rest.empty()) {
+      Kd_tree rest_tree;
+      rest_tree.build<ConcurrencyTag>(rest.data(), rest.size());
+      const double tolerance = consolidation_component_plane_tolerance_over_spacing * spacing;
+      Per_thread<Knn_buffer> bufs;
+      for_each_index<ConcurrencyTag>(P.size(), [&](std::size_t k) {
+        if (!small[k] || PX[k]) return;
+        Knn_buffer& b = bufs.local();
+        rest_tree.knn(P[k], consolidation_elevation_neighbors, b);
+        Vec3 c = Vec3::Zero(), nbar = Vec3::Zero();
+        for (std::size_t j = 0; j < b.size(); ++j) {
+          c += rest[b[j].index];
+          nbar += PN[rest_index[b[j].index]];
+        }
+        c /= double(b.size());
+        const double len = nbar.norm();
+        if (len > 0.0 && std::abs((P[k] - c).dot(nbar)) <= tolerance * len) small[k] = 0;
+      });
+    }
     std::size_t w = 0;
     for (std::size_t k = 0; k < P.size(); ++k) {
       if (small[k] && !PX[k]) {
