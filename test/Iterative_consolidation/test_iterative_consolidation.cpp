@@ -552,6 +552,30 @@ TEST_CASE("iterative_consolidation: the components of fewer than min_component_f
       CHECK((min_size == 2 ? flagged < p.size() : flagged > 0));
     }
   }
+  // The tangent-plane exemption: a 20 x 20 grid of the plane z = 0 (spacing 1, normals +z); of the
+  // flagged points, the one 0.5 above the plane is cleared (tolerance 2), the one 3 above and the
+  // skipped one stay flagged.
+  {
+    ICon::internal::Vec3_array p, n;
+    for (int i = 0; i < 20; ++i)
+      for (int j = 0; j < 20; ++j) {
+        p.emplace_back(i, j, 0.0);
+        n.emplace_back(0.0, 0.0, 1.0);
+      }
+    const std::size_t a = p.size();
+    p.emplace_back(9.5, 9.5, 0.5);
+    p.emplace_back(4.5, 14.5, 3.0);
+    p.emplace_back(14.5, 4.5, 0.2);
+    for (int k = 0; k < 3; ++k) n.emplace_back(0.0, 0.0, 1.0);
+    std::vector<std::uint8_t> flag(p.size(), 0), skip(p.size(), 0);
+    flag[a] = flag[a + 1] = flag[a + 2] = 1;
+    skip[a + 2] = 1;
+    ICon::internal::unflag_near_tangent_plane<CGAL::Parallel_tag>(p, n, &skip, 2.0, flag);
+    CHECK(flag[a] == 0);
+    CHECK(flag[a + 1] == 1);
+    CHECK(flag[a + 2] == 1);
+    CHECK(std::count(flag.begin(), flag.end(), std::uint8_t(1)) == 2);
+  }
   // The driver: a sampled unit sphere, an outlier cluster of 30 points (radius 0.05, centre 0.7
   // off the surface) and 6 isolated points 0.8 off it. The other outlier stages are off, so that
   // only the component removal can remove them; anchors are never removed.

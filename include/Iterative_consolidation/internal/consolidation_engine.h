@@ -250,6 +250,44 @@ inline void small_component_flags(const Vec3_array& points, double link, std::si
   for (std::size_t i = 0; i < n; ++i) small[i] = label[i] != largest && sizes[label[i]] < min_size ? 1 : 0;
 }
 
+/// Clears `flag[k]` (a point of a small component) when `points[k]` lies within `tolerance` of the
+/// tangent plane of its consolidation_elevation_neighbors nearest unflagged points: c and nbar their
+/// centroid and mean normal, |(p - c) . nbar| <= tolerance |nbar| (an isolated sample of the
+/// surface, e.g. in a hole). Points with `(*skip)[k]` set are left as they are. Deterministic: one
+/// slot per point, the queries read only the unflagged points.
+template <typename ConcurrencyTag>
+void unflag_near_tangent_plane(const Vec3_array& points, const Vec3_array& normals,
+                               const std::vector<std::uint8_t>* skip, double tolerance,
+                               std::vector<std::uint8_t>& flag) {
+  std::vector<std::size_t> rest_index;
+  Vec3_array rest;
+  for (std::size_t k = 0; k < points.size(); ++k)
+    if (!flag[k]) {
+      rest_index.push_back(k);
+      rest.push_back(points[k]);
+    }
+  if (rest.empty()) return;
+  Kd_tree rest_tree;
+  rest_tree.build<ConcurrencyTag>(rest.data(), rest.size());
+  std::vector<std::uint8_t> keep(points.size(), 0);
+  Per_thread<Knn_buffer> bufs;
+  for_each_index<ConcurrencyTag>(points.size(), [&](std::size_t k) {
+    if (!flag[k] || (skip && (*skip)[k])) return;
+    Knn_buffer& b = bufs.local();
+    rest_tree.knn(points[k], consolidation_elevation_neighbors, b);
+    Vec3 c = Vec3::Zero(), nbar = Vec3::Zero();
+    for (std::size_t j = 0; j < b.size(); ++j) {
+      c += rest[b[j].index];
+      nbar += normals[rest_index[b[j].index]];
+    }
+    c /= double(b.size());
+    const double len = nbar.norm();
+    if (len > 0.0 && std::abs((points[k] - c).dot(nbar)) <= tolerance * len) keep[k] = 1;
+  });
+  for (std::size_t k = 0; k < points.size(); ++k)
+    if (keep[k]) flag[k] = 0;
+}
+
 /// Runs the loop; false when the progress cancels (then `d`'s outputs are to be discarded).
 template <typename ConcurrencyTag>
 bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, Consolidation_report& rep,
@@ -505,35 +543,8 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
     const std::size_t min_size = static_cast<std::size_t>(std::ceil(s.min_component_fraction * double(N0)));
     std::vector<std::uint8_t> small;
     small_component_flags(P, consolidation_component_link_over_spacing * spacing, min_size, small);
-    // A point of a small component near the tangent plane of the rest (an isolated sample of the
-    // surface, e.g. in a hole) is kept: c and nbar the centroid and mean normal of its
-    // consolidation_elevation_neighbors nearest points outside the small components.
-    std::vector<std::size_t> rest_index;
-    Vec3_array rest;
-    for (std::size_t k = 0; k < P.size(); ++k)
-      if (!small[k]) {
-        rest_index.push_back(k);
-        rest.push_back(P[k]);
-      }
-    if (!rest.empty()) {
-      Kd_tree rest_tree;
-      rest_tree.build<ConcurrencyTag>(rest.data(), rest.size());
-      const double tolerance = consolidation_component_plane_tolerance_over_spacing * spacing;
-      Per_thread<Knn_buffer> bufs;
-      for_each_index<ConcurrencyTag>(P.size(), [&](std::size_t k) {
-        if (!small[k] || PX[k]) return;
-        Knn_buffer& b = bufs.local();
-        rest_tree.knn(P[k], consolidation_elevation_neighbors, b);
-        Vec3 c = Vec3::Zero(), nbar = Vec3::Zero();
-        for (std::size_t j = 0; j < b.size(); ++j) {
-          c += rest[b[j].index];
-          nbar += PN[rest_index[b[j].index]];
-        }
-        c /= double(b.size());
-        const double len = nbar.norm();
-        if (len > 0.0 && std::abs((P[k] - c).dot(nbar)) <= tolerance * len) small[k] = 0;
-      });
-    }
+    unflag_near_tangent_plane<ConcurrencyTag>(P, PN, &PX,
+                                              consolidation_component_plane_tolerance_over_spacing * spacing, small);
     std::size_t w = 0;
     for (std::size_t k = 0; k < P.size(); ++k) {
       if (small[k] && !PX[k]) {
