@@ -10,7 +10,7 @@
 //   refine_points                        (refinement_engine.h)      up-sampling, statics as neighbours
 //   points_far_from                      (far_point_engine.h)       sample-noise removal, i = 0
 //   select_far_from_input                (refinement_engine.h)      selection of up-sampled points
-//   small_component_flags                (this file)                small-component removal, after the loop
+//   small_component_flags, unflag_near_tangent_plane (this file)  small-component removal, after the loop
 //
 // Loop (ALGORITHMS.md 6.1):
 //   m = floor(rho |P0|); X = seeded random subset of P (alive, with P's normals); i = 0
