@@ -30,6 +30,9 @@
 #include <string>
 #include <vector>
 
+// Its own namespace: test files are compiled together (unity build, see CMakeLists.txt).
+namespace test_iterative_consolidation_cpp {
+
 using namespace ICon_test;
 
 namespace {
@@ -631,3 +634,5 @@ TEST_CASE("iterative_consolidation: the components of fewer than min_component_f
     for (const Point_3& q : isolated) CHECK(near(out, q, 1e-9) == 1);
   }
 }
+
+}  // namespace test_iterative_consolidation_cpp
