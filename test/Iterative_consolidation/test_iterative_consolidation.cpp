@@ -542,8 +542,10 @@ TEST_CASE("iterative_consolidation: the components of fewer than min_component_f
     for (std::size_t i = 0; i < p.size(); ++i) ++size[root(i)];
     const std::size_t largest = std::size_t(std::max_element(size.begin(), size.end()) - size.begin());
     for (std::size_t min_size : {std::size_t(2), std::size_t(5), std::size_t(1000)}) {
-      std::vector<std::uint8_t> small;
-      ICon::internal::small_component_flags(p, link, min_size, small);
+      std::vector<std::uint8_t> small, small_parallel;
+      ICon::internal::small_component_flags<CGAL::Sequential_tag>(p, link, min_size, small);
+      ICon::internal::small_component_flags<CGAL::Parallel_tag>(p, link, min_size, small_parallel);
+      CHECK(small_parallel == small);
       std::size_t mismatches = 0, flagged = 0;
       for (std::size_t i = 0; i < p.size(); ++i) {
         const bool expected = root(i) != largest && size[root(i)] < min_size;

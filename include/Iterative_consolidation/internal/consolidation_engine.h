@@ -56,6 +56,7 @@
 #include <Iterative_consolidation/internal/wlop_engine.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstddef>
@@ -218,36 +219,59 @@ inline double seconds_between(std::chrono::steady_clock::time_point a, std::chro
 
 /// Connected components of the graph linking the points closer than `link` (inclusive): `small[i]`
 /// = 1 when point i lies in a component with fewer than `min_size` points that is not the largest
-/// one (the first of the largest in index order on a tie). Sequential breadth-first search over a
-/// uniform grid, O(n + ball sizes); the labels depend only on the points (deterministic).
-inline void small_component_flags(const Vec3_array& points, double link, std::size_t min_size,
-                                  std::vector<std::uint8_t>& small) {
+/// one (the one of smallest least index on a tie). Lock-free union-find over a uniform grid, one
+/// ball query per point in parallel: a root is linked under the smaller of two roots by a
+/// compare-and-swap that succeeds only while it is still a root, so every component ends with its
+/// least index as root, whatever the order of the unions. The components (a partition of the
+/// points) and hence the flags depend only on the points: the same for any tag and thread count.
+/// O(n + ball sizes).
+template <typename ConcurrencyTag>
+void small_component_flags(const Vec3_array& points, double link, std::size_t min_size,
+                           std::vector<std::uint8_t>& small) {
   const std::size_t n = points.size();
   small.assign(n, 0);
   if (n == 0 || !(link > 0.0) || !std::isfinite(link) || min_size <= 1) return;
-  constexpr std::size_t none = std::numeric_limits<std::size_t>::max();
   const Uniform_grid grid(points.data(), n, link);
-  std::vector<std::size_t> label(n, none), sizes, stack;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (label[i] != none) continue;
-    const std::size_t id = sizes.size();
-    sizes.push_back(0);
-    label[i] = id;
-    stack.assign(1, i);
-    while (!stack.empty()) {
-      const std::size_t q = stack.back();
-      stack.pop_back();
-      ++sizes[id];
-      grid.for_each_in_ball(points[q], link, [&](Index j, double) {
-        if (label[j] == none) {
-          label[j] = id;
-          stack.push_back(j);
-        }
-      });
+  std::vector<std::atomic<Index>> parent(n);
+  for (std::size_t i = 0; i < n; ++i) parent[i].store(Index(i), std::memory_order_relaxed);
+  auto find = [&](Index i) {
+    // Every link points to a smaller index (unions and halving alike), so there is no cycle.
+    for (;;) {
+      Index p = parent[i].load(std::memory_order_acquire);
+      if (p == i) return i;
+      const Index gp = parent[p].load(std::memory_order_acquire);
+      if (gp != p) parent[i].compare_exchange_weak(p, gp, std::memory_order_acq_rel);  // path halving
+      i = gp;
     }
+  };
+  auto unite = [&](Index a, Index b) {
+    for (;;) {
+      a = find(a);
+      b = find(b);
+      if (a == b) return;
+      if (a > b) std::swap(a, b);  // link the larger root b under a
+      Index expected = b;
+      if (parent[b].compare_exchange_strong(expected, a, std::memory_order_acq_rel)) return;
+    }
+  };
+  for_each_index<ConcurrencyTag>(
+      n,
+      [&](std::size_t i) {
+        grid.for_each_in_ball(points[i], link, [&](Index j, double) {
+          if (j > Index(i)) unite(Index(i), j);
+        });
+      },
+      256);
+  std::vector<Index> root(n);
+  std::vector<std::size_t> sizes(n, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    root[i] = find(Index(i));
+    ++sizes[root[i]];
   }
+  // Roots are least indices: the first maximum in index order is the largest component of
+  // smallest least index.
   const std::size_t largest = std::size_t(std::max_element(sizes.begin(), sizes.end()) - sizes.begin());
-  for (std::size_t i = 0; i < n; ++i) small[i] = label[i] != largest && sizes[label[i]] < min_size ? 1 : 0;
+  for (std::size_t i = 0; i < n; ++i) small[i] = root[i] != largest && sizes[root[i]] < min_size ? 1 : 0;
 }
 
 /// Clears `flag[k]` (a point of a small component) when `points[k]` lies within `tolerance` of the
@@ -542,7 +566,7 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
   if (s.min_component_fraction > 0.0) {
     const std::size_t min_size = static_cast<std::size_t>(std::ceil(s.min_component_fraction * double(N0)));
     std::vector<std::uint8_t> small;
-    small_component_flags(P, consolidation_component_link_over_spacing * spacing, min_size, small);
+    small_component_flags<ConcurrencyTag>(P, consolidation_component_link_over_spacing * spacing, min_size, small);
     unflag_near_tangent_plane<ConcurrencyTag>(P, PN, &PX,
                                               consolidation_component_plane_tolerance_over_spacing * spacing, small);
     std::size_t w = 0;
