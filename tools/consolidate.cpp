@@ -229,18 +229,23 @@ std::string json_report(const Options& o, const ICon::Consolidation_report& r) {
   std::ostringstream s;
   s.precision(17);
   s << "{\n  \"input\": \"" << o.input << "\",\n  \"output\": \"" << o.output << "\",\n";
-  s << "  \"settings\": {\"select_percentage\": " << o.particles.value_or(5.0)
-    << ", \"maximum_iterations\": " << o.iterations.value_or(6)
-    << ", \"wlop_iterations\": " << o.wlop_iterations.value_or(35)
+  s << "  \"settings\": {\"select_percentage\": "
+    << o.particles.value_or(ICon::internal::consolidation_default_select_percentage) << ", \"maximum_iterations\": "
+    << o.iterations.value_or(static_cast<long long>(ICon::internal::consolidation_default_max_iterations))
+    << ", \"wlop_iterations\": "
+    << o.wlop_iterations.value_or(static_cast<long long>(ICon::internal::wlop_default_iterations))
     << ", \"orientation_aware\": " << (o.plain_wlop ? "false" : "true")
     << ", \"remove_particle_outliers\": " << (o.no_particle_outliers ? "false" : "true")
     << ", \"remove_sample_noise\": " << (o.no_noise_removal ? "false" : "true")
-    << ", \"noise_distance\": " << r.noise_threshold << ", \"repulsion_passes\": " << o.repulsion_passes.value_or(2)
+    << ", \"noise_distance\": " << r.noise_threshold << ", \"repulsion_passes\": "
+    << o.repulsion_passes.value_or(static_cast<long long>(ICon::internal::apss_default_repulsion_passes))
     << ", \"selection_radius\": " << r.selection_radius << ", \"spacing\": " << r.spacing
-    << ", \"drop_ratio\": " << o.drop_ratio.value_or(0.4)
-    << ", \"min_new_fraction\": " << o.min_new_fraction.value_or(1e-3)
-    << ", \"min_component_fraction\": " << o.min_component_fraction.value_or(0.01)
-    << ", \"mean_shift_factor\": " << o.mean_shift_factor.value_or(3.0) << ", \"orientation_policy\": \""
+    << ", \"drop_ratio\": " << o.drop_ratio.value_or(ICon::internal::consolidation_default_drop_ratio)
+    << ", \"min_new_fraction\": " << o.min_new_fraction.value_or(ICon::internal::consolidation_default_min_new_fraction)
+    << ", \"min_component_fraction\": "
+    << o.min_component_fraction.value_or(ICon::internal::consolidation_default_min_component_fraction)
+    << ", \"mean_shift_factor\": " << o.mean_shift_factor.value_or(ICon::internal::mean_shift_default_factor)
+    << ", \"orientation_policy\": \""
     << (o.policy == ICon::Orientation_policy::MINIMUM_SPANNING_TREE ? "mst" : "priority") << "\", \"seed\": ";
   if (o.seed)
     s << *o.seed;
@@ -303,20 +308,25 @@ struct Anchor_map {
 template <typename NP>
 ICon::Consolidation_report run(std::vector<Point_with_normal>& points, const Options& o, const NP& base,
                                const std::vector<std::uint8_t>& anchors, const std::vector<std::uint8_t>& context) {
-  // Optional numbers become named parameters only when given (the driver then uses its defaults).
-  auto np = base.select_percentage(o.particles.value_or(5.0))
-                .maximum_number_of_iterations(o.iterations.value_or(6))
-                .number_of_iterations(o.wlop_iterations.value_or(35))
+  // Options not given take the driver's defaults (its named constants, also those the JSON report prints).
+  auto np = base.select_percentage(o.particles.value_or(ICon::internal::consolidation_default_select_percentage))
+                .maximum_number_of_iterations(
+                    o.iterations.value_or(static_cast<long long>(ICon::internal::consolidation_default_max_iterations)))
+                .number_of_iterations(
+                    o.wlop_iterations.value_or(static_cast<long long>(ICon::internal::wlop_default_iterations)))
                 .orientation_aware(!o.plain_wlop)
                 .remove_particle_outliers(!o.no_particle_outliers)
                 .remove_sample_noise(!o.no_noise_removal)
-                .number_of_repulsion_passes(o.repulsion_passes.value_or(2))
-                .termination_drop_ratio(o.drop_ratio.value_or(0.4))
-                .termination_min_new_fraction(o.min_new_fraction.value_or(1e-3))
-                .min_component_fraction(o.min_component_fraction.value_or(0.01))
-                .mean_shift_factor(o.mean_shift_factor.value_or(3.0))
+                .number_of_repulsion_passes(
+                    o.repulsion_passes.value_or(static_cast<long long>(ICon::internal::apss_default_repulsion_passes)))
+                .termination_drop_ratio(o.drop_ratio.value_or(ICon::internal::consolidation_default_drop_ratio))
+                .termination_min_new_fraction(
+                    o.min_new_fraction.value_or(ICon::internal::consolidation_default_min_new_fraction))
+                .min_component_fraction(
+                    o.min_component_fraction.value_or(ICon::internal::consolidation_default_min_component_fraction))
+                .mean_shift_factor(o.mean_shift_factor.value_or(ICon::internal::mean_shift_default_factor))
                 .orientation_policy(o.policy)
-                .random_seed(static_cast<unsigned int>(o.seed.value_or(20120901ull)));
+                .random_seed(static_cast<unsigned int>(o.seed.value_or(ICon::internal::default_random_seed)));
   auto with_radius = [&](const auto& p1) {
     auto with_spacing = [&](const auto& p2) {
       auto with_selection = [&](const auto& p3) {

@@ -75,8 +75,9 @@ namespace ICon {
 ///    that hold fewer than this fraction of the input points are removed (outlier clusters,
 ///    isolated outliers and the points added around them; never the largest component, never
 ///    anchors or context points, nor a point within 2 target spacings of the tangent plane of its
-///    6 nearest points outside the small components), in [0, 1) (0: no removal). A separate part of the scanned object
-///    with fewer points is removed too: lower it (or 0) for scenes of several objects.
+///    6 nearest points outside the small components), in [0, 1) (0: no removal). A separate part
+///    of the scanned object with fewer points is removed too: lower it (or 0) for scenes of
+///    several objects.
 ///  - `remove_particle_outliers` (default `true`): mean-shift removal at iteration 0 (factor
 ///    `mean_shift_factor`, default 3).
 ///  - `remove_sample_noise` (default `true`): removal, at iteration 0, of the input points farther

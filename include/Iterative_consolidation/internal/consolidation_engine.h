@@ -283,6 +283,9 @@ template <typename ConcurrencyTag>
 void unflag_near_tangent_plane(const Vec3_array& points, const Vec3_array& normals,
                                const std::vector<std::uint8_t>* skip, double tolerance,
                                std::vector<std::uint8_t>& flag) {
+  bool any = false;  // nothing to test: no tree to build (the common case of a clean scan)
+  for (std::size_t k = 0; k < points.size() && !any; ++k) any = flag[k] && !(skip && (*skip)[k]);
+  if (!any) return;
   std::vector<std::size_t> rest_index;
   Vec3_array rest;
   for (std::size_t k = 0; k < points.size(); ++k)
