@@ -41,6 +41,10 @@ seq 0 999 > "$dir/context.txt"
 expect 0 "context points, mst policy" "$dir/ctx.xyz" -- "$dir/sphere.xyz" "$dir/ctx.xyz" --context "$dir/context.txt" \
   --orientation-policy mst --mean-shift-factor 3 --quiet
 [ "$(wc -l < "$dir/ctx.xyz")" -gt 3000 ] || fail "context run: too few points written"
+expect 0 "no projection" "$dir/noproj.xyz" -- "$dir/sphere.xyz" "$dir/noproj.xyz" --no-projection \
+  --report "$dir/noproj.json" --quiet
+grep -q '"project_added_points": false' "$dir/noproj.json" || fail "--no-projection not in the JSON settings"
+grep -q '"project_added_points": true' "$dir/report.json" || fail "the default projection not in the JSON settings"
 expect 0 "help" "$dir/none" -- --help
 grep -q -- "--context" "$dir/stdout" || fail "--help does not explain --context"
 grep -q -- "--particles" "$dir/stdout" || fail "--help does not explain the options"

@@ -59,7 +59,9 @@ const char* usage_text =
     "  --mean-shift-factor F    mean-shift outlier factor (default 3)\n"
     "  --repulsion-passes N     APSS repulsion passes per iteration (default 2)\n"
     "  --selection-radius R     up-sampled points closer than R to a point are dropped\n"
-    "                           (default 2 x the input's mean nearest-neighbour spacing)\n"
+    "                           (default 1.5 x the input's mean nearest-neighbour spacing)\n"
+    "  --no-projection          keep the added points on the up-sampled particle surface instead\n"
+    "                           of projecting them onto the scan's own (APSS) surface\n"
     "  --spacing S              target spacing of the up-sampling (default the input's spacing)\n"
     "  --radius R               WLOP ball radius, h = 2R (default L_avg of the particles)\n"
     "  --drop-ratio F           stop when new points drop by less than F per iteration (default 0.4)\n"
@@ -87,7 +89,8 @@ struct Options {
       min_new_fraction, min_component_fraction;
   std::optional<long long> iterations, wlop_iterations, repulsion_passes, threads;
   std::optional<unsigned long long> seed;
-  bool plain_wlop = false, no_particle_outliers = false, no_noise_removal = false, quiet = false, ascii = false;
+  bool plain_wlop = false, no_particle_outliers = false, no_noise_removal = false, no_projection = false, quiet = false,
+       ascii = false;
 };
 
 double parse_real(const std::string& opt, const std::string& v) {
@@ -131,6 +134,8 @@ Options parse(int argc, char** argv, bool& help) {
       o.no_particle_outliers = true;
     else if (a == "--no-noise-removal")
       o.no_noise_removal = true;
+    else if (a == "--no-projection")
+      o.no_projection = true;
     else if (a == "--noise-distance")
       o.noise_distance = parse_real(a, value());
     else if (a == "--repulsion-passes")
@@ -239,7 +244,8 @@ std::string json_report(const Options& o, const ICon::Consolidation_report& r) {
     << ", \"remove_sample_noise\": " << (o.no_noise_removal ? "false" : "true")
     << ", \"noise_distance\": " << r.noise_threshold << ", \"repulsion_passes\": "
     << o.repulsion_passes.value_or(static_cast<long long>(ICon::internal::apss_default_repulsion_passes))
-    << ", \"selection_radius\": " << r.selection_radius << ", \"spacing\": " << r.spacing
+    << ", \"selection_radius\": " << r.selection_radius
+    << ", \"project_added_points\": " << (o.no_projection ? "false" : "true") << ", \"spacing\": " << r.spacing
     << ", \"drop_ratio\": " << o.drop_ratio.value_or(ICon::internal::consolidation_default_drop_ratio)
     << ", \"min_new_fraction\": " << o.min_new_fraction.value_or(ICon::internal::consolidation_default_min_new_fraction)
     << ", \"min_component_fraction\": "
@@ -317,6 +323,7 @@ ICon::Consolidation_report run(std::vector<Point_with_normal>& points, const Opt
                 .orientation_aware(!o.plain_wlop)
                 .remove_particle_outliers(!o.no_particle_outliers)
                 .remove_sample_noise(!o.no_noise_removal)
+                .project_added_points(!o.no_projection)
                 .number_of_repulsion_passes(
                     o.repulsion_passes.value_or(static_cast<long long>(ICon::internal::apss_default_repulsion_passes)))
                 .termination_drop_ratio(o.drop_ratio.value_or(ICon::internal::consolidation_default_drop_ratio))

@@ -90,8 +90,15 @@ namespace ICon {
 ///    than this fraction, in [0, 1] (0: never by this rule).
 ///  - `termination_min_new_fraction` (default 1e-3): stop when an iteration adds at most
 ///    max(1, this * |P0|) points, in [0, 1].
-///  - `selection_radius` (default 2 times the target spacing): an up-sampled point joins P when no
-///    point of P is closer than this.
+///  - `selection_radius` (default 1.5 times the target spacing, measured with the projection
+///    below; `select_upsampled_points` keeps 2): an up-sampled point joins P when no point of P is
+///    closer than this.
+///  - `project_added_points` (default `true`): each selected point is projected onto the APSS of
+///    P (the input and the points added so far, support 2 L_avg of P; `apss_project`'s surface),
+///    and takes that surface's normal, so that it continues the scanned surface into the gap
+///    rather than lying on the smoother particle surface (ours, not in the thesis; measured in
+///    consolidation.md). A point with no point of P within the support keeps its up-sampled
+///    position and normal. `false`: the thesis' merge, unprojected.
 ///  - `target_spacing` (default: the input's mean positive nearest-neighbour distance): spacing of
 ///    the up-sampling; fixed from outside for a tiled run.
 ///  - `neighbor_radius` (default: L_avg of the particles, recomputed each iteration): WLOP ball
@@ -162,6 +169,8 @@ Consolidation_report iterative_consolidation(PointRange& points,
                   consolidation_default_min_new_fraction, Real_range{0.0, 1.0});
   s.selection_radius =
       real_option(fn, "selection_radius", np, ICon::internal_np::selection_radius, 0.0, positive_reals());
+  s.project_added_points =
+      value_option(np, ICon::internal_np::project_added_points, consolidation_default_project_added_points);
   s.spacing = real_option(fn, "target_spacing", np, ICon::internal_np::target_spacing, 0.0, positive_reals());
   s.radius = real_option(fn, "neighbor_radius", np, CGAL::internal_np::neighbor_radius, 0.0, positive_reals());
   s.noise_threshold =

@@ -24,6 +24,7 @@
 #include <cmath>
 #include <functional>
 #include <optional>
+#include <random>
 #include <cstdint>
 #include <cstdio>
 #include <limits>
@@ -172,7 +173,7 @@ TEST_CASE("iterative_consolidation: a cancel leaves the points unchanged, progre
 TEST_CASE("iterative_consolidation: the termination rule stops early on a complete sampling", "[consolidation]") {
   // A complete, even (Fibonacci lattice), noise-free sampling of the unit sphere with exact normals:
   // nothing to fill. (A random, Poisson sampling is not complete at the scale of the selection
-  // radius, twice the mean nearest-neighbour distance: exp(-pi) = 4% of its area has no sample that
+  // radius, 1.5 times the mean nearest-neighbour distance: part of its area has no sample that
   // close, and the driver fills those gaps.)
   auto fibonacci = [](std::size_t n) {
     std::vector<Point_with_normal> v;
@@ -200,6 +201,56 @@ TEST_CASE("iterative_consolidation: the termination rule stops early on a comple
   const auto one = ICon::iterative_consolidation(q, maps().maximum_number_of_iterations(1));
   CHECK(one.iterations.size() == 1);
   CHECK(one.termination == ICon::Consolidation_termination::MAXIMUM_ITERATIONS);
+}
+
+TEST_CASE("iterative_consolidation: the added points are projected onto the scanned surface", "[consolidation]") {
+  // Exact samples of the unit sphere with exact normals, drawn at random (a Poisson sampling has
+  // gaps wider than the selection radius, which the driver fills) with a polar cap missing: the
+  // APSS of such points is the sphere itself (an algebraic sphere fits exact samples exactly), so
+  // a projected added point lies on it up to rounding, while the up-sampled particle surface
+  // (WLOP-relaxed particles, PN triangles) does not.
+  std::vector<Point_with_normal> holed;
+  std::mt19937_64 rng(12);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  while (holed.size() < 8000) {
+    const double z = 2.0 * uni(rng) - 1.0, t = 6.283185307179586 * uni(rng);
+    if (z > 0.8) continue;
+    const double r = std::sqrt(1.0 - z * z);
+    holed.emplace_back(Point_3(r * std::cos(t), r * std::sin(t), z), Vector_3(r * std::cos(t), r * std::sin(t), z));
+  }
+  auto radial_errors = [&](const std::vector<Point_with_normal>& out, std::size_t kept) {
+    std::vector<double> e;
+    for (std::size_t i = kept; i < out.size(); ++i)
+      e.push_back(std::abs(std::sqrt(out[i].first.x() * out[i].first.x() + out[i].first.y() * out[i].first.y() +
+                                     out[i].first.z() * out[i].first.z()) -
+                           1.0));
+    return e;
+  };
+  std::vector<Point_with_normal> projected = holed, unprojected = holed;
+  const auto rp = ICon::iterative_consolidation(projected, maps());
+  const auto ru = ICon::iterative_consolidation(unprojected, maps().project_added_points(false));
+  const std::size_t kept_p = projected.size() - rp.added_points, kept_u = unprojected.size() - ru.added_points;
+  REQUIRE(rp.removed_input_points == 0);
+  REQUIRE(ru.removed_input_points == 0);
+  const std::vector<double> ep = radial_errors(projected, kept_p), eu = radial_errors(unprojected, kept_u);
+  REQUIRE(ep.size() > 50);
+  REQUIRE(eu.size() > 50);
+  const double mean_p = detail::mean_of(ep), mean_u = detail::mean_of(eu);
+  std::size_t on_sphere = 0;
+  for (double x : ep) on_sphere += x <= 1e-9 ? 1 : 0;
+  std::printf(
+      "holed sphere: added %zu projected (mean |r - 1| %.3g, max %.3g, %zu within 1e-9), %zu unprojected "
+      "(mean %.3g, max %.3g)\n",
+      ep.size(), mean_p, *std::max_element(ep.begin(), ep.end()), on_sphere, eu.size(), mean_u,
+      *std::max_element(eu.begin(), eu.end()));
+  CHECK(mean_u > 1e-4);  // the particle surface is off the sphere: the comparison means something
+  CHECK(mean_p <= 0.01 * mean_u);
+  CHECK(double(on_sphere) >= 0.95 * double(ep.size()));
+  // Normals of the projected points: the sphere's, outward.
+  for (std::size_t i = kept_p; i < projected.size(); ++i) {
+    const Vector_3 r = projected[i].first - CGAL::ORIGIN;
+    CHECK(projected[i].second * r / std::sqrt(r.squared_length() * projected[i].second.squared_length()) > 1.0 - 1e-9);
+  }
 }
 
 namespace {

@@ -10,6 +10,7 @@
 //   refine_points                        (refinement_engine.h)      up-sampling, statics as neighbours
 //   points_far_from                      (far_point_engine.h)       sample-noise removal, i = 0
 //   select_far_from_input                (refinement_engine.h)      selection of up-sampled points
+//   Apss_surface + apss_project_all      (apss_engine.h)            projection of the selected points onto P
 //   small_component_flags, unflag_near_tangent_plane (this file)  small-component removal, after the loop
 //
 // Loop (ALGORITHMS.md 6.1):
@@ -21,7 +22,7 @@
 //         neighbours, never centres); i = 0: remove the (non-anchor) input points farther than
 //         3h/8 from Y; P^{i+1} = the points of Y farther than the selection radius from P
 //         whose nearest point of P is not an anchor and which lies within 30 degrees of the
-//         tangent plane of P there (elevation guard); P = P u P^{i+1};
+//         tangent plane of P there (elevation guard), projected onto the APSS of P (ours); P = P u P^{i+1};
 //         stop (section 6.3) when i + 1 >= max_iterations, |P^{i+1}| <= max(1, tau |P0|), or
 //         (|P^i| - |P^{i+1}|) / |P^i| < drop (|P^0| = |P0|, so iteration 0 always goes on);
 //         else every particle becomes static and m_i = round(2 m |P^{i+1}| / |P0|) new alive
@@ -43,6 +44,7 @@
 #define ICON_INTERNAL_CONSOLIDATION_ENGINE_H
 
 #include <Iterative_consolidation/Orientation_policy.h>
+#include <Iterative_consolidation/internal/apss_engine.h>
 #include <Iterative_consolidation/internal/apss_repulsion_engine.h>
 #include <Iterative_consolidation/internal/callback.h>
 #include <Iterative_consolidation/internal/far_point_engine.h>
@@ -84,6 +86,7 @@ struct Consolidation_iteration {
   std::size_t selected_points = 0;       ///< up-sampled points added to P (|P^{i+1}|)
   std::size_t removed_input_points = 0;  ///< input points removed as sample noise (iteration 0)
   double h = 0.0;                        ///< WLOP support h = 2 * neighbor_radius of this iteration
+  /// Stage times; time_selection includes the projection of the selected points.
   double time_wlop = 0.0, time_particle_outliers = 0.0, time_repulsion = 0.0, time_upsampling = 0.0,
          time_sample_noise = 0.0, time_selection = 0.0, time_total = 0.0;
 };
@@ -144,6 +147,26 @@ constexpr double consolidation_noise_threshold_over_h = 0.375;
 /// selected points were then farther than 1% of the diagonal from the mesh.
 constexpr double consolidation_max_elevation_sine = 0.5;
 constexpr std::size_t consolidation_elevation_neighbors = 6;
+/// Projection of the selected points onto the APSS of P (ours, not in the thesis): a selected
+/// point lies on the up-sampled *particle* surface, which WLOP smooths, so it sits above or below
+/// the scanned surface where that bends; projected onto the APSS of P (the input and the points
+/// added so far, support h = support_over_l_avg L_avg of P), it continues the scan's own surface
+/// into the gap. Measured on the end-to-end scans (cow, bear, homer, triceratops; grid 160; seeds
+/// default, 1 and 2; selection radius 1.25 spacings; doc/Iterative_consolidation/consolidation.md,
+/// "Projection of the added points"): the added points' mean distance to the mesh fell from 0.43 /
+/// 0.22 / 0.29 / 0.30% of the diagonal to 0.19 / 0.069 / 0.25 / 0.14% (default seed), and the
+/// added points farther than 1% from 136 to 52 over the 12 runs.
+constexpr bool consolidation_default_project_added_points = true;
+/// Default selection radius of the driver over the target spacing (P0's mean NN distance), with the
+/// projection above. The operator select_upsampled_points keeps 2 (its points are not projected:
+/// a smaller radius merges smoothed particle-surface points where the scan has samples). A smaller
+/// radius fills more of the scan's missed area but also the ordinary gaps of an irregular sampling.
+/// Measured over the same 12 runs, the recovered fraction of the missed area averaged 21.7% with
+/// radius 2 unprojected (the former default), and with the projection 25.6% (1.75), 27.2% (1.5),
+/// 29.8% (1.25), points farther than 1% of the diagonal at most 0.099% of the output with 1.5; on
+/// CGAL's sphere_20k.xyz (21000 points, a complete random sampling) the driver added 33 / 191 / 768
+/// / 2242 points with radius 2 / 1.75 / 1.5 / 1.25.
+constexpr double consolidation_default_selection_radius_over_spacing = 1.5;
 /// Default orientation of the estimated normals when the input has none: PRIORITY_PROPAGATION
 /// (normals.md), measured on the test suite's cow scan (grid 220, 0.25% noise, 2% outliers +
 /// clusters): the driver's output was 98.92% outward with the MST policy (344 kept input points
@@ -194,8 +217,9 @@ struct Consolidation_settings {
   double min_new_fraction = consolidation_default_min_new_fraction;
   double radius = 0.0;            ///< fixed WLOP ball radius R (h = 2R); 0: L_avg of the particles, per iteration
   double spacing = 0.0;           ///< fixed target spacing of the up-sampling; 0: P0's mean NN distance
-  double selection_radius = 0.0;  ///< 0: selection_default_radius_over_spacing * spacing
-  double noise_threshold = 0.0;   ///< sample-noise removal distance; 0: 3h/8 of iteration 0
+  double selection_radius = 0.0;  ///< 0: consolidation_default_selection_radius_over_spacing * spacing
+  bool project_added_points = consolidation_default_project_added_points;
+  double noise_threshold = 0.0;  ///< sample-noise removal distance; 0: 3h/8 of iteration 0
   double max_elevation_sine = consolidation_max_elevation_sine;                  ///< >= 1: no elevation guard
   double min_component_fraction = consolidation_default_min_component_fraction;  ///< 0: no component removal
   std::uint64_t seed = 0;
@@ -348,7 +372,7 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
   tree.build<ConcurrencyTag>(P.data(), P.size());
   const double spacing = s.spacing > 0.0 ? s.spacing : nearest_neighbor_stats<ConcurrencyTag>(P, tree).mean;
   const double selection_radius =
-      s.selection_radius > 0.0 ? s.selection_radius : selection_default_radius_over_spacing * spacing;
+      s.selection_radius > 0.0 ? s.selection_radius : consolidation_default_selection_radius_over_spacing * spacing;
   rep.spacing = spacing;
   rep.selection_radius = selection_radius;
 
@@ -519,11 +543,34 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
         if (std::abs(d.dot(nbar)) > s.max_elevation_sine * len * d.norm()) keep[k] = 0;
       });
     }
-    const std::size_t first_new = P.size();
+    Vec3_array new_points, new_normals;
     for (std::size_t k = 0; k < up.size(); ++k) {
       if (!keep[k]) continue;
-      P.push_back(up[k]);
-      PN.push_back(st.normals[st.original_count + k]);
+      new_points.push_back(up[k]);
+      new_normals.push_back(st.normals[st.original_count + k]);
+    }
+    // ---- projection of the selected points onto the APSS of P (a point with no surface of P
+    // within h keeps its PN position and normal)
+    if (s.project_added_points && !new_points.empty()) {
+      const double l_avg_p = order_independent_mean_knn_spacing<ConcurrencyTag>(P, l_avg_neighbors);
+      if (l_avg_p > 0.0) {
+        Apss_surface surface;
+        surface.build<ConcurrencyTag>(P, PN, support_over_l_avg * l_avg_p);
+        Vec3_array projected, projected_normals;
+        std::vector<std::uint8_t> defined;
+        apss_project_all<ConcurrencyTag>(surface, new_points, Apss_projection_settings{}, projected, projected_normals,
+                                         defined, [](double) { return true; });
+        for (std::size_t k = 0; k < new_points.size(); ++k) {
+          if (!defined[k] || !projected[k].allFinite() || !(projected_normals[k].squaredNorm() > 0.0)) continue;
+          new_points[k] = projected[k];
+          new_normals[k] = projected_normals[k];
+        }
+      }
+    }
+    const std::size_t first_new = P.size();
+    for (std::size_t k = 0; k < new_points.size(); ++k) {
+      P.push_back(new_points[k]);
+      PN.push_back(new_normals[k]);
       PA.push_back(0);
       PX.push_back(0);
       src.push_back(npos);

@@ -57,3 +57,5 @@ ICON_add_named_parameter(repulsion_weight_t, repulsion_weight, repulsion_weight)
                             ICON_add_named_parameter(point_is_context_map_t, point_is_context_map, point_is_context_map)
                                 ICON_add_named_parameter(min_component_fraction_t, min_component_fraction,
                                                          min_component_fraction)
+                                    ICON_add_named_parameter(project_added_points_t, project_added_points,
+                                                             project_added_points)
