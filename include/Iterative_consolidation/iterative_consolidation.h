@@ -77,7 +77,8 @@ namespace ICon {
 ///    anchors or context points, nor a point within 2 target spacings of the tangent plane of its
 ///    6 nearest points outside the small components), in [0, 1) (0: no removal). A separate part
 ///    of the scanned object with fewer points is removed too: lower it (or 0) for scenes of
-///    several objects.
+///    several objects. The same components, found at iteration 0, block that iteration's
+///    selection: no up-sampled point whose nearest point of P lies in one is added.
 ///  - `remove_particle_outliers` (default `true`): mean-shift removal at iteration 0 (factor
 ///    `mean_shift_factor`, default 3).
 ///  - `remove_sample_noise` (default `true`): removal, at iteration 0, of the input points farther

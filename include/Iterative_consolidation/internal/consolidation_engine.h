@@ -28,6 +28,7 @@
 //         else every particle becomes static and m_i = round(2 m |P^{i+1}| / |P0|) new alive
 //         particles (at least consolidation_min_new_particles, at most |P^{i+1}|) are drawn from
 //         P^{i+1} with their normals.
+//   iteration 0 (ours): the points of P in the small components below block the selection;
 //   after the loop (ours, not in the thesis): remove the points of P (input points that are not
 //   anchors or context, and added points) in the connected components of the graph "closer than 3
 //   spacings" with fewer than min_component_fraction |P0| points, never the largest component
@@ -186,6 +187,15 @@ constexpr std::size_t consolidation_orientation_rounds = 1;
 /// output); the clusters (0.11-0.20% of a scan) are the largest components after the object's, so 1%
 /// (also the evaluation's pipeline_min_component_fraction) leaves a margin of 5; with it, 0-0.063%
 /// of the output is far and at most 1 point within 1% of the mesh is removed.
+/// The same components, found at iteration 0 after the sample-noise removal, also block that
+/// iteration's selection (no up-sampled point whose nearest point of P lies in one is kept): the
+/// particles that the mean shift keeps among dense outliers are up-sampled into the empty space
+/// around them. Measured on the 1M-point bear scan of benchmarks.md ("End to end", 2% outliers):
+/// iteration 0 selected 99 663 points, 98 959 of them with no point of P within the APSS support,
+/// and the driver ran 5 iterations; with the blocking (714 points of P blocked) it selected 776 and
+/// stopped after 1 iteration. On the four end-to-end scans (3 seeds) the output is unchanged except
+/// the homer's and the triceratops' with the default seed, which gain recovered area (30.6 -> 32.7%,
+/// 29.8 -> 32.6%) and lose far points (0.094 -> 0.040% on the homer).
 constexpr double consolidation_default_min_component_fraction = 0.01;
 /// Link length of the small-component graph over the target spacing (P0's mean nearest-neighbour
 /// distance). Measured on the raw scans above: components at 3 spacings separate every cluster and
@@ -376,6 +386,8 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
   rep.spacing = spacing;
   rep.selection_radius = selection_radius;
 
+  const std::size_t min_component_size = static_cast<std::size_t>(std::ceil(s.min_component_fraction * double(N0)));
+
   Random rng(s.seed);
   const std::size_t m = static_cast<std::size_t>(double(N0) * (s.select_percentage / 100.0));
   Vec3_array X, XN;
@@ -523,7 +535,20 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
     // ---- selection of the up-sampled points where P lacks samples; P grows
     Vec3_array up(st.points.begin() + std::ptrdiff_t(st.original_count), st.points.end());
     std::vector<std::uint8_t> keep;
-    select_far_from_input<ConcurrencyTag>(up, tree, PX, selection_radius, keep);
+    // Iteration 0: the points of P in small components (the isolated outliers and clusters that the
+    // sample-noise removal left) block the selection like anchors: no up-sampled point whose nearest
+    // point of P is one is kept (ours; see consolidation_default_min_component_fraction).
+    std::vector<std::uint8_t> blocked = PX;
+    if (it == 0 && s.min_component_fraction > 0.0) {
+      std::vector<std::uint8_t> small;
+      small_component_flags<ConcurrencyTag>(P, consolidation_component_link_over_spacing * spacing, min_component_size,
+                                            small);
+      unflag_near_tangent_plane<ConcurrencyTag>(P, PN, &PX,
+                                                consolidation_component_plane_tolerance_over_spacing * spacing, small);
+      for (std::size_t k = 0; k < P.size(); ++k)
+        if (small[k]) blocked[k] = 1;
+    }
+    select_far_from_input<ConcurrencyTag>(up, tree, blocked, selection_radius, keep);
     if (s.max_elevation_sine < 1.0) {
       Per_thread<Knn_buffer> bufs;
       for_each_index<ConcurrencyTag>(up.size(), [&](std::size_t k) {
@@ -614,9 +639,9 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
   // points added around them); anchors and context points are never removed (they count in the
   // components' sizes)
   if (s.min_component_fraction > 0.0) {
-    const std::size_t min_size = static_cast<std::size_t>(std::ceil(s.min_component_fraction * double(N0)));
     std::vector<std::uint8_t> small;
-    small_component_flags<ConcurrencyTag>(P, consolidation_component_link_over_spacing * spacing, min_size, small);
+    small_component_flags<ConcurrencyTag>(P, consolidation_component_link_over_spacing * spacing, min_component_size,
+                                          small);
     unflag_near_tangent_plane<ConcurrencyTag>(P, PN, &PX,
                                               consolidation_component_plane_tolerance_over_spacing * spacing, small);
     std::size_t w = 0;
