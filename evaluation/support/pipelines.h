@@ -23,6 +23,9 @@
 //   6-NN spacing of the cleaned points, CGAL's own default rule) up to twice the cleaned point
 //   count (CGAL's example quadruples; doubling keeps the run time near the other methods').
 // * OURS: ICon::iterative_consolidation with default settings.
+// * PCL: a fifth method, defined in support/pcl_pipeline.h (included only by PCL-aware code:
+//   benchmark/Iterative_consolidation/pcl/); run_method does not know it, evaluate_method adds its
+//   rows to an evaluation.
 #ifndef ICON_TEST_SUPPORT_PIPELINES_H
 #define ICON_TEST_SUPPORT_PIPELINES_H
 
@@ -54,7 +57,7 @@
 
 namespace ICon_test {
 
-enum class Method { RAW, CGAL_CON, CGAL_CLEANING, OURS };
+enum class Method { RAW, CGAL_CON, CGAL_CLEANING, OURS, PCL };
 
 /// The scans of the end-to-end evaluation (tests and bench_consolidation): depth noise 0.25% of
 /// the diagonal, 2% uniform outliers plus 3 clusters of 30 points (issue 12: 0.2-0.5% noise,
@@ -81,11 +84,13 @@ inline const char* method_name(Method m) {
       return "CGAL cleaning";
     case Method::OURS:
       return "ours";
+    case Method::PCL:
+      return "PCL";
   }
   return "?";
 }
 
-/// Every method, in table order.
+/// Every method run_method knows, in table order (PCL: support/pcl_pipeline.h).
 inline std::vector<Method> all_methods() {
   return {Method::RAW, Method::CGAL_CON, Method::CGAL_CLEANING, Method::OURS};
 }
@@ -99,6 +104,8 @@ struct Pipeline_stage {
 /// Output of one method.
 struct Pipeline_result {
   Method method = Method::RAW;
+  /// The name printed in tables when not empty (variants of one method), else method_name(method).
+  std::string label;
   /// The method's points with oriented unit normals (RAW: the scan; see `normals_estimated`).
   Point_with_normal_vector points;
   /// RAW only: normals estimated (jet + MST) for the Poisson reconstruction, not the method's.
@@ -152,17 +159,9 @@ class Stage_timer {
   std::chrono::steady_clock::time_point t_;
 };
 
-/// Jet normals + MST orientation in place. mst_orient_normals orients the connected component of
-/// the k-NN graph that holds its seed (the highest point, its normal turned to +z) and partitions
-/// the others to the end: on a scan with clustered outliers the seed is often in a cluster, and a
-/// single call leaves the object itself unoriented (measured on the cow scan of the end-to-end
-/// test: 413 of 19480 points oriented). So the call is repeated on the unoriented rest, each
-/// component getting its own seed (at most pipeline_max_mst_rounds rounds); components with fewer
-/// than pipeline_min_component_fraction of the points, and what is still unoriented after that,
-/// are dropped.
-template <class ConcurrencyTag>
-void jet_and_mst(Point_with_normal_vector& p) {
-  CGAL::jet_estimate_normals<ConcurrencyTag>(p, pipeline_normal_neighbors, pwn_maps());
+/// MST orientation in place of the normals already in `p` (one seed per connected component of the
+/// k-NN graph; see jet_and_mst below for why and for what is dropped).
+inline void mst_orient_by_component(Point_with_normal_vector& p) {
   std::size_t oriented = 0;
   for (std::size_t round = 0; round < pipeline_max_mst_rounds && p.size() - oriented > pipeline_normal_neighbors;
        ++round) {
@@ -179,6 +178,20 @@ void jet_and_mst(Point_with_normal_vector& p) {
     oriented += done;
   }
   p.resize(oriented);
+}
+
+/// Jet normals + MST orientation in place. mst_orient_normals orients the connected component of
+/// the k-NN graph that holds its seed (the highest point, its normal turned to +z) and partitions
+/// the others to the end: on a scan with clustered outliers the seed is often in a cluster, and a
+/// single call leaves the object itself unoriented (measured on the cow scan of the end-to-end
+/// test: 413 of 19480 points oriented). So the call is repeated on the unoriented rest, each
+/// component getting its own seed (at most pipeline_max_mst_rounds rounds); components with fewer
+/// than pipeline_min_component_fraction of the points, and what is still unoriented after that,
+/// are dropped.
+template <class ConcurrencyTag>
+void jet_and_mst(Point_with_normal_vector& p) {
+  CGAL::jet_estimate_normals<ConcurrencyTag>(p, pipeline_normal_neighbors, pwn_maps());
+  mst_orient_by_component(p);
 }
 
 inline Point_with_normal_vector with_zero_normals(const std::vector<Point_3>& points) {
@@ -285,6 +298,8 @@ Pipeline_result run_method(Method m, const std::vector<Point_3>& scan) {
       return run_cgal_cleaning<ConcurrencyTag>(scan);
     case Method::OURS:
       return run_ours<ConcurrencyTag>(scan);
+    case Method::PCL:
+      throw std::invalid_argument("run_method: PCL's pipeline is run_pcl, in support/pcl_pipeline.h");
   }
   return {};
 }
@@ -346,6 +361,7 @@ inline std::vector<Point_3> dense_sampling(const Surface_mesh& m, std::size_t n,
 /// One method's figures on one scan (lengths over the mesh's bbox diagonal).
 struct End_to_end_row {
   Method method = Method::RAW;
+  std::string label;  ///< Pipeline_result::label
   std::size_t n_points = 0;
   double completeness = 0;     ///< completeness at 1% of the diagonal
   double far_fraction = 0;     ///< fraction of the points farther than 1% of the diagonal from the mesh
@@ -383,43 +399,51 @@ struct End_to_end_evaluation {
   }
 };
 
+/// Measures one method's output `out` on `scan` and appends its row (and the output) to `e`.
+template <class ConcurrencyTag = CGAL::Parallel_if_available_tag>
+void evaluate_method(End_to_end_evaluation& e, Pipeline_result out, const Mesh_reference& ref, const Scan& scan,
+                     const End_to_end_options& o = End_to_end_options()) {
+  const Method m = out.method;
+  End_to_end_row r;
+  r.method = m;
+  r.label = out.label;
+  r.seconds = out.seconds;
+  const std::vector<Point_3>& pts = m == Method::RAW ? scan.points : split(out.points).first;
+  r.n_points = pts.size();
+  r.completeness = completeness_at(pts, ref, 0.01, o.completeness_samples);
+  r.far_fraction = outlier_fraction(pts, ref, 0.01);
+  r.accuracy_mean = accuracy(pts, ref).mean;
+  if (m != Method::RAW) {
+    const auto pn = split(out.points);
+    r.outward = normal_error(pn.first, pn.second, ref, 0.01).orientation_consistency;
+  }
+  r.recovered = recovered_fraction(scan.points, pts, ref, 0.01, o.completeness_samples, 7,
+                                   m == Method::RAW ? &e.raw_missed : nullptr);
+  if (o.poisson && (o.poisson_raw || m != Method::RAW)) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::optional<Surface_mesh> surface = poisson_reconstruction<ConcurrencyTag>(out.points);
+    r.poisson_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (surface) {
+      r.poisson_ok = true;
+      r.poisson = chamfer_distance(*surface, ref, o.chamfer_samples);
+      if (m == Method::CGAL_CLEANING)
+        e.watertight_recovered = recovered_fraction(scan.points, dense_sampling(*surface, o.watertight_samples), ref,
+                                                    0.01, o.completeness_samples);
+    }
+  }
+  e.rows.push_back(r);
+  e.outputs.push_back(std::move(out));
+}
+
+/// The table of one scan: every method of all_methods().
 template <class ConcurrencyTag = CGAL::Parallel_if_available_tag>
 End_to_end_evaluation evaluate_end_to_end(const Mesh_reference& ref, const Scan& scan,
                                           const End_to_end_options& o = End_to_end_options()) {
   End_to_end_evaluation e;
   e.scan_points = scan.size();
   e.raw_inlier_accuracy = accuracy(scan.inlier_points(), ref).mean;
-  for (Method m : all_methods()) {
-    Pipeline_result out = run_method<ConcurrencyTag>(m, scan.points);
-    End_to_end_row r;
-    r.method = m;
-    r.seconds = out.seconds;
-    const std::vector<Point_3>& pts = m == Method::RAW ? scan.points : split(out.points).first;
-    r.n_points = pts.size();
-    r.completeness = completeness_at(pts, ref, 0.01, o.completeness_samples);
-    r.far_fraction = outlier_fraction(pts, ref, 0.01);
-    r.accuracy_mean = accuracy(pts, ref).mean;
-    if (m != Method::RAW) {
-      const auto pn = split(out.points);
-      r.outward = normal_error(pn.first, pn.second, ref, 0.01).orientation_consistency;
-    }
-    r.recovered = recovered_fraction(scan.points, pts, ref, 0.01, o.completeness_samples, 7,
-                                     m == Method::RAW ? &e.raw_missed : nullptr);
-    if (o.poisson && (o.poisson_raw || m != Method::RAW)) {
-      const auto t0 = std::chrono::steady_clock::now();
-      const std::optional<Surface_mesh> surface = poisson_reconstruction<ConcurrencyTag>(out.points);
-      r.poisson_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      if (surface) {
-        r.poisson_ok = true;
-        r.poisson = chamfer_distance(*surface, ref, o.chamfer_samples);
-        if (m == Method::CGAL_CLEANING)
-          e.watertight_recovered = recovered_fraction(scan.points, dense_sampling(*surface, o.watertight_samples), ref,
-                                                      0.01, o.completeness_samples);
-      }
-    }
-    e.rows.push_back(r);
-    e.outputs.push_back(std::move(out));
-  }
+  for (Method m : all_methods())
+    evaluate_method<ConcurrencyTag>(e, run_method<ConcurrencyTag>(m, scan.points), ref, scan, o);
   return e;
 }
 
@@ -437,9 +461,10 @@ inline std::string print(const End_to_end_evaluation& e, const std::string& titl
     std::snprintf(buf, sizeof buf,
                   "  %-14s n=%7zu compl@1%%=%.4f recovered=%5.1f%% far>1%%=%.3f%% mean=%.4f%% outward=%.4f "
                   "poisson chamfer=%s%.4f%% (t->s %.4f%% s->t %.4f%%) time %.2f s poisson %.2f s\n",
-                  method_name(r.method), r.n_points, r.completeness, 100 * r.recovered, 100 * r.far_fraction,
-                  100 * r.accuracy_mean, r.outward, r.poisson_ok ? "" : "FAILED ", 100 * r.poisson.symmetric,
-                  100 * r.poisson.truth_to_surface, 100 * r.poisson.surface_to_truth, r.seconds, r.poisson_seconds);
+                  r.label.empty() ? method_name(r.method) : r.label.c_str(), r.n_points, r.completeness,
+                  100 * r.recovered, 100 * r.far_fraction, 100 * r.accuracy_mean, r.outward,
+                  r.poisson_ok ? "" : "FAILED ", 100 * r.poisson.symmetric, 100 * r.poisson.truth_to_surface,
+                  100 * r.poisson.surface_to_truth, r.seconds, r.poisson_seconds);
     s += buf;
     const Pipeline_result& out = e.outputs[std::size_t(&r - e.rows.data())];
     s += "    stages:";
