@@ -80,8 +80,11 @@ constexpr double pcl_voxel_over_spacing = 1.0;
 
 struct Pcl_settings {
   Pcl_upsampling upsampling = Pcl_upsampling::VOXEL_GRID_DILATION;
-  int dilation_iterations = 2;  ///< VOXEL_GRID_DILATION only
-  unsigned threads = 2;         ///< MovingLeastSquares::setNumberOfThreads
+  /// VOXEL_GRID_DILATION only. Default 4: the strongest on completeness at 1% of the 1-4 measured on
+  /// the four scans of the end-to-end table (consolidation.md, "PCL"), and the farthest reach
+  /// measured (far points grow with it: up to 3.9% at 4).
+  int dilation_iterations = 4;
+  unsigned threads = 2;  ///< MovingLeastSquares::setNumberOfThreads
 };
 
 /// "PCL <method>" (with the dilation count for VOXEL_GRID_DILATION).

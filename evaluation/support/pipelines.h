@@ -450,12 +450,12 @@ End_to_end_evaluation evaluate_end_to_end(const Mesh_reference& ref, const Scan&
 /// The table as text, one line per method (percentages of the diagonal).
 inline std::string print(const End_to_end_evaluation& e, const std::string& title) {
   std::string s;
-  char buf[512];
+  char buf[512], watertight[32] = "(not measured)";
+  if (e.watertight_recovered >= 0) std::snprintf(watertight, sizeof watertight, "%.1f%%", 100 * e.watertight_recovered);
   std::snprintf(buf, sizeof buf,
                 "%s: %zu scan points, raw misses %.3f%% of the area, raw inliers' mean distance %.4f%%, "
-                "watertight reference recovers %.1f%%\n",
-                title.c_str(), e.scan_points, 100 * e.raw_missed, 100 * e.raw_inlier_accuracy,
-                100 * e.watertight_recovered);
+                "watertight reference recovers %s\n",
+                title.c_str(), e.scan_points, 100 * e.raw_missed, 100 * e.raw_inlier_accuracy, watertight);
   s += buf;
   for (const auto& r : e.rows) {
     std::snprintf(buf, sizeof buf,

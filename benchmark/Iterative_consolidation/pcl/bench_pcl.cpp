@@ -12,7 +12,7 @@
 //   bench_pcl [N=200000] [threads=2] [methods=ours,cleaning,pcl]
 //                              the timing benchmark of bench_consolidation (end_to_end_bench.h: the
 //                              ~N-point bear scan, one child process per method); PCL methods:
-//                              pcl (= pcl-voxel2), pcl-none, pcl-plane, pcl-random, pcl-voxel<k>
+//                              pcl (= pcl-voxel4, the strongest), pcl-none, pcl-plane, pcl-random, pcl-voxel<k>
 #include "end_to_end_bench.h"
 
 #include <support/pcl_pipeline.h>
