@@ -52,7 +52,8 @@ bool parse_pcl(const std::string& name, Pcl_settings& s) {
 
 Pipeline_result run_any(const std::string& name, const std::vector<Point_3>& scan) {
   Pcl_settings s;
-  s.threads = bench_threads;
+  // PCL's OpenMP threads: the benchmark's `threads` (run_one's global_control).
+  s.threads = unsigned(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
   if (parse_pcl(name, s)) return run_pcl<CGAL::Parallel_tag>(scan, s);
   return ICon_bench::run_named_method(name, scan);
 }
