@@ -23,7 +23,8 @@
 //      std::random_device, so this variant is not reproducible);
 //    - VOXEL_GRID_DILATION (PCL's hole filling): voxel size s, `dilation_iterations` dilations (the
 //      output is the voxel centres projected to the MLS surface of their nearest input point).
-// 4. Orientation: PCL's MLS normals have no consistent sign; they are oriented as the CGAL
+// 4. Orientation (after putting PCL's output in a fixed order: see run_pcl): PCL's MLS normals
+//    have no consistent sign; they are oriented as the CGAL
 //    baselines' are, by CGAL::mst_orient_normals (k = 18) run once per connected component of the
 //    k-NN graph, components under 1% of the points dropped (detail::mst_orient_by_component of
 //    pipelines.h: the same code as the baselines' jet_and_mst, without its jet estimation).
@@ -41,6 +42,7 @@
 
 #include <CGAL/compute_average_spacing.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -150,8 +152,19 @@ Pipeline_result run_pcl(const std::vector<Point_3>& scan, const Pcl_settings& s 
   mls.process(out);
   t.stage("MovingLeastSquares", out.size());
 
+  // PCL's OpenMP loop concatenates its threads' outputs in a run-dependent order, and the MST
+  // orientation (which points it keeps) depends on the order: the output is put in a fixed order
+  // first, stably by the input point each output point comes from (PCL's corresponding indices;
+  // the samples of one input point are made in a fixed order).
+  std::vector<std::size_t> order(out.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  const pcl::PointIndicesConstPtr from = mls.getCorrespondingIndices();
+  if (from && from->indices.size() == out.size())
+    std::stable_sort(order.begin(), order.end(),
+                     [&](std::size_t a, std::size_t b) { return from->indices[a] < from->indices[b]; });
   r.points.reserve(out.size());
-  for (const pcl::PointNormal& p : out) {
+  for (std::size_t i : order) {
+    const pcl::PointNormal& p = out[i];
     const Vector_3 n(p.normal_x, p.normal_y, p.normal_z);
     const double len = std::sqrt(n.squared_length());
     if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z) || !(len > 0) || !std::isfinite(len))
@@ -159,7 +172,7 @@ Pipeline_result run_pcl(const std::vector<Point_3>& scan, const Pcl_settings& s 
     r.points.emplace_back(Point_3(p.x, p.y, p.z), n / len);
   }
   detail::mst_orient_by_component(r.points);
-  t.stage("MST orientation", r.points.size());
+  t.stage("order + MST orientation", r.points.size());
   return r;
 }
 

@@ -368,6 +368,7 @@ struct End_to_end_row {
   double accuracy_mean = 0;    ///< mean point-to-mesh distance / diag (every point)
   double outward = -1;         ///< outward-normal fraction (points within 1%); -1 for RAW (no normals)
   double recovered = 0;        ///< fraction of the raw scan's missed area covered (recovered_fraction)
+  bool poisson_run = false;    ///< the Poisson reconstruction was attempted (End_to_end_options)
   bool poisson_ok = false;     ///< the Poisson reconstruction succeeded
   Chamfer poisson;             ///< Chamfer distance of its Poisson reconstruction to the mesh
   double seconds = 0;          ///< the method's run time
@@ -399,7 +400,8 @@ struct End_to_end_evaluation {
   }
 };
 
-/// Measures one method's output `out` on `scan` and appends its row (and the output) to `e`.
+/// Measures one method's output `out` on `scan` and appends its row (and the output) to `e`, an
+/// evaluation of that scan as evaluate_end_to_end makes it (its RAW row gives raw_missed).
 template <class ConcurrencyTag = CGAL::Parallel_if_available_tag>
 void evaluate_method(End_to_end_evaluation& e, Pipeline_result out, const Mesh_reference& ref, const Scan& scan,
                      const End_to_end_options& o = End_to_end_options()) {
@@ -420,6 +422,7 @@ void evaluate_method(End_to_end_evaluation& e, Pipeline_result out, const Mesh_r
   r.recovered = recovered_fraction(scan.points, pts, ref, 0.01, o.completeness_samples, 7,
                                    m == Method::RAW ? &e.raw_missed : nullptr);
   if (o.poisson && (o.poisson_raw || m != Method::RAW)) {
+    r.poisson_run = true;
     const auto t0 = std::chrono::steady_clock::now();
     const std::optional<Surface_mesh> surface = poisson_reconstruction<ConcurrencyTag>(out.points);
     r.poisson_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -459,12 +462,16 @@ inline std::string print(const End_to_end_evaluation& e, const std::string& titl
   s += buf;
   for (const auto& r : e.rows) {
     std::snprintf(buf, sizeof buf,
-                  "  %-14s n=%7zu compl@1%%=%.4f recovered=%5.1f%% far>1%%=%.3f%% mean=%.4f%% outward=%.4f "
-                  "poisson chamfer=%s%.4f%% (t->s %.4f%% s->t %.4f%%) time %.2f s poisson %.2f s\n",
+                  "  %-14s n=%7zu compl@1%%=%.4f recovered=%5.1f%% far>1%%=%.3f%% mean=%.4f%% outward=%.4f ",
                   r.label.empty() ? method_name(r.method) : r.label.c_str(), r.n_points, r.completeness,
-                  100 * r.recovered, 100 * r.far_fraction, 100 * r.accuracy_mean, r.outward,
-                  r.poisson_ok ? "" : "FAILED ", 100 * r.poisson.symmetric, 100 * r.poisson.truth_to_surface,
-                  100 * r.poisson.surface_to_truth, r.seconds, r.poisson_seconds);
+                  100 * r.recovered, 100 * r.far_fraction, 100 * r.accuracy_mean, r.outward);
+    s += buf;
+    if (r.poisson_run)
+      std::snprintf(buf, sizeof buf, "poisson chamfer=%s%.4f%% (t->s %.4f%% s->t %.4f%%) time %.2f s poisson %.2f s\n",
+                    r.poisson_ok ? "" : "FAILED ", 100 * r.poisson.symmetric, 100 * r.poisson.truth_to_surface,
+                    100 * r.poisson.surface_to_truth, r.seconds, r.poisson_seconds);
+    else
+      std::snprintf(buf, sizeof buf, "poisson not run time %.2f s\n", r.seconds);
     s += buf;
     const Pipeline_result& out = e.outputs[std::size_t(&r - e.rows.data())];
     s += "    stages:";
