@@ -410,15 +410,14 @@ void evaluate_method(End_to_end_evaluation& e, Pipeline_result out, const Mesh_r
   r.method = m;
   r.label = out.label;
   r.seconds = out.seconds;
-  const std::vector<Point_3>& pts = m == Method::RAW ? scan.points : split(out.points).first;
+  std::pair<std::vector<Point_3>, std::vector<Vector_3>> pn;  // the output split once (RAW: the scan)
+  if (m != Method::RAW) pn = split(out.points);
+  const std::vector<Point_3>& pts = m == Method::RAW ? scan.points : pn.first;
   r.n_points = pts.size();
   r.completeness = completeness_at(pts, ref, 0.01, o.completeness_samples);
   r.far_fraction = outlier_fraction(pts, ref, 0.01);
   r.accuracy_mean = accuracy(pts, ref).mean;
-  if (m != Method::RAW) {
-    const auto pn = split(out.points);
-    r.outward = normal_error(pn.first, pn.second, ref, 0.01).orientation_consistency;
-  }
+  if (m != Method::RAW) r.outward = normal_error(pn.first, pn.second, ref, 0.01).orientation_consistency;
   r.recovered = recovered_fraction(scan.points, pts, ref, 0.01, o.completeness_samples, 7,
                                    m == Method::RAW ? &e.raw_missed : nullptr);
   if (o.poisson && (o.poisson_raw || m != Method::RAW)) {
