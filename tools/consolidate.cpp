@@ -62,6 +62,9 @@ const char* usage_text =
     "                           (default 1.5 x the input's mean nearest-neighbour spacing)\n"
     "  --no-projection          keep the added points on the up-sampled particle surface instead\n"
     "                           of projecting them onto the scan's own (APSS) surface\n"
+    "  --rim-steps N            after the loop, fronts of the rim extension: each rim point of the\n"
+    "                           scan adds a point one selection radius across its gap, on the\n"
+    "                           scan's APSS surface (default 1; 0: none)\n"
     "  --spacing S              target spacing of the up-sampling (default the input's spacing)\n"
     "  --radius R               WLOP ball radius, h = 2R (default L_avg of the particles)\n"
     "  --drop-ratio F           stop when new points drop by less than F per iteration (default 0.4)\n"
@@ -87,7 +90,7 @@ struct Options {
   ICon::Orientation_policy policy = ICon::Orientation_policy::PRIORITY_PROPAGATION;
   std::optional<double> mean_shift_factor, particles, noise_distance, selection_radius, spacing, radius, drop_ratio,
       min_new_fraction, min_component_fraction;
-  std::optional<long long> iterations, wlop_iterations, repulsion_passes, threads;
+  std::optional<long long> iterations, wlop_iterations, repulsion_passes, rim_steps, threads;
   std::optional<unsigned long long> seed;
   bool plain_wlop = false, no_particle_outliers = false, no_noise_removal = false, no_projection = false, quiet = false,
        ascii = false;
@@ -138,6 +141,8 @@ Options parse(int argc, char** argv, bool& help) {
       o.no_projection = true;
     else if (a == "--noise-distance")
       o.noise_distance = parse_real(a, value());
+    else if (a == "--rim-steps")
+      o.rim_steps = parse_integer(a, value());
     else if (a == "--repulsion-passes")
       o.repulsion_passes = parse_integer(a, value());
     else if (a == "--selection-radius")
@@ -245,7 +250,9 @@ std::string json_report(const Options& o, const ICon::Consolidation_report& r) {
     << ", \"noise_distance\": " << r.noise_threshold << ", \"repulsion_passes\": "
     << o.repulsion_passes.value_or(static_cast<long long>(ICon::internal::apss_default_repulsion_passes))
     << ", \"selection_radius\": " << r.selection_radius
-    << ", \"project_added_points\": " << (o.no_projection ? "false" : "true") << ", \"spacing\": " << r.spacing
+    << ", \"project_added_points\": " << (o.no_projection ? "false" : "true") << ", \"rim_extension_steps\": "
+    << o.rim_steps.value_or(static_cast<long long>(ICon::internal::consolidation_default_rim_extension_steps))
+    << ", \"spacing\": " << r.spacing
     << ", \"drop_ratio\": " << o.drop_ratio.value_or(ICon::internal::consolidation_default_drop_ratio)
     << ", \"min_new_fraction\": " << o.min_new_fraction.value_or(ICon::internal::consolidation_default_min_new_fraction)
     << ", \"min_component_fraction\": "
@@ -261,10 +268,11 @@ std::string json_report(const Options& o, const ICon::Consolidation_report& r) {
   s << "  \"input_points\": " << r.input_points << ", \"context_points\": " << r.context_points
     << ", \"removed_input_points\": " << r.removed_input_points
     << ", \"removed_component_points\": " << r.removed_component_points << ", \"added_points\": " << r.added_points
-    << ", \"output_points\": " << r.output_points
+    << ", \"rim_extension_points\": " << r.rim_extension_points << ", \"output_points\": " << r.output_points
     << ",\n  \"input_normals_used\": " << (r.input_normals_used ? "true" : "false") << ", \"termination\": \""
     << termination_name(r.termination) << "\", \"time_normals\": " << r.time_normals
-    << ", \"time_total\": " << r.time_total << ",\n  \"iterations\": [";
+    << ", \"time_rim_extension\": " << r.time_rim_extension << ", \"time_total\": " << r.time_total
+    << ",\n  \"iterations\": [";
   for (std::size_t i = 0; i < r.iterations.size(); ++i) {
     const auto& it = r.iterations[i];
     s << (i ? ",\n" : "\n") << "    {\"alive_particles\": " << it.alive_particles
@@ -324,6 +332,8 @@ ICon::Consolidation_report run(std::vector<Point_with_normal>& points, const Opt
                 .remove_particle_outliers(!o.no_particle_outliers)
                 .remove_sample_noise(!o.no_noise_removal)
                 .project_added_points(!o.no_projection)
+                .number_of_rim_extension_steps(o.rim_steps.value_or(
+                    static_cast<long long>(ICon::internal::consolidation_default_rim_extension_steps)))
                 .number_of_repulsion_passes(
                     o.repulsion_passes.value_or(static_cast<long long>(ICon::internal::apss_default_repulsion_passes)))
                 .termination_drop_ratio(o.drop_ratio.value_or(ICon::internal::consolidation_default_drop_ratio))

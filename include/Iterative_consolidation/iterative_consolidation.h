@@ -100,6 +100,16 @@ namespace ICon {
 ///    rather than lying on the smoother particle surface (ours, not in the thesis; measured in
 ///    consolidation.md). A point with no point of P within the support keeps its up-sampled
 ///    position and normal. `false`: the thesis' merge, unprojected.
+///  - `number_of_rim_extension_steps` (default 1): after the loop, fronts of the rim extension
+///    (ours, not in the thesis; consolidation.md, "Rim extension"), in [0, 100]. A rim point of
+///    the input (its nearest points leave an angle wider than 120 degrees around it in its tangent
+///    plane: the up-sampling's boundary rule) adds one point a `selection_radius` away across that
+///    gap, projected onto the APSS of P, unless a point of P (or of the front) is closer than 0.9
+///    times that radius, an anchor or context point is its nearest point, or another new point lies
+///    within the target spacing; the APSS normal goes with it. Each further step grows the front by
+///    one more point. It fills the narrow occluded strips along the scan's rims that the particle
+///    surface does not reach; on an open surface the border grows by about one selection radius
+///    per step (measured in consolidation.md). 0: none.
 ///  - `target_spacing` (default: the input's mean positive nearest-neighbour distance): spacing of
 ///    the up-sampling; fixed from outside for a tiled run.
 ///  - `neighbor_radius` (default: L_avg of the particles, recomputed each iteration): WLOP ball
@@ -172,6 +182,9 @@ Consolidation_report iterative_consolidation(PointRange& points,
       real_option(fn, "selection_radius", np, ICon::internal_np::selection_radius, 0.0, positive_reals());
   s.project_added_points =
       value_option(np, ICon::internal_np::project_added_points, consolidation_default_project_added_points);
+  s.rim_extension_steps =
+      unsigned(count_option(fn, "number_of_rim_extension_steps", np, ICon::internal_np::number_of_rim_extension_steps,
+                            consolidation_default_rim_extension_steps, 0, 100));
   s.spacing = real_option(fn, "target_spacing", np, ICon::internal_np::target_spacing, 0.0, positive_reals());
   s.radius = real_option(fn, "neighbor_radius", np, CGAL::internal_np::neighbor_radius, 0.0, positive_reals());
   s.noise_threshold =

@@ -53,6 +53,7 @@
 #include <Iterative_consolidation/internal/neighbor_search.h>
 #include <Iterative_consolidation/internal/random.h>
 #include <Iterative_consolidation/internal/refinement_engine.h>
+#include <Iterative_consolidation/internal/rim_extension_engine.h>
 #include <Iterative_consolidation/internal/spacing.h>
 #include <Iterative_consolidation/internal/spatial_order.h>
 #include <Iterative_consolidation/internal/types.h>
@@ -100,14 +101,16 @@ struct Consolidation_report {
   std::size_t context_points = 0;            ///< context-only points among them (never moved, removed or output)
   std::size_t removed_input_points = 0;      ///< input points removed (sample noise, small components)
   std::size_t removed_component_points = 0;  ///< of them, removed after the loop as small components
-  std::size_t added_points = 0;              ///< up-sampled points appended
+  std::size_t added_points = 0;              ///< up-sampled points appended (rim extension included)
+  std::size_t rim_extension_points = 0;      ///< of them, added by the rim extension after the loop
   std::size_t output_points = 0;             ///< the container's size afterwards
   double noise_threshold = 0.0;              ///< distance of the sample-noise removal
   double spacing = 0.0;                      ///< target spacing of the up-sampling (P0's mean NN distance)
   double selection_radius = 0.0;             ///< radius of the selection of up-sampled points
   bool input_normals_used = false;           ///< false: normals were estimated (PCA) and oriented (MST)
   Consolidation_termination termination = Consolidation_termination::MAXIMUM_ITERATIONS;
-  double time_normals = 0.0;  ///< normal estimation and orientation (0 when given)
+  double time_normals = 0.0;        ///< normal estimation and orientation (0 when given)
+  double time_rim_extension = 0.0;  ///< the rim extension after the loop
   double time_total = 0.0;
 };
 
@@ -211,6 +214,18 @@ constexpr double consolidation_component_link_over_spacing = 3.0;
 /// the run without removal. Outliers lie at least 3.6 spacings from the mesh there; the inliers'
 /// distance to the plane of their 6 nearest points is at most 2.0 spacings.
 constexpr double consolidation_component_plane_tolerance_over_spacing = 2.0;
+/// Rim extension after the loop (ours, not in the thesis; internal/rim_extension_engine.h,
+/// doc/Iterative_consolidation/consolidation.md, "Rim extension"): fronts of one point per rim
+/// point of the input, each a selection radius from its rim point across its gap, on the APSS of
+/// P, where the gap has a far side. Measured on the end-to-end scans (cow, bear, homer,
+/// triceratops; grid 160; default seed): one front took the recovered fraction of the missed
+/// area from 34.6 / 36.6 / 32.7 / 32.6% to 71.5 / 57.0 / 43.4 / 64.4%, the points farther than 1%
+/// of the diagonal at 0.083 / 0.000 / 0.039 / 0.000% of the output (0.078 / 0 / 0.040 / 0 before),
+/// nothing past the border of the open half bear. A second front (scratch runs, without the
+/// far-side test) added 0-14 points of recovered area but tripled the far points on the cow and
+/// the homer: the front drifts off where the hidden surface bends away.
+constexpr unsigned consolidation_default_rim_extension_steps = 1;
+
 /// Cap on the points one up-sampling may insert, as a multiple of |P0| (memory guard only).
 constexpr std::size_t consolidation_max_growth = 64;
 
@@ -229,6 +244,7 @@ struct Consolidation_settings {
   double spacing = 0.0;           ///< fixed target spacing of the up-sampling; 0: P0's mean NN distance
   double selection_radius = 0.0;  ///< 0: consolidation_default_selection_radius_over_spacing * spacing
   bool project_added_points = consolidation_default_project_added_points;
+  unsigned rim_extension_steps = consolidation_default_rim_extension_steps;  ///< 0: no rim extension
   double noise_threshold = 0.0;  ///< sample-noise removal distance; 0: 3h/8 of iteration 0
   double max_elevation_sine = consolidation_max_elevation_sine;                  ///< >= 1: no elevation guard
   double min_component_fraction = consolidation_default_min_component_fraction;  ///< 0: no component removal
@@ -652,12 +668,42 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
       }
       P[w] = P[k];
       PN[w] = PN[k];
+      PX[w] = PX[k];
       src[w] = src[k];
       ++w;
     }
     P.resize(w);
     PN.resize(w);
+    PX.resize(w);
     src.resize(w);
+  }
+
+  // ---- after the loop: rim extension (the input's rim points, not anchors or context points,
+  // each add one point across their gap, on the APSS of P; nothing next to a blocked point)
+  if (s.rim_extension_steps > 0 && P.size() >= 3) {
+    const auto t_rim = Clock::now();
+    const double l_avg_p = order_independent_mean_knn_spacing<ConcurrencyTag>(P, l_avg_neighbors);
+    if (l_avg_p > 0.0) {
+      Apss_surface surface;
+      surface.build<ConcurrencyTag>(P, PN, support_over_l_avg * l_avg_p);
+      std::vector<std::uint8_t> centre(P.size());
+      for (std::size_t k = 0; k < P.size(); ++k) centre[k] = src[k] != npos && !PX[k] ? 1 : 0;
+      Rim_extension_settings rs;
+      rs.step = selection_radius;
+      rs.min_separation = spacing;
+      rs.steps = s.rim_extension_steps;
+      Vec3_array rim_points, rim_normals;
+      if (!extend_rims<ConcurrencyTag>(P, PN, centre, PX, surface, rs, rim_points, rim_normals,
+                                       [&] { return progress.report(1.0); }))
+        return false;
+      for (std::size_t k = 0; k < rim_points.size(); ++k) {
+        P.push_back(rim_points[k]);
+        PN.push_back(rim_normals[k]);
+        src.push_back(npos);
+      }
+      rep.rim_extension_points = rim_points.size();
+    }
+    rep.time_rim_extension = seconds_between(t_rim, Clock::now());
   }
 
   // ---- hand back

@@ -59,3 +59,6 @@ ICON_add_named_parameter(repulsion_weight_t, repulsion_weight, repulsion_weight)
                                                          min_component_fraction)
                                     ICON_add_named_parameter(project_added_points_t, project_added_points,
                                                              project_added_points)
+                                        ICON_add_named_parameter(number_of_rim_extension_steps_t,
+                                                                 number_of_rim_extension_steps,
+                                                                 number_of_rim_extension_steps)

@@ -1,0 +1,241 @@
+// Rim extension (ours, not in the thesis): the last stage of the driver. Where the scan stops at
+// the rim of a hole, each rim point adds one point across the gap, on the APSS of the scan.
+//
+// The up-sampling of the particles fills the holes that its coarse PN triangles span; what it
+// leaves are mostly narrow occluded strips along the scan's rims (doc/Iterative_consolidation/
+// consolidation.md, "Rim extension"). A rim point c of P is a point whose ring (its
+// `neighbors` nearest points of P, with the refinement's one-ring test: same side, height not
+// above the tangential distance) leaves an angle wider than `max_fan_angle` around c in its
+// tangent plane: the refinement's boundary rule (refinement_engine.h, 5.1 item 4). Its candidate
+// is c + step u, u the bisector of that widest gap, projected onto the APSS of P (apss_engine.h).
+// A rim point extends only when the gap has a far side: one of its `across_neighbors` nearest
+// points (of the same orientation, not above its tangential distance) lies beyond the candidate,
+// within 60 degrees of u. An open border has none, nor has a hole too wide for that neighbourhood,
+// so neither grows. The candidate is kept when
+//   - the projection is defined and its normal is within max_normal_angle of n_c,
+//   - it moved by at most step / 2 (it stays about `step` from c),
+//   - its nearest point of the current set is at least clearance_ratio * step away and is not
+//     blocked (an anchor or a context point),
+//   - no candidate kept before it lies within `min_separation`: candidates are taken by decreasing
+//     clearance, ties by centre index (the largest gaps first, a fixed order).
+// With `steps` > 1 the kept points are the rims of the next step (against P and every point kept
+// so far, still projected onto the APSS of P, so the front cannot leave that surface's support).
+//
+// Every new point lies within `steps * 1.5 * step` of a point of P. Deterministic: per-centre and
+// per-candidate slots in parallel, the merge sequential in a total order.
+#ifndef ICON_INTERNAL_RIM_EXTENSION_ENGINE_H
+#define ICON_INTERNAL_RIM_EXTENSION_ENGINE_H
+
+#include <Iterative_consolidation/internal/apss_engine.h>
+#include <Iterative_consolidation/internal/neighbor_search.h>
+#include <Iterative_consolidation/internal/parallel.h>
+#include <Iterative_consolidation/internal/refinement_engine.h>
+#include <Iterative_consolidation/internal/thread_buffers.h>
+#include <Iterative_consolidation/internal/types.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <unordered_map>
+#include <vector>
+
+namespace ICon {
+namespace internal {
+
+/// Largest angle between a new point's normal and its rim point's (the refinement's PN limit).
+constexpr double rim_extension_max_normal_angle_degrees = 30.0;
+/// A candidate whose nearest point is closer than this fraction of the step is not in a gap.
+constexpr double rim_extension_clearance_ratio = 0.9;
+/// Fewest ring points that make a rim: an isolated point (an outlier left, a grazing sample) has
+/// no ring to speak of, and a gap around it says nothing about a hole.
+constexpr std::size_t rim_extension_min_ring = 3;
+
+struct Rim_extension_settings {
+  double step = 0.0;            ///< distance of a new point from its rim point (> 0)
+  double min_separation = 0.0;  ///< between two new points (> 0)
+  unsigned steps = 1;           ///< fronts; 0: nothing
+  std::size_t neighbors = refinement_default_neighbors;
+  double max_fan_angle = refinement_default_max_fan_angle_degrees * 3.14159265358979323846 / 180.0;
+  double max_normal_angle = rim_extension_max_normal_angle_degrees * 3.14159265358979323846 / 180.0;
+  double clearance_ratio = rim_extension_clearance_ratio;
+  /// A rim point extends only when one of its this many nearest points lies across its gap (0: no
+  /// test): the reach of the up-sampling's rim fans (refinement_gap_neighbors_factor x 16).
+  std::size_t across_neighbors = refinement_gap_neighbors_factor * refinement_default_neighbors;
+};
+
+namespace rim_detail {
+
+/// The candidate of centre c (true when c is a rim point): `dir` the unit bisector of the widest
+/// gap of c's ring in its tangent plane.
+inline bool rim_direction(const Vec3_array& S, const Vec3_array& SN, Index c, const Knn_buffer& knn,
+                          const Rim_extension_settings& s, std::vector<double>& angles, Vec3& dir) {
+  const Vec3& pc = S[c];
+  const Vec3& nc = SN[c];
+  const Vec3 e1 = refinement_detail::any_orthogonal_unit(nc);
+  const Vec3 e2 = nc.cross(e1);
+  angles.clear();
+  for (std::size_t j = 0; j < knn.size(); ++j) {
+    const Index q = knn[j].index;
+    const Vec3 d = S[q] - pc;
+    const double height = d.dot(nc);
+    const Vec3 u = d - height * nc;
+    const double t = u.norm();
+    if (!(t > 0.0) || std::abs(height) > t) continue;
+    if (!(SN[q].dot(nc) > 0.0)) continue;
+    angles.push_back(std::atan2(u.dot(e2), u.dot(e1)));
+  }
+  if (angles.size() < rim_extension_min_ring) return false;
+  std::sort(angles.begin(), angles.end());
+  constexpr double two_pi = 2.0 * 3.14159265358979323846;
+  double widest = -1.0, bisector = 0.0;
+  for (std::size_t j = 0; j < angles.size(); ++j) {
+    const double a = angles[j];
+    const double b = j + 1 < angles.size() ? angles[j + 1] : angles[0] + two_pi;
+    if (b - a > widest) {
+      widest = b - a;
+      bisector = 0.5 * (a + b);
+    }
+  }
+  if (!(widest > s.max_fan_angle)) return false;
+  dir = std::cos(bisector) * e1 + std::sin(bisector) * e2;
+  return true;
+}
+
+/// Integer cell of p in a grid of cell `size` (for the merge's separation test).
+inline std::uint64_t cell_key(const Vec3& p, double size, std::int64_t& ix, std::int64_t& iy, std::int64_t& iz) {
+  ix = std::int64_t(std::floor(p.x() / size));
+  iy = std::int64_t(std::floor(p.y() / size));
+  iz = std::int64_t(std::floor(p.z() / size));
+  return (std::uint64_t(ix) * 73856093u) ^ (std::uint64_t(iy) * 19349663u) ^ (std::uint64_t(iz) * 83492791u);
+}
+
+}  // namespace rim_detail
+
+/// Extends the rims of P (points, unit oriented normals) onto `surface` (the APSS of P). Centres
+/// are the points with `is_centre[k]`; `blocked[k]` (empty: none) marks points of P next to which
+/// nothing is added. Appends the new points and their normals to `out_points` / `out_normals`;
+/// returns false when `keep_going()` (called once per step) returns false.
+template <typename ConcurrencyTag, typename KeepGoing>
+bool extend_rims(const Vec3_array& P, const Vec3_array& PN, const std::vector<std::uint8_t>& is_centre,
+                 const std::vector<std::uint8_t>& blocked, const Apss_surface& surface, const Rim_extension_settings& s,
+                 Vec3_array& out_points, Vec3_array& out_normals, KeepGoing&& keep_going) {
+  if (s.steps == 0 || P.size() < 3 || !(s.step > 0.0) || !(s.min_separation > 0.0)) return true;
+  Vec3_array S = P, SN = PN;  // P and every point kept so far
+  std::vector<Index> front;
+  for (std::size_t k = 0; k < P.size(); ++k)
+    if (is_centre[k]) front.push_back(Index(k));
+  const double cos_normal = std::cos(s.max_normal_angle);
+  const double clearance_min = s.clearance_ratio * s.step;
+  const double sep2 = s.min_separation * s.min_separation;
+  Kd_tree tree;
+  Per_thread<Knn_buffer> knn_buffers;
+  Per_thread<std::vector<double>> angle_buffers;
+  for (unsigned step = 0; step < s.steps && !front.empty(); ++step) {
+    if (!keep_going()) return false;
+    tree.build<ConcurrencyTag>(S.data(), S.size());
+    // Candidates, one slot per front point.
+    std::vector<std::uint8_t> has(front.size(), 0);
+    Vec3_array raw(front.size(), Vec3::Zero());
+    for_each_index<ConcurrencyTag>(front.size(), [&](std::size_t f) {
+      Knn_buffer& knn = knn_buffers.local();
+      const Index c = front[f];
+      tree.knn_excluding(S[c], c, s.neighbors, knn);
+      Vec3 dir;
+      if (!rim_detail::rim_direction(S, SN, c, knn, s, angle_buffers.local(), dir)) return;
+      if (s.across_neighbors > 0) {
+        // A hole has a far side: some point of the set beyond the candidate, within 60 degrees of
+        // dir in the tangent plane, among the across_neighbors nearest. An open border has none.
+        tree.knn_excluding(S[c], c, s.across_neighbors, knn);
+        bool across = false;
+        for (std::size_t j = 0; j < knn.size() && !across; ++j) {
+          const Vec3 d = S[knn[j].index] - S[c];
+          const double height = d.dot(SN[c]);
+          const Vec3 u = d - height * SN[c];
+          const double along = u.dot(dir);
+          across = along > s.step && along >= 0.5 * u.norm() && std::abs(height) <= u.norm() &&
+                   SN[knn[j].index].dot(SN[c]) > 0.0;
+        }
+        if (!across) return;
+      }
+      raw[f] = S[c] + s.step * dir;
+      has[f] = 1;
+    });
+    Vec3_array queries;
+    std::vector<std::size_t> slot;
+    for (std::size_t f = 0; f < front.size(); ++f)
+      if (has[f]) {
+        queries.push_back(raw[f]);
+        slot.push_back(f);
+      }
+    if (queries.empty()) break;
+    Vec3_array projected, projected_normals;
+    std::vector<std::uint8_t> defined;
+    apss_project_all<ConcurrencyTag>(surface, queries, Apss_projection_settings{}, projected, projected_normals,
+                                     defined, [](double) { return true; });
+    // Tests against the current set, one slot per candidate.
+    std::vector<double> clearance(queries.size(), -1.0);
+    for_each_index<ConcurrencyTag>(queries.size(), [&](std::size_t q) {
+      if (!defined[q] || !projected[q].allFinite()) return;
+      const double nn = projected_normals[q].norm();
+      if (!(nn > 0.0) || !std::isfinite(nn)) return;
+      const Index c = front[slot[q]];
+      if (!(projected_normals[q].dot(SN[c]) >= cos_normal * nn)) return;
+      if (!((projected[q] - queries[q]).norm() <= 0.5 * s.step)) return;
+      Knn_buffer& knn = knn_buffers.local();
+      tree.knn(projected[q], 1, knn);
+      if (knn.empty()) return;
+      const double d = std::sqrt(knn[0].squared_distance);
+      const Index nearest = knn[0].index;
+      if (!(d >= clearance_min)) return;
+      if (!blocked.empty() && nearest < P.size() && blocked[nearest]) return;
+      clearance[q] = d;
+    });
+    std::vector<std::size_t> order;
+    for (std::size_t q = 0; q < queries.size(); ++q)
+      if (clearance[q] >= 0.0) order.push_back(q);
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      if (clearance[a] != clearance[b]) return clearance[a] > clearance[b];
+      return front[slot[a]] < front[slot[b]];
+    });
+    // Greedy merge in that order: a hash grid of the points kept in this step.
+    std::unordered_map<std::uint64_t, std::vector<Index>> grid;
+    std::vector<Index> next;
+    const std::size_t first_new = S.size();
+    for (std::size_t q : order) {
+      const Vec3& p = projected[q];
+      std::int64_t ix, iy, iz;
+      rim_detail::cell_key(p, s.min_separation, ix, iy, iz);
+      bool clear = true;
+      for (std::int64_t dx = -1; dx <= 1 && clear; ++dx)
+        for (std::int64_t dy = -1; dy <= 1 && clear; ++dy)
+          for (std::int64_t dz = -1; dz <= 1 && clear; ++dz) {
+            const std::uint64_t key = (std::uint64_t(ix + dx) * 73856093u) ^ (std::uint64_t(iy + dy) * 19349663u) ^
+                                      (std::uint64_t(iz + dz) * 83492791u);
+            const auto it = grid.find(key);
+            if (it == grid.end()) continue;
+            for (Index j : it->second)
+              if (squared_distance(S[j], p) < sep2) {
+                clear = false;
+                break;
+              }
+          }
+      if (!clear) continue;
+      const Index id = Index(S.size());
+      grid[rim_detail::cell_key(p, s.min_separation, ix, iy, iz)].push_back(id);
+      S.push_back(p);
+      SN.push_back(projected_normals[q] / projected_normals[q].norm());
+      next.push_back(id);
+    }
+    for (std::size_t k = first_new; k < S.size(); ++k) {
+      out_points.push_back(S[k]);
+      out_normals.push_back(SN[k]);
+    }
+    front = std::move(next);
+  }
+  return true;
+}
+
+}  // namespace internal
+}  // namespace ICon
+
+#endif  // ICON_INTERNAL_RIM_EXTENSION_ENGINE_H
