@@ -253,6 +253,130 @@ TEST_CASE("iterative_consolidation: the added points are projected onto the scan
   }
 }
 
+TEST_CASE("iterative_consolidation: the rim extension fills a narrow strip and stops at an open border",
+          "[consolidation]") {
+  using namespace ICon::internal;
+  // Even (Fibonacci lattice) samplings of the unit sphere with exact normals.
+  auto fibonacci = [](std::size_t n, const std::function<bool(double)>& keep, Vec3_array& P, Vec3_array& N) {
+    const double golden = 3.14159265358979323846 * (3.0 - std::sqrt(5.0));
+    for (std::size_t i = 0; i < n; ++i) {
+      const double z = 1.0 - (2.0 * double(i) + 1.0) / double(n);
+      if (!keep(z)) continue;
+      const double r = std::sqrt(1.0 - z * z), t = golden * double(i);
+      P.push_back(Vec3(r * std::cos(t), r * std::sin(t), z));
+      N.push_back(P.back());
+    }
+  };
+  auto surface_of = [](const Vec3_array& P, const Vec3_array& N) {
+    Apss_surface surface;
+    surface.build<CGAL::Sequential_tag>(
+        P, N, support_over_l_avg * order_independent_mean_knn_spacing<CGAL::Sequential_tag>(P, l_avg_neighbors));
+    return surface;
+  };
+  auto to_points = [](const Vec3_array& v) {
+    std::vector<Point_3> r;
+    for (const Vec3& p : v) r.emplace_back(p.x(), p.y(), p.z());
+    return r;
+  };
+  // The engine on a band |z| < 0.06 removed (5 spacings wide: two rims facing each other). On
+  // these exact samples the driver's loop fills the band itself, so the engine is called alone.
+  const double w = 0.06;
+  Vec3_array P, N;
+  fibonacci(
+      20000, [&](double z) { return std::abs(z) >= w; }, P, N);
+  Kd_tree tree(P.data(), P.size());
+  const double spacing = nearest_neighbor_stats<CGAL::Sequential_tag>(P, tree).mean;
+  Rim_extension_settings rs;
+  rs.step = consolidation_default_selection_radius_over_spacing * spacing;
+  rs.min_separation = spacing;
+  const std::vector<std::uint8_t> all(P.size(), 1), none;
+  const Apss_surface strip_surface = surface_of(P, N);
+  Vec3_array out, out_n;
+  REQUIRE(extend_rims<CGAL::Sequential_tag>(P, N, all, none, strip_surface, rs, out, out_n, [] { return true; }));
+  REQUIRE(out.size() > 250);  // more than one rim's circumference (about 260 spacings)
+  double worst_radius = 0.0, worst_normal = 1.0, nearest_min = 1e300, nearest_max = 0.0, closest_pair = 1e300;
+  std::size_t in_strip = 0;
+  const std::vector<Point_3> scan_points = to_points(P), rim_points = to_points(out);
+  const std::vector<double> to_scan = nearest_within(scan_points, rim_points, 1.0);
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    worst_radius = std::max(worst_radius, std::abs(out[i].norm() - 1.0));
+    worst_normal = std::min(worst_normal, out_n[i].dot(out[i]) / (out_n[i].norm() * out[i].norm()));
+    in_strip += std::abs(out[i].z()) < w ? 1 : 0;
+    nearest_min = std::min(nearest_min, to_scan[i]);
+    nearest_max = std::max(nearest_max, to_scan[i]);
+    for (std::size_t j = 0; j < i; ++j) closest_pair = std::min(closest_pair, (out[i] - out[j]).norm());
+  }
+  // Coverage of the band: fine samples of it with a point within one spacing.
+  Vec3_array band_v, band_n;
+  fibonacci(
+      400000, [&](double z) { return std::abs(z) < w; }, band_v, band_n);
+  const std::vector<Point_3> band = to_points(band_v);
+  auto covered = [&](const std::vector<Point_3>& q) {
+    const std::vector<double> d = nearest_within(q, band, spacing);
+    std::size_t c = 0;
+    for (double x : d) c += std::isfinite(x) ? 1 : 0;
+    return double(c) / double(band.size());
+  };
+  std::vector<Point_3> both = scan_points;
+  both.insert(both.end(), rim_points.begin(), rim_points.end());
+  const double c0 = covered(scan_points), c1 = covered(both);
+  std::printf(
+      "strip on a sphere: %zu rim points (%zu in the strip), max ||p| - 1| %.3g, min normal cosine %.12f, nearest "
+      "scan point %.3f-%.3f steps, closest pair %.3f spacings; strip covered within one spacing %.1f%% -> %.1f%%\n",
+      out.size(), in_strip, worst_radius, worst_normal, nearest_min / rs.step, nearest_max / rs.step,
+      closest_pair / spacing, 100.0 * c0, 100.0 * c1);
+  CHECK(in_strip == out.size());
+  CHECK(worst_radius <= 1e-9);
+  CHECK(worst_normal >= 1.0 - 1e-9);
+  CHECK(nearest_min >= rim_extension_clearance_ratio * rs.step * (1.0 - 1e-12));
+  CHECK(nearest_max <= 1.5 * rs.step);
+  CHECK(closest_pair >= spacing * (1.0 - 1e-12));
+  CHECK(c1 >= c0 + 0.3);
+
+  // An open border: a hemisphere's rim has no far side, so nothing is added; without the far-side
+  // test (across_neighbors = 0) the rim grows past the equator.
+  Vec3_array H, HN;
+  fibonacci(
+      20000, [](double z) { return z > 0.0; }, H, HN);
+  const std::vector<std::uint8_t> all_h(H.size(), 1);
+  const Apss_surface half_surface = surface_of(H, HN);
+  Vec3_array hout, hout_n;
+  REQUIRE(extend_rims<CGAL::Sequential_tag>(H, HN, all_h, none, half_surface, rs, hout, hout_n, [] { return true; }));
+  const std::size_t with_test = hout.size();
+  rs.across_neighbors = 0;
+  REQUIRE(extend_rims<CGAL::Sequential_tag>(H, HN, all_h, none, half_surface, rs, hout, hout_n, [] { return true; }));
+  std::size_t below = 0;
+  for (const Vec3& p : hout) below += p.z() < 0.0 ? 1 : 0;
+  std::printf("hemisphere: %zu rim points; without the far-side test %zu, %zu below the equator\n", with_test,
+              hout.size(), below);
+  CHECK(with_test == 0);
+  CHECK(below > 100);
+  // Blocked points (anchors, context) get no rim point next to them.
+  Vec3_array bout, bout_n;
+  const std::vector<std::uint8_t> blocked_all(P.size(), 1);
+  rs.across_neighbors = Rim_extension_settings().across_neighbors;
+  REQUIRE(
+      extend_rims<CGAL::Sequential_tag>(P, N, all, blocked_all, strip_surface, rs, bout, bout_n, [] { return true; }));
+  CHECK(bout.empty());
+
+  // The driver: on a scan, the rim points come after the loop's output, which they leave as it is.
+  std::vector<Point_with_normal> hemisphere;
+  for (std::size_t i = 0; i < H.size(); ++i)
+    hemisphere.emplace_back(Point_3(H[i].x(), H[i].y(), H[i].z()), Vector_3(HN[i].x(), HN[i].y(), HN[i].z()));
+  const auto rh = ICon::iterative_consolidation(hemisphere, maps());
+  CHECK(rh.rim_extension_points == 0);
+  Scanned s = make_scan("bear", 0.0025, 0.0, 160);
+  std::vector<Point_with_normal> with_rim = s.points, without_rim = s.points;
+  const auto r1 = ICon::iterative_consolidation(with_rim, maps());
+  const auto r0 = ICon::iterative_consolidation(without_rim, maps().number_of_rim_extension_steps(0));
+  std::printf("bear scan: %zu rim points, %zu added by the loop, %.4f s\n", r1.rim_extension_points, r0.added_points,
+              r1.time_rim_extension);
+  CHECK(r0.rim_extension_points == 0);
+  CHECK(r1.rim_extension_points > 20);
+  REQUIRE(with_rim.size() == without_rim.size() + r1.rim_extension_points);
+  CHECK(std::equal(without_rim.begin(), without_rim.end(), with_rim.begin()));
+}
+
 namespace {
 struct Anchored {
   double xyz[3] = {0, 0, 0};
