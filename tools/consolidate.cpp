@@ -417,8 +417,9 @@ int main(int argc, char** argv) {
     if (!o.report.empty()) write_text_atomically(o.report, json_report(o, r));
     if (!o.quiet)
       std::cout << "consolidate: " << r.input_points << " points in, " << r.removed_input_points << " removed, "
-                << r.added_points << " added, " << r.output_points << " written to " << o.output << " ("
-                << r.iterations.size() << " iterations, " << r.time_total << " s)\n";
+                << r.added_points << " added (" << r.rim_extension_points << " by the rim extension), "
+                << r.output_points << " written to " << o.output << " (" << r.iterations.size() << " iterations, "
+                << r.time_total << " s)\n";
     return 0;
   } catch (const Bad_arguments& e) {
     std::cerr << "consolidate: " << e.what() << "\n";

@@ -284,6 +284,7 @@ Pipeline_result run_ours(const std::vector<Point_3>& scan) {
   r.stages.push_back({"up-sampling", upsampling});
   r.stages.push_back({"sample noise", noise});
   r.stages.push_back({"selection", selection});
+  r.stages.push_back({"rim extension", rep.time_rim_extension});
   return r;
 }
 

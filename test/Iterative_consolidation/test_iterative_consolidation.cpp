@@ -267,11 +267,8 @@ TEST_CASE("iterative_consolidation: the rim extension fills a narrow strip and s
       N.push_back(P.back());
     }
   };
-  auto surface_of = [](const Vec3_array& P, const Vec3_array& N) {
-    Apss_surface surface;
-    surface.build<CGAL::Sequential_tag>(
-        P, N, support_over_l_avg * order_independent_mean_knn_spacing<CGAL::Sequential_tag>(P, l_avg_neighbors));
-    return surface;
+  auto support_of = [](const Vec3_array& P) {
+    return support_over_l_avg * order_independent_mean_knn_spacing<CGAL::Sequential_tag>(P, l_avg_neighbors);
   };
   auto to_points = [](const Vec3_array& v) {
     std::vector<Point_3> r;
@@ -290,9 +287,9 @@ TEST_CASE("iterative_consolidation: the rim extension fills a narrow strip and s
   rs.step = consolidation_default_selection_radius_over_spacing * spacing;
   rs.min_separation = spacing;
   const std::vector<std::uint8_t> all(P.size(), 1), none;
-  const Apss_surface strip_surface = surface_of(P, N);
+  const double strip_support = support_of(P);
   Vec3_array out, out_n;
-  REQUIRE(extend_rims<CGAL::Sequential_tag>(P, N, all, none, strip_surface, rs, out, out_n, [] { return true; }));
+  REQUIRE(extend_rims<CGAL::Sequential_tag>(P, N, all, none, strip_support, rs, out, out_n, [] { return true; }));
   REQUIRE(out.size() > 250);  // more than one rim's circumference (about 260 spacings)
   double worst_radius = 0.0, worst_normal = 1.0, nearest_min = 1e300, nearest_max = 0.0, closest_pair = 1e300;
   std::size_t in_strip = 0;
@@ -339,12 +336,12 @@ TEST_CASE("iterative_consolidation: the rim extension fills a narrow strip and s
   fibonacci(
       20000, [](double z) { return z > 0.0; }, H, HN);
   const std::vector<std::uint8_t> all_h(H.size(), 1);
-  const Apss_surface half_surface = surface_of(H, HN);
+  const double half_support = support_of(H);
   Vec3_array hout, hout_n;
-  REQUIRE(extend_rims<CGAL::Sequential_tag>(H, HN, all_h, none, half_surface, rs, hout, hout_n, [] { return true; }));
+  REQUIRE(extend_rims<CGAL::Sequential_tag>(H, HN, all_h, none, half_support, rs, hout, hout_n, [] { return true; }));
   const std::size_t with_test = hout.size();
   rs.across_neighbors = 0;
-  REQUIRE(extend_rims<CGAL::Sequential_tag>(H, HN, all_h, none, half_surface, rs, hout, hout_n, [] { return true; }));
+  REQUIRE(extend_rims<CGAL::Sequential_tag>(H, HN, all_h, none, half_support, rs, hout, hout_n, [] { return true; }));
   std::size_t below = 0;
   for (const Vec3& p : hout) below += p.z() < 0.0 ? 1 : 0;
   std::printf("hemisphere: %zu rim points; without the far-side test %zu, %zu below the equator\n", with_test,
@@ -356,7 +353,7 @@ TEST_CASE("iterative_consolidation: the rim extension fills a narrow strip and s
   const std::vector<std::uint8_t> blocked_all(P.size(), 1);
   rs.across_neighbors = Rim_extension_settings().across_neighbors;
   REQUIRE(
-      extend_rims<CGAL::Sequential_tag>(P, N, all, blocked_all, strip_surface, rs, bout, bout_n, [] { return true; }));
+      extend_rims<CGAL::Sequential_tag>(P, N, all, blocked_all, strip_support, rs, bout, bout_n, [] { return true; }));
   CHECK(bout.empty());
 
   // The driver: on a scan, the rim points come after the loop's output, which they leave as it is.

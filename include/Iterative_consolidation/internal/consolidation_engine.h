@@ -415,6 +415,7 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
   XS.assign(X.size(), 0);
 
   std::size_t prev_new = N0;
+  double last_l_avg_p = 0.0;  // L_avg of P at the last projection (reused by the rim extension)
   const bool any_anchor = std::any_of(PA.begin(), PA.end(), [](std::uint8_t a) { return a != 0; });
   for (std::size_t it = 0;; ++it) {
     const auto t_start = Clock::now();
@@ -594,6 +595,7 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
     // within h keeps its PN position and normal)
     if (s.project_added_points && !new_points.empty()) {
       const double l_avg_p = order_independent_mean_knn_spacing<ConcurrencyTag>(P, l_avg_neighbors);
+      last_l_avg_p = l_avg_p;
       if (l_avg_p > 0.0) {
         Apss_surface surface;
         surface.build<ConcurrencyTag>(P, PN, support_over_l_avg * l_avg_p);
@@ -682,10 +684,12 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
   // each add one point across their gap, on the APSS of P; nothing next to a blocked point)
   if (s.rim_extension_steps > 0 && P.size() >= 3) {
     const auto t_rim = Clock::now();
-    const double l_avg_p = order_independent_mean_knn_spacing<ConcurrencyTag>(P, l_avg_neighbors);
+    // L_avg of P as the last projection measured it (P has changed by that selection and by the
+    // small components since: a mean over 20 neighbours, which they barely move); measured afresh
+    // when no projection ran.
+    const double l_avg_p =
+        last_l_avg_p > 0.0 ? last_l_avg_p : order_independent_mean_knn_spacing<ConcurrencyTag>(P, l_avg_neighbors);
     if (l_avg_p > 0.0) {
-      Apss_surface surface;
-      surface.build<ConcurrencyTag>(P, PN, support_over_l_avg * l_avg_p);
       std::vector<std::uint8_t> centre(P.size());
       for (std::size_t k = 0; k < P.size(); ++k) centre[k] = src[k] != npos && !PX[k] ? 1 : 0;
       Rim_extension_settings rs;
@@ -693,7 +697,7 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
       rs.min_separation = spacing;
       rs.steps = s.rim_extension_steps;
       Vec3_array rim_points, rim_normals;
-      if (!extend_rims<ConcurrencyTag>(P, PN, centre, PX, surface, rs, rim_points, rim_normals,
+      if (!extend_rims<ConcurrencyTag>(P, PN, centre, PX, support_over_l_avg * l_avg_p, rs, rim_points, rim_normals,
                                        [&] { return progress.report(1.0); }))
         return false;
       for (std::size_t k = 0; k < rim_points.size(); ++k) {

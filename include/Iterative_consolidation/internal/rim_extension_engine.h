@@ -8,14 +8,17 @@
 // above the tangential distance) leaves an angle wider than `max_fan_angle` around c in its
 // tangent plane: the refinement's boundary rule (refinement_engine.h, 5.1 item 4). Its candidate
 // is c + step u, u the bisector of that widest gap, projected onto the APSS of P (apss_engine.h).
-// A rim point extends only when the gap has a far side: one of its `across_neighbors` nearest
-// points (of the same orientation, not above its tangential distance) lies beyond the candidate,
-// within 60 degrees of u. An open border has none, nor has a hole too wide for that neighbourhood,
-// so neither grows. The candidate is kept when
+// The candidate is kept when
+//   - (before the projection) it lies at most one step above the plane of c's ring, and no point
+//     is closer to it than (clearance_ratio - 1/2) step (early rejections: see below),
 //   - the projection is defined and its normal is within max_normal_angle of n_c,
 //   - it moved by at most step / 2 (it stays about `step` from c),
 //   - its nearest point of the current set is at least clearance_ratio * step away and is not
 //     blocked (an anchor or a context point),
+//   - the gap has a far side: one of c's `across_neighbors` nearest points (of the same
+//     orientation, not above its tangential distance) lies beyond the candidate, within 60 degrees
+//     of u. An open border has none, nor has a hole too wide for that neighbourhood, so neither
+//     grows,
 //   - no candidate kept before it lies within `min_separation`: candidates are taken by decreasing
 //     clearance, ties by centre index (the largest gaps first, a fixed order).
 // With `steps` > 1 the kept points are the rims of the next step (against P and every point kept
@@ -30,6 +33,7 @@
 #include <Iterative_consolidation/internal/neighbor_search.h>
 #include <Iterative_consolidation/internal/parallel.h>
 #include <Iterative_consolidation/internal/refinement_engine.h>
+#include <Iterative_consolidation/internal/spatial_order.h>
 #include <Iterative_consolidation/internal/thread_buffers.h>
 #include <Iterative_consolidation/internal/types.h>
 
@@ -68,12 +72,15 @@ namespace rim_detail {
 /// The candidate of centre c (true when c is a rim point): `dir` the unit bisector of the widest
 /// gap of c's ring in its tangent plane.
 inline bool rim_direction(const Vec3_array& S, const Vec3_array& SN, Index c, const Knn_buffer& knn,
-                          const Rim_extension_settings& s, std::vector<double>& angles, Vec3& dir) {
+                          const Rim_extension_settings& s, std::vector<double>& angles, Vec3& dir, Vec3& centroid,
+                          Vec3& mean_normal) {
   const Vec3& pc = S[c];
   const Vec3& nc = SN[c];
   const Vec3 e1 = refinement_detail::any_orthogonal_unit(nc);
   const Vec3 e2 = nc.cross(e1);
   angles.clear();
+  centroid = pc;
+  mean_normal = nc;
   for (std::size_t j = 0; j < knn.size(); ++j) {
     const Index q = knn[j].index;
     const Vec3 d = S[q] - pc;
@@ -83,6 +90,8 @@ inline bool rim_direction(const Vec3_array& S, const Vec3_array& SN, Index c, co
     if (!(t > 0.0) || std::abs(height) > t) continue;
     if (!(SN[q].dot(nc) > 0.0)) continue;
     angles.push_back(std::atan2(u.dot(e2), u.dot(e1)));
+    centroid += S[q];
+    mean_normal += SN[q];
   }
   if (angles.size() < rim_extension_min_ring) return false;
   std::sort(angles.begin(), angles.end());
@@ -97,8 +106,26 @@ inline bool rim_direction(const Vec3_array& S, const Vec3_array& SN, Index c, co
     }
   }
   if (!(widest > s.max_fan_angle)) return false;
+  centroid /= double(angles.size() + 1);
   dir = std::cos(bisector) * e1 + std::sin(bisector) * e2;
   return true;
+}
+
+/// Whether the gap of rim point c in direction `dir` has a far side: one of c's `across_neighbors`
+/// nearest points of the set (same orientation, not above its tangential distance) lies beyond the
+/// candidate, within 60 degrees of dir in the tangent plane. An open border has none.
+inline bool has_far_side(const Vec3_array& S, const Vec3_array& SN, Index c, const Vec3& dir, const Kd_tree& tree,
+                         const Rim_extension_settings& s, Knn_buffer& knn) {
+  tree.knn_excluding(S[c], c, s.across_neighbors, knn);
+  for (std::size_t j = 0; j < knn.size(); ++j) {
+    const Vec3 d = S[knn[j].index] - S[c];
+    const double height = d.dot(SN[c]);
+    const Vec3 u = d - height * SN[c];
+    const double along = u.dot(dir);
+    if (along > s.step && along >= 0.5 * u.norm() && std::abs(height) <= u.norm() && SN[knn[j].index].dot(SN[c]) > 0.0)
+      return true;
+  }
+  return false;
 }
 
 /// Integer cell of p in a grid of cell `size` (for the merge's separation test).
@@ -111,19 +138,27 @@ inline std::uint64_t cell_key(const Vec3& p, double size, std::int64_t& ix, std:
 
 }  // namespace rim_detail
 
-/// Extends the rims of P (points, unit oriented normals) onto `surface` (the APSS of P). Centres
-/// are the points with `is_centre[k]`; `blocked[k]` (empty: none) marks points of P next to which
-/// nothing is added. Appends the new points and their normals to `out_points` / `out_normals`;
-/// returns false when `keep_going()` (called once per step) returns false.
+/// Extends the rims of P (points, unit oriented normals) onto the APSS of P of support `support`
+/// (> 0). Centres are the points with `is_centre[k]`; `blocked[k]` (empty: none) marks points of P
+/// next to which nothing is added. Appends the new points and their normals to `out_points` /
+/// `out_normals`; returns false when `keep_going()` (called once per step) returns false.
+///
+/// The APSS surface is built over the points of P near the first front's candidates only (within
+/// the support, its gather margin and the fronts' reach): a fit reads only the points within the
+/// support, so the surface over that subset is P's surface there, and its build (a canonical sort
+/// and a grid) costs the rims, not the whole scan.
 template <typename ConcurrencyTag, typename KeepGoing>
 bool extend_rims(const Vec3_array& P, const Vec3_array& PN, const std::vector<std::uint8_t>& is_centre,
-                 const std::vector<std::uint8_t>& blocked, const Apss_surface& surface, const Rim_extension_settings& s,
+                 const std::vector<std::uint8_t>& blocked, double support, const Rim_extension_settings& s,
                  Vec3_array& out_points, Vec3_array& out_normals, KeepGoing&& keep_going) {
-  if (s.steps == 0 || P.size() < 3 || !(s.step > 0.0) || !(s.min_separation > 0.0)) return true;
+  if (s.steps == 0 || P.size() < 3 || !(s.step > 0.0) || !(s.min_separation > 0.0) || !(support > 0.0)) return true;
+  Apss_surface surface;
   Vec3_array S = P, SN = PN;  // P and every point kept so far
   std::vector<Index> front;
-  for (std::size_t k = 0; k < P.size(); ++k)
-    if (is_centre[k]) front.push_back(Index(k));
+  // The first front in spatial order: its kNN queries then walk the tree in memory order (at 1M
+  // points the input order made the rim detection several times slower).
+  for (Index k : spatial_order<ConcurrencyTag>(P))
+    if (is_centre[k]) front.push_back(k);
   const double cos_normal = std::cos(s.max_normal_angle);
   const double clearance_min = s.clearance_ratio * s.step;
   const double sep2 = s.min_separation * s.min_separation;
@@ -135,29 +170,27 @@ bool extend_rims(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
     tree.build<ConcurrencyTag>(S.data(), S.size());
     // Candidates, one slot per front point.
     std::vector<std::uint8_t> has(front.size(), 0);
-    Vec3_array raw(front.size(), Vec3::Zero());
+    Vec3_array raw(front.size(), Vec3::Zero()), dirs(front.size(), Vec3::Zero());
     for_each_index<ConcurrencyTag>(front.size(), [&](std::size_t f) {
       Knn_buffer& knn = knn_buffers.local();
       const Index c = front[f];
       tree.knn_excluding(S[c], c, s.neighbors, knn);
-      Vec3 dir;
-      if (!rim_detail::rim_direction(S, SN, c, knn, s, angle_buffers.local(), dir)) return;
-      if (s.across_neighbors > 0) {
-        // A hole has a far side: some point of the set beyond the candidate, within 60 degrees of
-        // dir in the tangent plane, among the across_neighbors nearest. An open border has none.
-        tree.knn_excluding(S[c], c, s.across_neighbors, knn);
-        bool across = false;
-        for (std::size_t j = 0; j < knn.size() && !across; ++j) {
-          const Vec3 d = S[knn[j].index] - S[c];
-          const double height = d.dot(SN[c]);
-          const Vec3 u = d - height * SN[c];
-          const double along = u.dot(dir);
-          across = along > s.step && along >= 0.5 * u.norm() && std::abs(height) <= u.norm() &&
-                   SN[knn[j].index].dot(SN[c]) > 0.0;
-        }
-        if (!across) return;
-      }
-      raw[f] = S[c] + s.step * dir;
+      Vec3 dir, centroid, mean_normal;
+      if (!rim_detail::rim_direction(S, SN, c, knn, s, angle_buffers.local(), dir, centroid, mean_normal)) return;
+      const Vec3 candidate = S[c] + s.step * dir;
+      // Early rejections, before the projection (on a dense scan, whose depth noise exceeds its
+      // spacing, one point in ten is a rim point of its anisotropic scan lines; at 1M points
+      // 100 000 candidates, of which about 1% are kept): a candidate more than one step above the
+      // plane of its ring (the projection would move it by more than step / 2; measured: 3 800
+      // of 4 700 candidates of the 200k scan were dropped for that after the projection), or
+      // closer than (clearance_ratio - 1/2) step to a point (the projection, moving it by at most
+      // step / 2, cannot give it the clearance).
+      const double mn = mean_normal.norm();
+      if (mn > 0.0 && std::abs((candidate - centroid).dot(mean_normal)) > s.step * mn) return;
+      tree.knn(candidate, 1, knn);
+      if (!knn.empty() && std::sqrt(knn[0].squared_distance) < (s.clearance_ratio - 0.5) * s.step) return;
+      dirs[f] = dir;
+      raw[f] = candidate;
       has[f] = 1;
     });
     Vec3_array queries;
@@ -168,6 +201,19 @@ bool extend_rims(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
         slot.push_back(f);
       }
     if (queries.empty()) break;
+    if (step == 0) {
+      const double reach = support * (1.0 + apss_gather_margin) + 2.0 * double(s.steps) * s.step;
+      const Uniform_grid grid_of_p(P.data(), P.size(), reach);
+      std::vector<std::uint8_t> near(P.size(), 0);
+      for (const Vec3& q : queries) grid_of_p.for_each_in_ball(q, reach, [&](Index k, double) { near[k] = 1; });
+      Vec3_array SP, SPN;
+      for (std::size_t k = 0; k < P.size(); ++k)
+        if (near[k]) {
+          SP.push_back(P[k]);
+          SPN.push_back(PN[k]);
+        }
+      surface.build<ConcurrencyTag>(SP, SPN, support);
+    }
     Vec3_array projected, projected_normals;
     std::vector<std::uint8_t> defined;
     apss_project_all<ConcurrencyTag>(surface, queries, Apss_projection_settings{}, projected, projected_normals,
@@ -188,6 +234,8 @@ bool extend_rims(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
       const Index nearest = knn[0].index;
       if (!(d >= clearance_min)) return;
       if (!blocked.empty() && nearest < P.size() && blocked[nearest]) return;
+      // Last (the costliest test, on the few candidates left): the gap has a far side.
+      if (s.across_neighbors > 0 && !rim_detail::has_far_side(S, SN, c, dirs[slot[q]], tree, s, knn)) return;
       clearance[q] = d;
     });
     std::vector<std::size_t> order;
