@@ -219,7 +219,7 @@ constexpr double consolidation_component_plane_tolerance_over_spacing = 2.0;
 /// point of the input, each a selection radius from its rim point across its gap, on the APSS of
 /// P, where the gap has a far side. Measured on the end-to-end scans (cow, bear, homer,
 /// triceratops; grid 160; default seed): one front took the recovered fraction of the missed
-/// area from 34.6 / 36.6 / 32.7 / 32.6% to 71.5 / 57.0 / 43.4 / 64.4%, the points farther than 1%
+/// area from 34.6 / 36.6 / 32.7 / 32.6% to 71.6 / 57.0 / 43.0 / 64.4%, the points farther than 1%
 /// of the diagonal at 0.083 / 0.000 / 0.039 / 0.000% of the output (0.078 / 0 / 0.040 / 0 before),
 /// nothing past the border of the open half bear. A second front (scratch runs, without the
 /// far-side test) added 0-14 points of recovered area but tripled the far points on the cow and

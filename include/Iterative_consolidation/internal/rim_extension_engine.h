@@ -70,7 +70,8 @@ struct Rim_extension_settings {
 namespace rim_detail {
 
 /// The candidate of centre c (true when c is a rim point): `dir` the unit bisector of the widest
-/// gap of c's ring in its tangent plane.
+/// gap of c's ring in its tangent plane; `centroid` and `mean_normal` (not normalised) those of c
+/// and its ring points.
 inline bool rim_direction(const Vec3_array& S, const Vec3_array& SN, Index c, const Knn_buffer& knn,
                           const Rim_extension_settings& s, std::vector<double>& angles, Vec3& dir, Vec3& centroid,
                           Vec3& mean_normal) {
