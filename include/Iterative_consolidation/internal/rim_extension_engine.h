@@ -129,11 +129,9 @@ inline bool has_far_side(const Vec3_array& S, const Vec3_array& SN, Index c, con
   return false;
 }
 
-/// Integer cell of p in a grid of cell `size` (for the merge's separation test).
-inline std::uint64_t cell_key(const Vec3& p, double size, std::int64_t& ix, std::int64_t& iy, std::int64_t& iz) {
-  ix = std::int64_t(std::floor(p.x() / size));
-  iy = std::int64_t(std::floor(p.y() / size));
-  iz = std::int64_t(std::floor(p.z() / size));
+/// Hash of the integer cell (ix, iy, iz) (for the merge's separation test; collisions only cost
+/// distance tests).
+inline std::uint64_t cell_hash(std::int64_t ix, std::int64_t iy, std::int64_t iz) {
   return (std::uint64_t(ix) * 73856093u) ^ (std::uint64_t(iy) * 19349663u) ^ (std::uint64_t(iz) * 83492791u);
 }
 
@@ -252,15 +250,14 @@ bool extend_rims(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
     const std::size_t first_new = S.size();
     for (std::size_t q : order) {
       const Vec3& p = projected[q];
-      std::int64_t ix, iy, iz;
-      rim_detail::cell_key(p, s.min_separation, ix, iy, iz);
+      const std::int64_t ix = std::int64_t(std::floor(p.x() / s.min_separation));
+      const std::int64_t iy = std::int64_t(std::floor(p.y() / s.min_separation));
+      const std::int64_t iz = std::int64_t(std::floor(p.z() / s.min_separation));
       bool clear = true;
       for (std::int64_t dx = -1; dx <= 1 && clear; ++dx)
         for (std::int64_t dy = -1; dy <= 1 && clear; ++dy)
           for (std::int64_t dz = -1; dz <= 1 && clear; ++dz) {
-            const std::uint64_t key = (std::uint64_t(ix + dx) * 73856093u) ^ (std::uint64_t(iy + dy) * 19349663u) ^
-                                      (std::uint64_t(iz + dz) * 83492791u);
-            const auto it = grid.find(key);
+            const auto it = grid.find(rim_detail::cell_hash(ix + dx, iy + dy, iz + dz));
             if (it == grid.end()) continue;
             for (Index j : it->second)
               if (squared_distance(S[j], p) < sep2) {
@@ -270,7 +267,7 @@ bool extend_rims(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
           }
       if (!clear) continue;
       const Index id = Index(S.size());
-      grid[rim_detail::cell_key(p, s.min_separation, ix, iy, iz)].push_back(id);
+      grid[rim_detail::cell_hash(ix, iy, iz)].push_back(id);
       S.push_back(p);
       SN.push_back(projected_normals[q] / projected_normals[q].norm());
       next.push_back(id);
