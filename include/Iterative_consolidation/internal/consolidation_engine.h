@@ -12,6 +12,7 @@
 //   select_far_from_input                (refinement_engine.h)      selection of up-sampled points
 //   Apss_surface + apss_project_all      (apss_engine.h)            projection of the selected points onto P
 //   small_component_flags, unflag_near_tangent_plane (this file)  small-component removal, after the loop
+//   extend_rims                          (rim_extension_engine.h)   rim extension, after the loop
 //
 // Loop (ALGORITHMS.md 6.1):
 //   m = floor(rho |P0|); X = seeded random subset of P (alive, with P's normals); i = 0
@@ -33,7 +34,9 @@
 //   anchors or context, and added points) in the connected components of the graph "closer than 3
 //   spacings" with fewer than min_component_fraction |P0| points, never the largest component
 //   (outlier clusters, isolated outliers, and the points added around them), except the points
-//   within 2 spacings of the tangent plane of their 6 nearest points outside the small components.
+//   within 2 spacings of the tangent plane of their 6 nearest points outside the small components;
+//   then (ours) the rim extension: each input rim point whose gap has a far side adds one point a
+//   selection radius across it, on the APSS of P (number_of_rim_extension_steps fronts).
 // Context points (Consolidation_data::context, DESIGN.md section 12): part of P in every sum (the WLOP
 // reference, the spacing, the selection's and the elevation guard's neighbours), never drawn as
 // particles, never removed, and an up-sampled point whose nearest point of P is a context point is
@@ -221,9 +224,9 @@ constexpr double consolidation_component_plane_tolerance_over_spacing = 2.0;
 /// triceratops; grid 160; default seed): one front took the recovered fraction of the missed
 /// area from 34.6 / 36.6 / 32.7 / 32.6% to 71.6 / 57.0 / 43.0 / 64.4%, the points farther than 1%
 /// of the diagonal at 0.083 / 0.000 / 0.039 / 0.000% of the output (0.078 / 0 / 0.040 / 0 before),
-/// nothing past the border of the open half bear. A second front (scratch runs, without the
-/// far-side test) added 0-14 points of recovered area but tripled the far points on the cow and
-/// the homer: the front drifts off where the hidden surface bends away.
+/// nothing past the border of the open half bear. A second front (12 seed runs) added 0.1-8.1
+/// points of recovered area, but up to 12 far points per run against 0-1 with one front (worst far
+/// 0.119% of the output): the front drifts off where the hidden surface bends away.
 constexpr unsigned consolidation_default_rim_extension_steps = 1;
 
 /// Cap on the points one up-sampling may insert, as a multiple of |P0| (memory guard only).

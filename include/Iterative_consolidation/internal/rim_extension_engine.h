@@ -50,6 +50,11 @@ namespace internal {
 constexpr double rim_extension_max_normal_angle_degrees = 30.0;
 /// A candidate whose nearest point is closer than this fraction of the step is not in a gap.
 constexpr double rim_extension_clearance_ratio = 0.9;
+/// A kept candidate moved by the projection at most this fraction of the step (it stays about one
+/// step from its rim point); with the clearance ratio it also bounds the early clearance rejection.
+constexpr double rim_extension_max_move_ratio = 0.5;
+/// A point of the far side lies within this angle of the gap's bisector, in the tangent plane.
+constexpr double rim_extension_far_side_max_angle_degrees = 60.0;
 /// Fewest ring points that make a rim: an isolated point (an outlier left, a grazing sample) has
 /// no ring to speak of, and a gap around it says nothing about a hole.
 constexpr std::size_t rim_extension_min_ring = 3;
@@ -62,6 +67,8 @@ struct Rim_extension_settings {
   double max_fan_angle = refinement_default_max_fan_angle_degrees * 3.14159265358979323846 / 180.0;
   double max_normal_angle = rim_extension_max_normal_angle_degrees * 3.14159265358979323846 / 180.0;
   double clearance_ratio = rim_extension_clearance_ratio;
+  double max_move_ratio = rim_extension_max_move_ratio;
+  double far_side_max_angle = rim_extension_far_side_max_angle_degrees * 3.14159265358979323846 / 180.0;
   /// A rim point extends only when one of its this many nearest points lies across its gap (0: no
   /// test): the reach of the up-sampling's rim fans (refinement_gap_neighbors_factor x 16).
   std::size_t across_neighbors = refinement_gap_neighbors_factor * refinement_default_neighbors;
@@ -118,12 +125,14 @@ inline bool rim_direction(const Vec3_array& S, const Vec3_array& SN, Index c, co
 inline bool has_far_side(const Vec3_array& S, const Vec3_array& SN, Index c, const Vec3& dir, const Kd_tree& tree,
                          const Rim_extension_settings& s, Knn_buffer& knn) {
   tree.knn_excluding(S[c], c, s.across_neighbors, knn);
+  const double cos_max = std::cos(s.far_side_max_angle);
   for (std::size_t j = 0; j < knn.size(); ++j) {
     const Vec3 d = S[knn[j].index] - S[c];
     const double height = d.dot(SN[c]);
     const Vec3 u = d - height * SN[c];
     const double along = u.dot(dir);
-    if (along > s.step && along >= 0.5 * u.norm() && std::abs(height) <= u.norm() && SN[knn[j].index].dot(SN[c]) > 0.0)
+    if (along > s.step && along >= cos_max * u.norm() && std::abs(height) <= u.norm() &&
+        SN[knn[j].index].dot(SN[c]) > 0.0)
       return true;
   }
   return false;
@@ -187,7 +196,7 @@ bool extend_rims(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
       const double mn = mean_normal.norm();
       if (mn > 0.0 && std::abs((candidate - centroid).dot(mean_normal)) > s.step * mn) return;
       tree.knn(candidate, 1, knn);
-      if (!knn.empty() && std::sqrt(knn[0].squared_distance) < (s.clearance_ratio - 0.5) * s.step) return;
+      if (!knn.empty() && std::sqrt(knn[0].squared_distance) < (s.clearance_ratio - s.max_move_ratio) * s.step) return;
       dirs[f] = dir;
       raw[f] = candidate;
       has[f] = 1;
@@ -201,7 +210,8 @@ bool extend_rims(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
       }
     if (queries.empty()) break;
     if (step == 0) {
-      const double reach = support * (1.0 + apss_gather_margin) + 2.0 * double(s.steps) * s.step;
+      // A front's candidates lie within (1 + max_move_ratio) steps of the previous front's points.
+      const double reach = support * (1.0 + apss_gather_margin) + (1.0 + s.max_move_ratio) * double(s.steps) * s.step;
       const Uniform_grid grid_of_p(P.data(), P.size(), reach);
       std::vector<std::uint8_t> near(P.size(), 0);
       for (const Vec3& q : queries) grid_of_p.for_each_in_ball(q, reach, [&](Index k, double) { near[k] = 1; });
@@ -225,7 +235,7 @@ bool extend_rims(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
       if (!(nn > 0.0) || !std::isfinite(nn)) return;
       const Index c = front[slot[q]];
       if (!(projected_normals[q].dot(SN[c]) >= cos_normal * nn)) return;
-      if (!((projected[q] - queries[q]).norm() <= 0.5 * s.step)) return;
+      if (!((projected[q] - queries[q]).norm() <= s.max_move_ratio * s.step)) return;
       Knn_buffer& knn = knn_buffers.local();
       tree.knn(projected[q], 1, knn);
       if (knn.empty()) return;
