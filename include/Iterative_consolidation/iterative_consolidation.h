@@ -245,12 +245,18 @@ Consolidation_report iterative_consolidation(PointRange& points,
     const auto tn = Clock::now();
     const Sorted_input sorted(in, ConcurrencyTag());
     Vec3_array normals;
-    pca_normals<ConcurrencyTag>(sorted.points, sorted.tree, consolidation_normal_neighbors, normals);
-    if (policy == Orientation_policy::PRIORITY_PROPAGATION)
-      orient_normals_priority<ConcurrencyTag>(sorted.points, sorted.tree, consolidation_normal_neighbors,
-                                              consolidation_orientation_rounds, normals);
-    else
+    if (policy == Orientation_policy::PRIORITY_PROPAGATION) {
+      // One kNN pass for the PCA, the priority propagation and its OAPCA pass.
+      Knn_graph graph;
+      build_knn_graph<ConcurrencyTag>(sorted.points, sorted.tree, consolidation_normal_neighbors, graph);
+      std::vector<double> variation;
+      pca_normals_on_graph<ConcurrencyTag>(sorted.points, graph, normals, &variation);
+      orient_normals_priority<ConcurrencyTag>(sorted.points, graph, variation, consolidation_orientation_rounds,
+                                              normals);
+    } else {
+      pca_normals<ConcurrencyTag>(sorted.points, sorted.tree, consolidation_normal_neighbors, normals);
       orient_normals_mst<ConcurrencyTag>(sorted.points, sorted.tree, consolidation_normal_neighbors, normals);
+    }
     d.normals = sorted.permutation.scatter(normals);
     rep.time_normals = seconds_between(tn, Clock::now());
   }

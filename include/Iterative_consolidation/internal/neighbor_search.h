@@ -546,6 +546,7 @@ class Knn_buffer {
  private:
   friend class Kd_tree;
   friend class Grid_knn_cursor;
+  friend class Growing_kd_index;
   std::vector<Neighbor> items_;
 };
 
@@ -845,6 +846,67 @@ class Kd_tree {
   std::vector<Item> items_;           // points in leaf order with their original index (build; kept for rebuilds)
   std::vector<Index> perm_;           // the same indices alone (queries, indices_in_leaf_order())
   std::vector<double> xs_, ys_, zs_;  // the same points, one array per coordinate (leaf scans)
+};
+
+/// \brief Exact kNN over a point array that grows at its end (a refinement's passes): a kd-tree
+/// over the first points and a second one over the points appended since, which alone is rebuilt
+/// while it holds at most `rebuild_fraction` of the first (then both are rebuilt as one).
+///
+/// Results are those of one Kd_tree over all the points, bit for bit: each tree returns its k best
+/// under (squared distance, index), the same distances, and the indices of the second follow those
+/// of the first, so the k best of the two lists are the k best of the union. Measured on the 200k
+/// bear scan (benchmarks.md, "End to end"): the late passes of the first up-sampling add a few
+/// hundred points each to 257 000, whose rebuilds took 0.03 s each.
+class Growing_kd_index {
+ public:
+  /// Makes the index cover points[0..n) (the points before the previous n unchanged).
+  template <typename ConcurrencyTag>
+  void update(const Vec3* points, std::size_t n, double rebuild_fraction) {
+    if (main_count_ == 0 || n < main_count_ || double(n - main_count_) > rebuild_fraction * double(main_count_)) {
+      main_.build<ConcurrencyTag>(points, n);
+      main_count_ = n;
+      recent_count_ = 0;
+    } else {
+      recent_count_ = n - main_count_;
+      if (recent_count_ > 0) recent_.build<ConcurrencyTag>(points + main_count_, recent_count_);
+    }
+  }
+  /// As Kd_tree::knn(); `scratch` is a second per-thread buffer.
+  void knn(const Vec3& q, std::size_t k, Knn_buffer& out, Knn_buffer& scratch) const {
+    search(q, Kd_tree::no_index, k, out, scratch);
+  }
+  /// As Kd_tree::knn_excluding().
+  void knn_excluding(const Vec3& q, Index self, std::size_t k, Knn_buffer& out, Knn_buffer& scratch) const {
+    search(q, self, k, out, scratch);
+  }
+
+ private:
+  void search(const Vec3& q, Index self, std::size_t k, Knn_buffer& out, Knn_buffer& scratch) const {
+    const bool self_in_main = self != Kd_tree::no_index && std::size_t(self) < main_count_;
+    main_.knn_excluding(q, self_in_main ? self : Kd_tree::no_index, k, out);
+    if (recent_count_ == 0) return;
+    const Index offset = Index(main_count_);
+    recent_.knn_excluding(q, self != Kd_tree::no_index && !self_in_main ? Index(self - offset) : Kd_tree::no_index, k,
+                          scratch);
+    if (scratch.empty()) return;
+    for (Neighbor& nb : scratch.items_) nb.index += offset;
+    std::vector<Neighbor>& a = out.items_;
+    const std::vector<Neighbor>& b = scratch.items_;
+    // In-place merge from the back into a, then truncate to k.
+    const std::size_t na = a.size(), nb = b.size();
+    a.resize(na + nb);
+    std::size_t i = na, j = nb, w = na + nb;
+    while (j > 0) {
+      if (i > 0 && neighbor_less(b[j - 1], a[i - 1]))
+        a[--w] = a[--i];
+      else
+        a[--w] = b[--j];
+    }
+    if (a.size() > k) a.resize(k);
+  }
+
+  Kd_tree main_, recent_;
+  std::size_t main_count_ = 0, recent_count_ = 0;
 };
 
 /// Upper bound on the squared k-th nearest distance at q, from the squared k-th nearest distance

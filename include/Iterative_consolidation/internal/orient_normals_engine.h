@@ -30,6 +30,42 @@
 namespace ICon {
 namespace internal {
 
+/// The PCA normals (and surface variations, when `surface_variation` is given) of the
+/// neighbourhoods of a kNN graph: point i and its g.k nearest other points, i first, the
+/// neighbourhood pca_normals() builds with k = g.k from its own queries, so the orientation reuses
+/// the graph's one kNN pass instead of two more (measured in benchmarks.md, "Normals").
+template <class ConcurrencyTag>
+void pca_normals_on_graph(const Vec3_array& points, const Knn_graph& g, Vec3_array& normals,
+                          std::vector<double>* surface_variation = nullptr) {
+  normals.resize(g.n);
+  if (surface_variation) surface_variation->resize(g.n);
+  for_each_index<ConcurrencyTag>(
+      g.n,
+      [&](std::size_t i) {
+        const Index* row = g.knn.data() + i * g.k;
+        const Plane_normal pn = pca_plane(
+            points, points[i], g.k + 1, [&](std::size_t q) { return q == 0 ? Index(i) : row[q - 1]; },
+            [](std::size_t) { return true; });
+        normals[i] = pn.normal;
+        if (surface_variation) (*surface_variation)[i] = pn.surface_variation;
+      },
+      normal_block_size);
+}
+
+/// One OAPCA pass (orientation_aware_pca_normals()) on the neighbourhoods of a kNN graph.
+template <class ConcurrencyTag>
+void orientation_aware_pca_normals_on_graph(const Vec3_array& points, const Knn_graph& g, Vec3_array& normals) {
+  const Vec3_array old = normals;
+  for_each_index<ConcurrencyTag>(
+      g.n,
+      [&](std::size_t i) {
+        const Index* row = g.knn.data() + i * g.k;
+        normals[i] = orientation_aware_normal(points, old, i, g.k + 1,
+                                              [&](std::size_t q) { return q == 0 ? Index(i) : row[q - 1]; });
+      },
+      normal_block_size);
+}
+
 /// MST policy: edge cost 1 - |n_a . n_b| + sheet_penalty * s_ab (s_ab: edge_steepness), so that the
 /// tree goes around a thin part rather than across it. Measured (normals.md, "Post-pass"): with 1,
 /// no test shape is behind CGAL's mst_orient_normals; with 0.5 or 2 the cow is (by 5 / 2 points).
@@ -172,18 +208,14 @@ void detect_thin_features(const Vec3_array& points, const Knn_graph& g, const Ve
 ///  4. each connected component is turned outward; one OAPCA pass re-estimates the normals;
 ///  5. sign relaxation (relax_signs) of the OAPCA normals over the edges that are not thin, with the
 ///     MST policy's couplings, and each component outward again.
+/// This overload works on a kNN graph of the points (build_knn_graph) and the surface variations
+/// of its neighbourhoods (pca_normals_on_graph): no neighbour search of its own.
 template <class ConcurrencyTag>
-Orientation_report orient_normals_priority(const Vec3_array& points, const Kd_tree& tree, std::size_t k,
-                                           std::size_t rounds, Vec3_array& normals, Progress* progress = nullptr,
+Orientation_report orient_normals_priority(const Vec3_array& points, const Knn_graph& g,
+                                           const std::vector<double>& variation, std::size_t rounds,
+                                           Vec3_array& normals, Progress* progress = nullptr,
                                            bool* completed = nullptr) {
-  Knn_graph g;
-  build_knn_graph<ConcurrencyTag>(points, tree, k, g);
   const std::size_t n = g.n, m = g.edge_a.size();
-  std::vector<double> variation;
-  {
-    Vec3_array tmp;
-    pca_normals<ConcurrencyTag>(points, tree, g.k, tmp, &variation);
-  }
   Orientation_report rep;
   std::vector<Thin_cut> cuts;
   std::vector<unsigned char> thin(m), safe(m), near(n);
@@ -207,23 +239,9 @@ Orientation_report orient_normals_priority(const Vec3_array& points, const Kd_tr
       key[e] = safe[e] ? weight_key(cost) : std::numeric_limits<std::uint32_t>::max();
     });
     // 2. Regions: spanning forest of the safe edges only.
-    {
-      Knn_graph safe_graph;
-      safe_graph.n = n;
-      safe_graph.k = g.k;
-      for (std::size_t e = 0; e < m; ++e)
-        if (safe[e]) {
-          safe_graph.edge_a.push_back(g.edge_a[e]);
-          safe_graph.edge_b.push_back(g.edge_b[e]);
-        }
-      std::vector<std::uint32_t> skey;
-      skey.reserve(safe_graph.edge_a.size());
-      for (std::size_t e = 0; e < m; ++e)
-        if (safe[e]) skey.push_back(key[e]);
-      spanning_forest(safe_graph, skey, tree_edges, region);
-      propagate_on_forest(safe_graph, tree_edges, region, normals,
-                          [&](Index, Index u, Index v) { return normals[u].dot(normals[v]) < 0.0; });
-    }
+    spanning_forest(g, key, tree_edges, region, &safe);
+    propagate_on_forest(g, tree_edges, region, normals,
+                        [&](Index, Index u, Index v) { return normals[u].dot(normals[v]) < 0.0; });
     // 3. Votes between regions over the unsafe edges.
     struct Vote {
       Index ra, rb;
@@ -276,12 +294,9 @@ Orientation_report orient_normals_priority(const Vec3_array& points, const Kd_tr
         if (sign[region[i]].x() < 0.0) normals[i] = -normals[i];
     }
     // 4. Components of the whole graph, outward; then OAPCA.
-    {
-      std::vector<std::uint32_t> all(m, 0);
-      spanning_forest(g, all, tree_edges, component);
-    }
+    connected_components(g, component);
     rep.number_of_ambiguous_components = orient_components_outward(points, g, component, normals);
-    orientation_aware_pca_normals<ConcurrencyTag>(points, tree, g.k, normals);
+    orientation_aware_pca_normals_on_graph<ConcurrencyTag>(points, g, normals);
     // Post-pass on the OAPCA normals: sign relaxation over the edges that are not thin (a thin edge
     // joins facing sheets, whose relative sign Hoppe's rule gets wrong), then outward again.
     {
@@ -307,6 +322,21 @@ Orientation_report orient_normals_priority(const Vec3_array& points, const Kd_tr
   for (std::size_t i = 0; i < g.n; ++i) rep.number_of_components += (component[i] == Index(i));
   rep.number_of_thin_feature_edges = std::size_t(std::count(thin.begin(), thin.end(), 1));
   return rep;
+}
+
+/// PRIORITY_PROPAGATION with its own kNN graph (k nearest other points, from `tree`).
+template <class ConcurrencyTag>
+Orientation_report orient_normals_priority(const Vec3_array& points, const Kd_tree& tree, std::size_t k,
+                                           std::size_t rounds, Vec3_array& normals, Progress* progress = nullptr,
+                                           bool* completed = nullptr) {
+  Knn_graph g;
+  build_knn_graph<ConcurrencyTag>(points, tree, k, g);
+  std::vector<double> variation;
+  {
+    Vec3_array unused;
+    pca_normals_on_graph<ConcurrencyTag>(points, g, unused, &variation);
+  }
+  return orient_normals_priority<ConcurrencyTag>(points, g, variation, rounds, normals, progress, completed);
 }
 
 }  // namespace internal

@@ -55,15 +55,21 @@ void build_knn_graph(const Vec3_array& points, const Kd_tree& tree, std::size_t 
   g.knn.resize(n * k);
   g.knn_d2.resize(n * k);
   const std::vector<Index> order = spatial_order<ConcurrencyTag>(points);
+  // The k + 1 nearest points in Z-order through a Knn_chain (each query bounded by the previous
+  // one), i itself dropped: the k nearest other points, as Kd_tree::knn_excluding() gives them.
   for_each_block<ConcurrencyTag>(n, normal_block_size, [&](std::size_t b, std::size_t e) {
     Knn_buffer buf;
-    buf.reserve(k);
+    buf.reserve(k + 1);
+    Knn_chain chain;
     for (std::size_t j = b; j < e; ++j) {
       const std::size_t i = order[j];
-      tree.knn_excluding(points[i], Index(i), k, buf);
-      for (std::size_t r = 0; r < k; ++r) {
-        g.knn[i * k + r] = buf[r].index;
-        g.knn_d2[i * k + r] = buf[r].squared_distance;
+      chain.knn(tree, points[i], k + 1, buf);
+      std::size_t r = 0;
+      for (std::size_t q = 0; q < buf.size() && r < k; ++q) {
+        if (buf[q].index == Index(i)) continue;
+        g.knn[i * k + r] = buf[q].index;
+        g.knn_d2[i * k + r] = buf[q].squared_distance;
+        ++r;
       }
     }
   });
@@ -149,14 +155,33 @@ inline std::uint32_t weight_key(double w) {
   return u;
 }
 
+/// Representative = smallest index of each set of `ds` (over points 0..n-1).
+inline void representatives(Disjoint_sets& ds, std::size_t n, std::vector<Index>& component) {
+  component.assign(n, std::numeric_limits<Index>::max());
+  std::vector<Index> smallest(n, std::numeric_limits<Index>::max());
+  for (std::size_t i = 0; i < n; ++i) {
+    const Index r = ds.find(Index(i));
+    if (smallest[r] == std::numeric_limits<Index>::max()) smallest[r] = Index(i);
+    component[i] = smallest[r];
+  }
+}
+
 /// Minimum spanning forest (Kruskal) of the graph under the 32-bit keys; returns the tree edges as
 /// ids into g.edge_a/edge_b, and the component representative of every point in `component`
-/// (the smallest point index of its component).
+/// (the smallest point index of its component). `use` (optional, one flag per edge): only the
+/// edges flagged take part (the forest of that subgraph, without copying it).
 inline void spanning_forest(const Knn_graph& g, const std::vector<std::uint32_t>& key, std::vector<Index>& tree_edges,
-                            std::vector<Index>& component) {
+                            std::vector<Index>& component, const std::vector<unsigned char>* use = nullptr) {
   const std::size_t m = g.edge_a.size();
-  std::vector<Index> order(m);
-  std::iota(order.begin(), order.end(), Index(0));
+  std::vector<Index> order;
+  if (use) {
+    order.reserve(m);
+    for (std::size_t e = 0; e < m; ++e)
+      if ((*use)[e]) order.push_back(Index(e));
+  } else {
+    order.resize(m);
+    std::iota(order.begin(), order.end(), Index(0));
+  }
   radix_sort_by_key(key, order);
   Disjoint_sets ds(g.n);
   tree_edges.clear();
@@ -166,14 +191,15 @@ inline void spanning_forest(const Knn_graph& g, const std::vector<std::uint32_t>
       tree_edges.push_back(id);
       if (tree_edges.size() + 1 == g.n) break;
     }
-  // Representative = smallest index of the component.
-  component.assign(g.n, std::numeric_limits<Index>::max());
-  std::vector<Index> smallest(g.n, std::numeric_limits<Index>::max());
-  for (std::size_t i = 0; i < g.n; ++i) {
-    const Index r = ds.find(Index(i));
-    if (smallest[r] == std::numeric_limits<Index>::max()) smallest[r] = Index(i);
-    component[i] = smallest[r];
-  }
+  representatives(ds, g.n, component);
+}
+
+/// The component representative (smallest point index) of every point of the graph: the
+/// `component` of spanning_forest(), without the forest.
+inline void connected_components(const Knn_graph& g, std::vector<Index>& component) {
+  Disjoint_sets ds(g.n);
+  for (std::size_t e = 0; e < g.edge_a.size(); ++e) ds.unite(g.edge_a[e], g.edge_b[e]);
+  representatives(ds, g.n, component);
 }
 
 /// Depth-first walk of the spanning forest from the component representatives (in increasing

@@ -8,7 +8,8 @@
 // and reads the inserted points after `original_count`.
 //
 // One pass (ALGORITHMS.md 5.1, our reconstruction of [GBP05]):
-//  1. a kd-tree over the current set S (originals first, then every point inserted so far);
+//  1. a kd-tree over the current set S (originals first, then every point inserted so far; a
+//     second tree over the points of the last passes while they are few, Growing_kd_index);
 //  2. for each active centre c (in parallel, one result slot per centre): its k nearest other
 //     points; c is *refinable* only if its nearest one is at least `target_spacing` away (T-3.18:
 //     the thesis' stopping test; a duplicate at distance 0 makes c non-refinable for good).
@@ -29,7 +30,8 @@
 //     S), ties by key: each is accepted unless a point accepted earlier in this pass lies within
 //     min_separation (hash grid). The largest gaps (holes) are filled first, which is also what
 //     the `max_new_points` cap keeps when it truncates a pass.
-//  6. accepted points join S and become centres of the following passes.
+//  6. accepted points join S and become centres of the following passes; one inserted closer
+//     than `target_spacing` to S is retired at once (its nearest point can only come closer).
 // Stops when a pass accepts nothing (no centre refinable), at `max_passes`, or at `max_new_points`.
 //
 // Termination: every accepted point is at least min_separation > 0 away from every other point of
@@ -55,6 +57,7 @@
 #include <cstdint>
 #include <limits>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 namespace ICon {
@@ -92,6 +95,11 @@ constexpr unsigned refinement_max_passes = 64;
 /// A triangle with twice its area below this fraction of its longest edge squared is degenerate
 /// (collinear vertices): its PN patch is undefined. Relative, so scale-free.
 constexpr double refinement_degenerate_area_ratio = 1e-6;
+
+/// The pass's kd-tree is rebuilt over all of S once the points added since its last build exceed
+/// this fraction of them; until then only a second tree over those is (Growing_kd_index: same
+/// results). The late passes add a few hundred points to hundreds of thousands.
+constexpr double refinement_tree_rebuild_fraction = 0.125;
 
 struct Refinement_settings {
   double target_spacing = 0.0;  ///< a centre is refinable while its nearest neighbour is at least this far
@@ -132,7 +140,8 @@ struct Candidate {
   Key key;
   Vec3 point;
   Vec3 normal;
-  double clearance;  ///< distance to the nearest point of S; < 0: rejected
+  double clearance;         ///< distance to the nearest point of S; < 0: rejected
+  double clearance2 = 0.0;  ///< its square, as the tree measured it
 };
 
 inline Vec3 any_orthogonal_unit(const Vec3& n) {
@@ -178,6 +187,7 @@ inline bool pn_centroid(const Vec3& p1, const Vec3& n1, const Vec3& p2, const Ve
 /// Per-thread scratch of the fan construction (no allocation per centre after warm-up).
 struct Fan_buffer {
   Knn_buffer knn;
+  Knn_buffer scratch;  // the second tree's results (Growing_kd_index)
   struct Item {
     Index index;
     Vec3 u;
@@ -199,13 +209,17 @@ class Accept_grid {
     next_.clear();
     pts_.clear();
   }
+  /// Whether a point inserted lies closer than r to q. Visits only the cells that the ball of
+  /// radius r around q overlaps: with r = cell, 2 x 2 x 2 of them, not the 27 around q's cell.
   bool any_within(const Vec3& q, double r) const {
     const double r2 = r * r;
-    const std::int64_t cx = coord(q.x()), cy = coord(q.y()), cz = coord(q.z());
-    for (std::int64_t dz = -1; dz <= 1; ++dz)
-      for (std::int64_t dy = -1; dy <= 1; ++dy)
-        for (std::int64_t dx = -1; dx <= 1; ++dx) {
-          auto it = head_.find(key(cx + dx, cy + dy, cz + dz));
+    const std::int64_t x0 = coord(q.x() - r), x1 = coord(q.x() + r);
+    const std::int64_t y0 = coord(q.y() - r), y1 = coord(q.y() + r);
+    const std::int64_t z0 = coord(q.z() - r), z1 = coord(q.z() + r);
+    for (std::int64_t z = z0; z <= z1; ++z)
+      for (std::int64_t y = y0; y <= y1; ++y)
+        for (std::int64_t x = x0; x <= x1; ++x) {
+          auto it = head_.find(key(x, y, z));
           if (it == head_.end()) continue;
           for (std::int64_t i = it->second; i >= 0; i = next_[std::size_t(i)])
             if (squared_distance(pts_[std::size_t(i)], q) < r2) return true;
@@ -310,17 +324,20 @@ inline std::size_t fan_from_knn(const Refinement_state& st, Index c, const Refin
 /// many; sets `refinable` to false when c's nearest neighbour is closer than the target. A fan
 /// with a gap wider than max_fan_angle (the rim of a hole, or an open boundary) is rebuilt from
 /// the `gap_neighbors` nearest points, which reach across holes of a radius up to about 4 spacings.
-inline std::size_t build_fan(const Refinement_state& st, const Kd_tree& tree, Index c, const Refinement_settings& s,
-                             Fan_buffer& buf, Key* out, bool& refinable) {
-  tree.knn_excluding(st.points[c], c, s.neighbors, buf.knn);
+inline std::size_t build_fan(const Refinement_state& st, const Growing_kd_index& tree, Index c,
+                             const Refinement_settings& s, Fan_buffer& buf, Key* out, bool& refinable) {
+  // The nearest point first: most centres of a late pass are no longer refinable, and one
+  // neighbour tells (the 200k bear scan, fourth pass of the first iteration: 71 000 centres that
+  // were refinable in the pass before gave 3 300 triangles).
   refinable = false;
-  if (buf.knn.empty()) return 0;
-  if (!(buf.knn[0].squared_distance >= s.target_spacing * s.target_spacing)) return 0;
+  tree.knn_excluding(st.points[c], c, 1, buf.knn, buf.scratch);
+  if (buf.knn.empty() || !(buf.knn[0].squared_distance >= s.target_spacing * s.target_spacing)) return 0;
+  tree.knn_excluding(st.points[c], c, s.neighbors, buf.knn, buf.scratch);
   refinable = true;
   bool has_gap = false;
   std::size_t count = fan_from_knn(st, c, s, buf, out, has_gap);
   if (has_gap && s.gap_neighbors > s.neighbors) {
-    tree.knn_excluding(st.points[c], c, s.gap_neighbors, buf.knn);
+    tree.knn_excluding(st.points[c], c, s.gap_neighbors, buf.knn, buf.scratch);
     count = fan_from_knn(st, c, s, buf, out, has_gap);
   }
   return count;
@@ -344,9 +361,9 @@ Refinement_report refine_points(Refinement_state& st, const Refinement_settings&
   const double min_sep = s.min_separation_ratio * s.target_spacing;
   std::size_t already = st.points.size() - st.original_count;
 
-  Kd_tree tree;
+  Growing_kd_index tree;
   Per_thread<Fan_buffer> fan_buffers;
-  Per_thread<Knn_buffer> knn_buffers;
+  Per_thread<std::pair<Knn_buffer, Knn_buffer>> knn_buffers;
   std::vector<Index> centres;
   std::vector<Key> slots;
   std::vector<std::uint32_t> slot_count;
@@ -361,7 +378,7 @@ Refinement_report refine_points(Refinement_state& st, const Refinement_settings&
       break;
     }
     const std::size_t n = st.points.size();
-    tree.build<ConcurrencyTag>(st.points.data(), n);
+    tree.update<ConcurrencyTag>(st.points.data(), n, refinement_tree_rebuild_fraction);
     centres.clear();
     for (std::size_t i = 0; i < n; ++i)
       if (st.can_be_centre[i] && !st.retired[i]) centres.push_back(Index(i));
@@ -402,9 +419,11 @@ Refinement_report refine_points(Refinement_state& st, const Refinement_settings&
           if (!pn_centroid(st.points[k[0]], st.normals[k[0]], st.points[k[1]], st.normals[k[1]], st.points[k[2]],
                            st.normals[k[2]], cd.point, cd.normal))
             return;
-          Knn_buffer& kb = knn_buffers.local();
-          tree.knn(cd.point, 1, kb);
-          const double d = kb.empty() ? 0.0 : std::sqrt(kb[0].squared_distance);
+          auto& kb2 = knn_buffers.local();
+          Knn_buffer& kb = kb2.first;
+          tree.knn(cd.point, 1, kb, kb2.second);
+          cd.clearance2 = kb.empty() ? 0.0 : kb[0].squared_distance;
+          const double d = std::sqrt(cd.clearance2);
           if (d >= min_sep) cd.clearance = d;
         },
         256);
@@ -429,7 +448,9 @@ Refinement_report refine_points(Refinement_state& st, const Refinement_settings&
       st.points.push_back(cd.point);
       st.normals.push_back(cd.normal);
       st.can_be_centre.push_back(1);
-      st.retired.push_back(0);
+      // Its nearest point can only come closer as points are added: inserted closer than the
+      // target to S, it is never refinable in this run (the test of build_fan, without a query).
+      st.retired.push_back(cd.clearance2 >= s.target_spacing * s.target_spacing ? 0 : 1);
       ++accepted;
     }
     already += accepted;
