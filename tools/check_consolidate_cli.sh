@@ -45,7 +45,7 @@ expect 0 "no projection" "$dir/noproj.xyz" -- "$dir/sphere.xyz" "$dir/noproj.xyz
   --report "$dir/noproj.json" --quiet
 grep -q '"project_added_points": false' "$dir/noproj.json" || fail "--no-projection not in the JSON settings"
 grep -q '"project_added_points": true' "$dir/report.json" || fail "the default projection not in the JSON settings"
-grep -q '"rim_extension_steps": 1' "$dir/report.json" || fail "the default rim extension not in the JSON settings"
+grep -q '"rim_extension_steps": 3' "$dir/report.json" || fail "the default rim extension not in the JSON settings"
 grep -q '"rim_extension_points": ' "$dir/report.json" || fail "no rim_extension_points in the JSON report"
 expect 0 "no rim extension" "$dir/norim.xyz" -- "$dir/sphere.xyz" "$dir/norim.xyz" --rim-steps 0 \
   --report "$dir/norim.json" --quiet

@@ -100,16 +100,18 @@ namespace ICon {
 ///    rather than lying on the smoother particle surface (ours, not in the thesis; measured in
 ///    consolidation.md). A point with no point of P within the support keeps its up-sampled
 ///    position and normal. `false`: the thesis' merge, unprojected.
-///  - `number_of_rim_extension_steps` (default 1): after the loop, fronts of the rim extension
+///  - `number_of_rim_extension_steps` (default 3): after the loop, fronts of the rim extension
 ///    (ours, not in the thesis; consolidation.md, "Rim extension"), in [0, 100]. A rim point of
 ///    the input (its nearest points leave an angle wider than 120 degrees around it in its tangent
 ///    plane: the up-sampling's boundary rule) adds one point a `selection_radius` away across that
-///    gap, projected onto the APSS of P, unless a point of P (or of the front) is closer than 0.9
-///    times that radius, an anchor or context point is its nearest point, or another new point lies
-///    within the target spacing; the APSS normal goes with it. Each further step grows the front by
-///    one more point. It fills the narrow occluded strips along the scan's rims that the particle
-///    surface does not reach; on an open surface the border grows by about one selection radius
-///    per step (measured in consolidation.md). 0: none.
+///    gap, projected onto the APSS of P (with twice the support where that surface is undefined),
+///    unless a point of P (or of the front) is closer than 0.9 times that radius, an anchor or
+///    context point is its nearest point, another new point lies within the target spacing, or the
+///    gap has no far side (no point of its 128 nearest beyond the candidate, within 60 degrees of
+///    the gap's direction); the APSS normal goes with it. Each further step grows the front by one
+///    more point. It fills the narrow occluded strips along the scan's rims that the particle
+///    surface does not reach; the far-side test keeps open borders from growing (measured in
+///    consolidation.md). 0: none.
 ///  - `target_spacing` (default: the input's mean positive nearest-neighbour distance): spacing of
 ///    the up-sampling; fixed from outside for a tiled run.
 ///  - `neighbor_radius` (default: L_avg of the particles, recomputed each iteration): WLOP ball

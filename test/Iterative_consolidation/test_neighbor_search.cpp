@@ -278,6 +278,13 @@ std::vector<Named_set> all_sets() {
   };
 }
 
+/// all_sets() and 300 coincident points far from the origin.
+std::vector<Named_set> all_sets_and_coincident() {
+  std::vector<Named_set> sets = all_sets();
+  sets.push_back({"coincident", Vec3_array(300, Vec3(1e6, 2.5, -3.0))});
+  return sets;
+}
+
 }  // namespace
 
 TEST_CASE("neighbor_search: ball queries equal brute force", "[neighbor_search]") {
@@ -292,8 +299,7 @@ TEST_CASE("neighbor_search: chained kNN (Knn_chain, Grid_knn_cursor) equals brut
   // The bounds and start radii come from the previous query of the chain: sequences of nearby
   // queries (the points in their order and sorted along x), then the scattered queries of
   // make_queries (far jumps, the far-away point), with k changing in between.
-  std::vector<Named_set> sets = all_sets();
-  sets.push_back({"coincident", Vec3_array(300, Vec3(1e6, 2.5, -3.0))});
+  const std::vector<Named_set> sets = all_sets_and_coincident();
   for (const Named_set& s : sets) {
     const Vec3_array& p = s.points;
     INFO("data set: " << s.name << " (" << p.size() << " points)");
@@ -324,6 +330,42 @@ TEST_CASE("neighbor_search: chained kNN (Knn_chain, Grid_knn_cursor) equals brut
         CHECK(mismatches == 0);
       }
     }
+  }
+}
+
+TEST_CASE("neighbor_search: Growing_kd_index equals brute force as its point array grows", "[neighbor_search]") {
+  // The refinement's pattern: a large set, then passes that append a few points each; the second
+  // tree alone is rebuilt until it outgrows the rebuild fraction. Queries at the points themselves
+  // (excluding them, as the fans do) and elsewhere, k from 1 to beyond the set's size.
+  const std::vector<Named_set> sets = all_sets_and_coincident();
+  for (const Named_set& s : sets) {
+    const Vec3_array& all = s.points;
+    INFO("data set: " << s.name << " (" << all.size() << " points)");
+    if (all.size() < 8) continue;
+    ICon::internal::Growing_kd_index index;
+    std::size_t n = all.size() / 2, rebuilt_alone = 0;
+    std::size_t mismatches = 0;
+    while (true) {
+      index.update<CGAL::Parallel_tag>(all.data(), n, 0.125);
+      const Vec3_array part(all.begin(), all.begin() + std::ptrdiff_t(n));
+      Knn_buffer out, scratch;
+      for (std::size_t k : {std::size_t(1), std::size_t(16), n + 3}) {
+        for (std::size_t i = 0; i < n; i += std::max<std::size_t>(1, n / 40)) {
+          index.knn_excluding(part[i], Index(i), k, out, scratch);
+          mismatches += as_pairs(out) != brute_knn(part, part[i], k, Index(i));
+        }
+        for (const Vec3& q : make_queries(part, 10, 7)) {
+          index.knn(q, k, out, scratch);
+          mismatches += as_pairs(out) != brute_knn(part, q, k, Kd_tree::no_index);
+        }
+      }
+      if (n == all.size()) break;
+      const std::size_t grow = std::max<std::size_t>(1, all.size() / 25);
+      rebuilt_alone += double(n + grow - all.size() / 2) <= 0.125 * double(all.size() / 2);
+      n = std::min(all.size(), n + grow);
+    }
+    CHECK(mismatches == 0);
+    CHECK(rebuilt_alone > 0);  // the second tree was exercised
   }
 }
 

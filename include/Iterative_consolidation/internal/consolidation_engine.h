@@ -224,10 +224,14 @@ constexpr double consolidation_component_plane_tolerance_over_spacing = 2.0;
 /// triceratops; grid 160; default seed): one front took the recovered fraction of the missed
 /// area from 34.6 / 36.6 / 32.7 / 32.6% to 71.6 / 57.0 / 43.0 / 64.4%, the points farther than 1%
 /// of the diagonal at 0.083 / 0.000 / 0.039 / 0.000% of the output (0.078 / 0 / 0.040 / 0 before),
-/// nothing past the border of the open half bear. A second front (12 seed runs) added 0.1-8.1
-/// points of recovered area, but up to 12 far points per run against 0-1 with one front (worst far
-/// 0.119% of the output): the front drifts off where the hidden surface bends away.
-constexpr unsigned consolidation_default_rim_extension_steps = 1;
+/// nothing past the border of the open half bear. Three fronts, with the projection's fallback to
+/// twice the support where the APSS of P is undefined (rim_extension_wide_support_factor; without
+/// it the third front's candidates were almost all undefined), over 12 runs (4 scans x 3 seeds):
+/// recovered 53.9% -> 60.9% on average (bear 57.0 -> 70.9%, homer 43.0 -> 50.3% with the default
+/// seed), the worst far fraction 0.099% -> 0.130% of the output (cow: the fronts drift off where
+/// the hidden surface bends away), the open half bear's farthest point 0.85% -> 0.96% of the
+/// diagonal (an added point; the requirement is 1%). Fronts 4-6 added at most 7 points.
+constexpr unsigned consolidation_default_rim_extension_steps = 3;
 
 /// Cap on the points one up-sampling may insert, as a multiple of |P0| (memory guard only).
 constexpr std::size_t consolidation_max_growth = 64;

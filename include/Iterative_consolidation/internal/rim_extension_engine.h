@@ -11,7 +11,8 @@
 // The candidate is kept when
 //   - (before the projection) it lies at most one step above the plane of c's ring, and no point
 //     is closer to it than (clearance_ratio - 1/2) step (early rejections: see below),
-//   - the projection is defined and its normal is within max_normal_angle of n_c,
+//   - the projection is defined (where the APSS of P is not, a fit with wide_support_factor times
+//     the support is tried) and its normal is within max_normal_angle of n_c,
 //   - it moved by at most step / 2 (it stays about `step` from c),
 //   - its nearest point of the current set is at least clearance_ratio * step away and is not
 //     blocked (an anchor or a context point),
@@ -22,7 +23,8 @@
 //   - no candidate kept before it lies within `min_separation`: candidates are taken by decreasing
 //     clearance, ties by centre index (the largest gaps first, a fixed order).
 // With `steps` > 1 the kept points are the rims of the next step (against P and every point kept
-// so far, still projected onto the APSS of P, so the front cannot leave that surface's support).
+// so far, still projected onto the APSS of P, so the front cannot leave the support of its wide
+// fit).
 //
 // Every new point lies within `steps * 1.5 * step` of a point of P. Deterministic: per-centre and
 // per-candidate slots in parallel, the merge sequential in a total order.
@@ -41,6 +43,7 @@
 #include <cmath>
 #include <cstdint>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 namespace ICon {
@@ -55,6 +58,11 @@ constexpr double rim_extension_clearance_ratio = 0.9;
 constexpr double rim_extension_max_move_ratio = 0.5;
 /// A point of the far side lies within this angle of the gap's bisector, in the tangent plane.
 constexpr double rim_extension_far_side_max_angle_degrees = 60.0;
+/// A candidate whose projection is undefined (fewer than the fit's minimum of points of P within
+/// the support: a front past the first, two steps and more from the scan) is projected onto the APSS
+/// of P with this many times the support. Measured on the end-to-end scans (consolidation.md, "Rim
+/// extension"): the third front's candidates were almost all undefined with the plain support.
+constexpr double rim_extension_wide_support_factor = 2.0;
 /// Fewest ring points that make a rim: an isolated point (an outlier left, a grazing sample) has
 /// no ring to speak of, and a gap around it says nothing about a hole.
 constexpr std::size_t rim_extension_min_ring = 3;
@@ -69,6 +77,8 @@ struct Rim_extension_settings {
   double clearance_ratio = rim_extension_clearance_ratio;
   double max_move_ratio = rim_extension_max_move_ratio;
   double far_side_max_angle = rim_extension_far_side_max_angle_degrees * 3.14159265358979323846 / 180.0;
+  /// Support of the fallback projection over the support (0: no fallback).
+  double wide_support_factor = rim_extension_wide_support_factor;
   /// A rim point extends only when one of its this many nearest points lies across its gap (0: no
   /// test): the reach of the up-sampling's rim fans (refinement_gap_neighbors_factor x 16).
   std::size_t across_neighbors = refinement_gap_neighbors_factor * refinement_default_neighbors;
@@ -122,9 +132,10 @@ inline bool rim_direction(const Vec3_array& S, const Vec3_array& SN, Index c, co
 /// Whether the gap of rim point c in direction `dir` has a far side: one of c's `across_neighbors`
 /// nearest points of the set (same orientation, not above its tangential distance) lies beyond the
 /// candidate, within 60 degrees of dir in the tangent plane. An open border has none.
-inline bool has_far_side(const Vec3_array& S, const Vec3_array& SN, Index c, const Vec3& dir, const Kd_tree& tree,
-                         const Rim_extension_settings& s, Knn_buffer& knn) {
-  tree.knn_excluding(S[c], c, s.across_neighbors, knn);
+inline bool has_far_side(const Vec3_array& S, const Vec3_array& SN, Index c, const Vec3& dir,
+                         const Growing_kd_index& tree, const Rim_extension_settings& s, Knn_buffer& knn,
+                         Knn_buffer& scratch) {
+  tree.knn_excluding(S[c], c, s.across_neighbors, knn, scratch);
   const double cos_max = std::cos(s.far_side_max_angle);
   for (std::size_t j = 0; j < knn.size(); ++j) {
     const Vec3 d = S[knn[j].index] - S[c];
@@ -136,6 +147,18 @@ inline bool has_far_side(const Vec3_array& S, const Vec3_array& SN, Index c, con
       return true;
   }
   return false;
+}
+
+/// The points of P (with their normals) within `reach` of some query, in P's order.
+inline void points_near(const Vec3_array& P, const Vec3_array& PN, const Uniform_grid& grid_of_p,
+                        const Vec3_array& queries, double reach, Vec3_array& SP, Vec3_array& SPN) {
+  std::vector<std::uint8_t> near(P.size(), 0);
+  for (const Vec3& q : queries) grid_of_p.for_each_in_ball(q, reach, [&](Index k, double) { near[k] = 1; });
+  for (std::size_t k = 0; k < P.size(); ++k)
+    if (near[k]) {
+      SP.push_back(P[k]);
+      SPN.push_back(PN[k]);
+    }
 }
 
 /// Hash of the integer cell (ix, iy, iz) (for the merge's separation test; collisions only cost
@@ -160,7 +183,9 @@ bool extend_rims(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
                  const std::vector<std::uint8_t>& blocked, double support, const Rim_extension_settings& s,
                  Vec3_array& out_points, Vec3_array& out_normals, KeepGoing&& keep_going) {
   if (s.steps == 0 || P.size() < 3 || !(s.step > 0.0) || !(s.min_separation > 0.0) || !(support > 0.0)) return true;
-  Apss_surface surface;
+  Apss_surface surface, wide_surface;
+  Uniform_grid grid_of_p;  // over P, for the subsets of P that the surfaces are built over
+  const bool has_wide = s.wide_support_factor > 1.0;
   Vec3_array S = P, SN = PN;  // P and every point kept so far
   std::vector<Index> front;
   // The first front in spatial order: its kNN queries then walk the tree in memory order (at 1M
@@ -170,19 +195,21 @@ bool extend_rims(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
   const double cos_normal = std::cos(s.max_normal_angle);
   const double clearance_min = s.clearance_ratio * s.step;
   const double sep2 = s.min_separation * s.min_separation;
-  Kd_tree tree;
-  Per_thread<Knn_buffer> knn_buffers;
+  // S grows by a front's few points per step: the first tree is kept, a second covers the fronts.
+  Growing_kd_index tree;
+  Per_thread<std::pair<Knn_buffer, Knn_buffer>> knn_buffers;
   Per_thread<std::vector<double>> angle_buffers;
   for (unsigned step = 0; step < s.steps && !front.empty(); ++step) {
     if (!keep_going()) return false;
-    tree.build<ConcurrencyTag>(S.data(), S.size());
+    tree.update<ConcurrencyTag>(S.data(), S.size(), refinement_tree_rebuild_fraction);
     // Candidates, one slot per front point.
     std::vector<std::uint8_t> has(front.size(), 0);
     Vec3_array raw(front.size(), Vec3::Zero()), dirs(front.size(), Vec3::Zero());
     for_each_index<ConcurrencyTag>(front.size(), [&](std::size_t f) {
-      Knn_buffer& knn = knn_buffers.local();
+      auto& buffers = knn_buffers.local();
+      Knn_buffer& knn = buffers.first;
       const Index c = front[f];
-      tree.knn_excluding(S[c], c, s.neighbors, knn);
+      tree.knn_excluding(S[c], c, s.neighbors, knn, buffers.second);
       Vec3 dir, centroid, mean_normal;
       if (!rim_detail::rim_direction(S, SN, c, knn, s, angle_buffers.local(), dir, centroid, mean_normal)) return;
       const Vec3 candidate = S[c] + s.step * dir;
@@ -195,7 +222,7 @@ bool extend_rims(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
       // step / 2, cannot give it the clearance).
       const double mn = mean_normal.norm();
       if (mn > 0.0 && std::abs((candidate - centroid).dot(mean_normal)) > s.step * mn) return;
-      tree.knn(candidate, 1, knn);
+      tree.knn(candidate, 1, knn, buffers.second);
       if (!knn.empty() && std::sqrt(knn[0].squared_distance) < (s.clearance_ratio - s.max_move_ratio) * s.step) return;
       dirs[f] = dir;
       raw[f] = candidate;
@@ -212,21 +239,42 @@ bool extend_rims(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
     if (step == 0) {
       // A front's candidates lie within (1 + max_move_ratio) steps of the previous front's points.
       const double reach = support * (1.0 + apss_gather_margin) + (1.0 + s.max_move_ratio) * double(s.steps) * s.step;
-      const Uniform_grid grid_of_p(P.data(), P.size(), reach);
-      std::vector<std::uint8_t> near(P.size(), 0);
-      for (const Vec3& q : queries) grid_of_p.for_each_in_ball(q, reach, [&](Index k, double) { near[k] = 1; });
+      grid_of_p.build(P.data(), P.size(), reach);
       Vec3_array SP, SPN;
-      for (std::size_t k = 0; k < P.size(); ++k)
-        if (near[k]) {
-          SP.push_back(P[k]);
-          SPN.push_back(PN[k]);
-        }
+      rim_detail::points_near(P, PN, grid_of_p, queries, reach, SP, SPN);
       surface.build<ConcurrencyTag>(SP, SPN, support);
     }
     Vec3_array projected, projected_normals;
     std::vector<std::uint8_t> defined;
     apss_project_all<ConcurrencyTag>(surface, queries, Apss_projection_settings{}, projected, projected_normals,
                                      defined, [](double) { return true; });
+    if (has_wide) {
+      Vec3_array wide_queries, wide_points, wide_normals;
+      std::vector<std::size_t> wide_slot;
+      std::vector<std::uint8_t> wide_defined;
+      for (std::size_t q = 0; q < queries.size(); ++q)
+        if (!defined[q]) {
+          wide_queries.push_back(queries[q]);
+          wide_slot.push_back(q);
+        }
+      if (!wide_queries.empty()) {
+        // Over the points of P near these few candidates only (as the surface above), rebuilt
+        // per front: most fronts have none or a handful.
+        const double wide_support = s.wide_support_factor * support;
+        const double reach = wide_support * (1.0 + apss_gather_margin) + s.step;
+        Vec3_array SP, SPN;
+        rim_detail::points_near(P, PN, grid_of_p, wide_queries, reach, SP, SPN);
+        wide_surface.build<ConcurrencyTag>(SP, SPN, wide_support);
+        apss_project_all<ConcurrencyTag>(wide_surface, wide_queries, Apss_projection_settings{}, wide_points,
+                                         wide_normals, wide_defined, [](double) { return true; });
+        for (std::size_t j = 0; j < wide_queries.size(); ++j)
+          if (wide_defined[j]) {
+            projected[wide_slot[j]] = wide_points[j];
+            projected_normals[wide_slot[j]] = wide_normals[j];
+            defined[wide_slot[j]] = 1;
+          }
+      }
+    }
     // Tests against the current set, one slot per candidate.
     std::vector<double> clearance(queries.size(), -1.0);
     for_each_index<ConcurrencyTag>(queries.size(), [&](std::size_t q) {
@@ -236,15 +284,17 @@ bool extend_rims(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
       const Index c = front[slot[q]];
       if (!(projected_normals[q].dot(SN[c]) >= cos_normal * nn)) return;
       if (!((projected[q] - queries[q]).norm() <= s.max_move_ratio * s.step)) return;
-      Knn_buffer& knn = knn_buffers.local();
-      tree.knn(projected[q], 1, knn);
+      auto& buffers = knn_buffers.local();
+      Knn_buffer& knn = buffers.first;
+      tree.knn(projected[q], 1, knn, buffers.second);
       if (knn.empty()) return;
       const double d = std::sqrt(knn[0].squared_distance);
       const Index nearest = knn[0].index;
       if (!(d >= clearance_min)) return;
       if (!blocked.empty() && nearest < P.size() && blocked[nearest]) return;
       // Last (the costliest test, on the few candidates left): the gap has a far side.
-      if (s.across_neighbors > 0 && !rim_detail::has_far_side(S, SN, c, dirs[slot[q]], tree, s, knn)) return;
+      if (s.across_neighbors > 0 && !rim_detail::has_far_side(S, SN, c, dirs[slot[q]], tree, s, knn, buffers.second))
+        return;
       clearance[q] = d;
     });
     std::vector<std::size_t> order;
