@@ -279,6 +279,7 @@ std::string json_report(const Options& o, const ICon::Consolidation_report& r) {
     s << (i ? ",\n" : "\n") << "    {\"alive_particles\": " << it.alive_particles
       << ", \"static_particles\": " << it.static_particles << ", \"removed_particles\": " << it.removed_particles
       << ", \"upsampled_points\": " << it.upsampled_points << ", \"selected_points\": " << it.selected_points
+      << ", \"unsupported_points\": " << it.unsupported_points
       << ", \"removed_input_points\": " << it.removed_input_points << ", \"h\": " << it.h
       << ", \"time_wlop\": " << it.time_wlop << ", \"time_particle_outliers\": " << it.time_particle_outliers
       << ", \"time_repulsion\": " << it.time_repulsion << ", \"time_upsampling\": " << it.time_upsampling

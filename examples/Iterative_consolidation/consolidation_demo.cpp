@@ -190,9 +190,9 @@ int main(int argc, char** argv) {
     const ICon::Consolidation_iteration& it = report.iterations[i];
     std::printf(
         "    iteration %zu: %zu alive + %zu static particles (%zu outliers removed), %zu up-sampled, "
-        "%zu selected, %.2f s\n",
+        "%zu selected (%zu more had no surface of the scan under them), %.2f s\n",
         i, it.alive_particles, it.static_particles, it.removed_particles, it.upsampled_points, it.selected_points,
-        it.time_total);
+        it.unsupported_points, it.time_total);
   }
   std::printf("    after the loop: %zu points added by the rim extension, %.2f s\n", report.rim_extension_points,
               report.time_rim_extension);

@@ -98,8 +98,9 @@ namespace ICon {
 ///    P (the input and the points added so far, support 2 L_avg of P; `apss_project`'s surface),
 ///    and takes that surface's normal, so that it continues the scanned surface into the gap
 ///    rather than lying on the smoother particle surface (ours, not in the thesis; measured in
-///    consolidation.md). A point with no point of P within the support keeps its up-sampled
-///    position and normal. `false`: the thesis' merge, unprojected.
+///    consolidation.md). A point where that surface is undefined (fewer than 3 points of P within
+///    the support) is not added (counted in `Consolidation_iteration::unsupported_points`).
+///    `false`: the thesis' merge, unprojected, every selected point added.
 ///  - `number_of_rim_extension_steps` (default 3): after the loop, fronts of the rim extension
 ///    (ours, not in the thesis; consolidation.md, "Rim extension"), in [0, 100]. A rim point of
 ///    the input (its nearest points leave an angle wider than 120 degrees around it in its tangent

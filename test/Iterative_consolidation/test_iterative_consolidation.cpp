@@ -253,6 +253,50 @@ TEST_CASE("iterative_consolidation: the added points are projected onto the scan
   }
 }
 
+TEST_CASE("iterative_consolidation: a selected point with no surface of the scan under it is not added",
+          "[consolidation]") {
+  // The unit sphere without the band |z| < 0.12 (about 6 input spacings wide), exact samples and
+  // normals: the particles' PN triangles span the band, so some selected points lie farther than
+  // the APSS support from every input point (measured: 1234 with this seed; 0 with a band of
+  // 0.12, 184 with 0.2). Those are counted and dropped; every point the loop adds is on the sphere
+  // (projected: the APSS of exact samples is the sphere). Kept at their PN positions, as before,
+  // they were not (mean |r - 1| of the unprojected points: see the test above).
+  std::vector<Point_with_normal> holed;
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  while (holed.size() < 8000) {
+    const double z = 2.0 * uni(rng) - 1.0, t = 6.283185307179586 * uni(rng);
+    if (std::abs(z) < 0.12) continue;
+    const double r = std::sqrt(1.0 - z * z);
+    holed.emplace_back(Point_3(r * std::cos(t), r * std::sin(t), z), Vector_3(r * std::cos(t), r * std::sin(t), z));
+  }
+  std::vector<Point_with_normal> out = holed;
+  const auto rep = ICon::iterative_consolidation(out, maps().number_of_rim_extension_steps(0));
+  std::size_t unsupported = 0, selected = 0;
+  for (const auto& it : rep.iterations) {
+    unsupported += it.unsupported_points;
+    selected += it.selected_points;
+  }
+  std::size_t off_sphere = 0;
+  double worst = 0.0;
+  for (std::size_t i = out.size() - rep.added_points; i < out.size(); ++i) {
+    const double e = std::abs(std::sqrt((out[i].first - CGAL::ORIGIN).squared_length()) - 1.0);
+    worst = std::max(worst, e);
+    off_sphere += e > 1e-9 ? 1 : 0;
+  }
+  std::printf("band: %zu selected points added, %zu unsupported dropped, %zu added off the sphere (max %.3g)\n",
+              selected, unsupported, off_sphere, worst);
+  CHECK(unsupported > 0);  // the case is exercised
+  CHECK(rep.added_points == selected);
+  CHECK(selected > 0);
+  CHECK(off_sphere == 0);
+  // Without the projection nothing is dropped.
+  std::vector<Point_with_normal> plain = holed;
+  const auto rep_plain =
+      ICon::iterative_consolidation(plain, maps().number_of_rim_extension_steps(0).project_added_points(false));
+  for (const auto& it : rep_plain.iterations) CHECK(it.unsupported_points == 0);
+}
+
 TEST_CASE("iterative_consolidation: the rim extension fills a narrow strip and stops at an open border",
           "[consolidation]") {
   using namespace ICon::internal;

@@ -89,6 +89,7 @@ struct Consolidation_iteration {
   std::size_t removed_particles = 0;     ///< particle outliers removed by mean shift (iteration 0)
   std::size_t upsampled_points = 0;      ///< points inserted by the up-sampling
   std::size_t selected_points = 0;       ///< up-sampled points added to P (|P^{i+1}|)
+  std::size_t unsupported_points = 0;    ///< selected points not added: no APSS of P there (projection)
   std::size_t removed_input_points = 0;  ///< input points removed as sample noise (iteration 0)
   double h = 0.0;                        ///< WLOP support h = 2 * neighbor_radius of this iteration
   /// Stage times; time_selection includes the projection of the selected points.
@@ -598,8 +599,11 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
       new_points.push_back(up[k]);
       new_normals.push_back(st.normals[st.original_count + k]);
     }
-    // ---- projection of the selected points onto the APSS of P (a point with no surface of P
-    // within h keeps its PN position and normal)
+    // ---- projection of the selected points onto the APSS of P. A point where that surface is
+    // undefined (fewer than 3 points of P within the support) is not added: nothing of the scan
+    // supports it, and kept at its PN position it was where the far points came from
+    // (consolidation.md, "Unsupported points": on the elk 201 of 592 selected points at iteration
+    // 0, far points 0.196% -> 0.046% of the output). The rim extension has its own, wider fallback.
     if (s.project_added_points && !new_points.empty()) {
       const double l_avg_p = order_independent_mean_knn_spacing<ConcurrencyTag>(P, l_avg_neighbors);
       last_l_avg_p = l_avg_p;
@@ -610,11 +614,16 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
         std::vector<std::uint8_t> defined;
         apss_project_all<ConcurrencyTag>(surface, new_points, Apss_projection_settings{}, projected, projected_normals,
                                          defined, [](double) { return true; });
+        std::size_t kept = 0;
         for (std::size_t k = 0; k < new_points.size(); ++k) {
           if (!defined[k] || !projected[k].allFinite() || !(projected_normals[k].squaredNorm() > 0.0)) continue;
-          new_points[k] = projected[k];
-          new_normals[k] = projected_normals[k];
+          new_points[kept] = projected[k];
+          new_normals[kept] = projected_normals[k];
+          ++kept;
         }
+        ir.unsupported_points = new_points.size() - kept;
+        new_points.resize(kept);
+        new_normals.resize(kept);
       }
     }
     const std::size_t first_new = P.size();
