@@ -41,6 +41,7 @@
 #include <CGAL/jet_smooth_point_set.h>
 #include <CGAL/mst_orient_normals.h>
 #include <CGAL/poisson_surface_reconstruction.h>
+#include <CGAL/Random.h>
 #include <CGAL/property_map.h>
 #include <CGAL/remove_outliers.h>
 #include <CGAL/wlop_simplify_and_regularize_point_set.h>
@@ -133,6 +134,9 @@ constexpr std::size_t pipeline_max_mst_rounds = 32;
 constexpr double pipeline_min_component_fraction = 0.01;
 /// k of the mean spacing measures (CGAL's compute_average_spacing examples: 6).
 constexpr unsigned pipeline_spacing_neighbors = 6;
+/// Seed of CGAL's default random generator before each Poisson reconstruction (see
+/// poisson_reconstruction()).
+constexpr unsigned poisson_random_seed = 1;
 
 namespace detail {
 
@@ -316,6 +320,13 @@ std::optional<Surface_mesh> poisson_reconstruction(const Point_with_normal_vecto
   if (points.size() < 100) return std::nullopt;
   const double s = CGAL::compute_average_spacing<ConcurrencyTag>(points, pipeline_spacing_neighbors,
                                                                  CGAL::parameters::point_map(detail::Pwn_point_map()));
+  // CGAL's surface mesher draws its initial points from CGAL::get_default_random(), which CGAL 5.5
+  // seeds from the clock: the reconstruction and its Chamfer distance changed from run to run, and
+  // in some runs CGAL crashed inside facets_in_complex_2_to_triangle_mesh (SIGSEGV on the homer's
+  // end-to-end test, 3 of about 30 runs; CGAL issue #4996 on the fragility of this Poisson). A fixed
+  // seed takes the clock out of the route (it still varies a little from run to run: consolidation.md,
+  // "A fixed seed for CGAL's Poisson").
+  CGAL::get_default_random() = CGAL::Random(poisson_random_seed);
   Surface_mesh m;
   try {
     if (!CGAL::poisson_surface_reconstruction_delaunay(points.begin(), points.end(), detail::Pwn_point_map(),
