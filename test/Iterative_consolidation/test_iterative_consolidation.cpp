@@ -87,6 +87,22 @@ bool same(const std::vector<Point_with_normal>& a, const std::vector<Point_with_
   return true;
 }
 
+/// n exact samples of the unit sphere (exact normals), uniform at random, skipping those with
+/// skip(z): a scan with a hole of a known shape, whose APSS is the sphere itself.
+std::vector<Point_with_normal> random_unit_sphere(std::size_t n, std::uint64_t seed,
+                                                  const std::function<bool(double)>& skip) {
+  std::vector<Point_with_normal> out;
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  while (out.size() < n) {
+    const double z = 2.0 * uni(rng) - 1.0, t = 6.283185307179586 * uni(rng);
+    if (skip(z)) continue;
+    const double r = std::sqrt(1.0 - z * z);
+    out.emplace_back(Point_3(r * std::cos(t), r * std::sin(t), z), Vector_3(r * std::cos(t), r * std::sin(t), z));
+  }
+  return out;
+}
+
 }  // namespace
 
 TEST_CASE("iterative_consolidation against ground truth and CGAL's WLOP consolidation on scans of cow and bear",
@@ -209,15 +225,7 @@ TEST_CASE("iterative_consolidation: the added points are projected onto the scan
   // APSS of such points is the sphere itself (an algebraic sphere fits exact samples exactly), so
   // a projected added point lies on it up to rounding, while the up-sampled particle surface
   // (WLOP-relaxed particles, PN triangles) does not.
-  std::vector<Point_with_normal> holed;
-  std::mt19937_64 rng(12);
-  std::uniform_real_distribution<double> uni(0.0, 1.0);
-  while (holed.size() < 8000) {
-    const double z = 2.0 * uni(rng) - 1.0, t = 6.283185307179586 * uni(rng);
-    if (z > 0.8) continue;
-    const double r = std::sqrt(1.0 - z * z);
-    holed.emplace_back(Point_3(r * std::cos(t), r * std::sin(t), z), Vector_3(r * std::cos(t), r * std::sin(t), z));
-  }
+  const std::vector<Point_with_normal> holed = random_unit_sphere(8000, 12, [](double z) { return z > 0.8; });
   auto radial_errors = [&](const std::vector<Point_with_normal>& out, std::size_t kept) {
     std::vector<double> e;
     for (std::size_t i = kept; i < out.size(); ++i)
@@ -255,21 +263,13 @@ TEST_CASE("iterative_consolidation: the added points are projected onto the scan
 
 TEST_CASE("iterative_consolidation: a selected point with no surface of the scan under it is not added",
           "[consolidation]") {
-  // The unit sphere without the band |z| < 0.12 (about 6 input spacings wide), exact samples and
-  // normals: the particles' PN triangles span the band, so some selected points lie farther than
-  // the APSS support from every input point (measured: 1234 with this seed; 0 with a band of
-  // 0.12, 184 with 0.2). Those are counted and dropped; every point the loop adds is on the sphere
+  // The unit sphere without the band |z| < 0.12 (0.24 wide, about 6 input spacings), exact samples
+  // and normals: the particles' PN triangles span the band, so some selected points lie farther
+  // than the APSS support from every input point (measured: 1234 with this seed; bands 0.12 and
+  // 0.2 wide gave 0 and 184). Those are counted and dropped; every point the loop adds is on the sphere
   // (projected: the APSS of exact samples is the sphere). Kept at their PN positions, as before,
   // they were not (mean |r - 1| of the unprojected points: see the test above).
-  std::vector<Point_with_normal> holed;
-  std::mt19937_64 rng(5);
-  std::uniform_real_distribution<double> uni(0.0, 1.0);
-  while (holed.size() < 8000) {
-    const double z = 2.0 * uni(rng) - 1.0, t = 6.283185307179586 * uni(rng);
-    if (std::abs(z) < 0.12) continue;
-    const double r = std::sqrt(1.0 - z * z);
-    holed.emplace_back(Point_3(r * std::cos(t), r * std::sin(t), z), Vector_3(r * std::cos(t), r * std::sin(t), z));
-  }
+  const std::vector<Point_with_normal> holed = random_unit_sphere(8000, 5, [](double z) { return std::abs(z) < 0.12; });
   std::vector<Point_with_normal> out = holed;
   const auto rep = ICon::iterative_consolidation(out, maps().number_of_rim_extension_steps(0));
   std::size_t unsupported = 0, selected = 0;
