@@ -52,6 +52,13 @@ expect 0 "no rim extension" "$dir/norim.xyz" -- "$dir/sphere.xyz" "$dir/norim.xy
 grep -q '"rim_extension_steps": 0' "$dir/norim.json" || fail "--rim-steps 0 not in the JSON settings"
 grep -q '"rim_extension_points": 0,' "$dir/norim.json" || fail "--rim-steps 0 added rim points"
 expect nonzero "negative rim steps" "$dir/bad.xyz" -- "$dir/sphere.xyz" "$dir/bad.xyz" --rim-steps -1
+grep -q '"rim_interpolated_points": ' "$dir/report.json" || fail "no rim_interpolated_points in the JSON report"
+grep -q '"rim_interpolation_reach": 0,' "$dir/report.json" && fail "the default interpolation reach (h) is 0"
+expect 0 "no interpolation" "$dir/noint.xyz" -- "$dir/sphere.xyz" "$dir/noint.xyz" --rim-reach 0 \
+  --report "$dir/noint.json" --quiet
+grep -q '"rim_interpolation_reach": 0,' "$dir/noint.json" || fail "--rim-reach 0 not in the JSON settings"
+grep -q '"rim_interpolated_points": 0,' "$dir/noint.json" || fail "--rim-reach 0 interpolated points"
+expect nonzero "negative rim reach" "$dir/bad.xyz" -- "$dir/sphere.xyz" "$dir/bad.xyz" --rim-reach -1
 expect 0 "help" "$dir/none" -- --help
 grep -q -- "--context" "$dir/stdout" || fail "--help does not explain --context"
 grep -q -- "--particles" "$dir/stdout" || fail "--help does not explain the options"

@@ -67,6 +67,10 @@ const char* usage_text =
     "                           scan adds a point one selection radius across its gap, on the\n"
     "                           scan's APSS surface, where the gap has a far side\n"
     "                           (default 3; 0: none)\n"
+    "  --rim-reach R            reach of the rim extension's interpolation across holes: rays of\n"
+    "                           candidates up to R into each gap, placed on one sphere fitted to\n"
+    "                           the scan around them where its points surround them (default h,\n"
+    "                           the WLOP support of the last iteration; 0: none)\n"
     "  --spacing S              target spacing of the up-sampling (default the input's spacing)\n"
     "  --radius R               WLOP ball radius, h = 2R (default L_avg of the particles)\n"
     "  --drop-ratio F           stop when new points drop by less than F per iteration (default 0.4)\n"
@@ -90,8 +94,8 @@ struct Bad_arguments : std::runtime_error {
 struct Options {
   std::string input, output, report, anchors, context;
   ICon::Orientation_policy policy = ICon::Orientation_policy::PRIORITY_PROPAGATION;
-  std::optional<double> mean_shift_factor, particles, noise_distance, selection_radius, spacing, radius, drop_ratio,
-      min_new_fraction, min_component_fraction;
+  std::optional<double> mean_shift_factor, particles, noise_distance, selection_radius, rim_reach, spacing, radius,
+      drop_ratio, min_new_fraction, min_component_fraction;
   std::optional<long long> iterations, wlop_iterations, repulsion_passes, rim_steps, threads;
   std::optional<unsigned long long> seed;
   bool plain_wlop = false, no_particle_outliers = false, no_noise_removal = false, no_projection = false, quiet = false,
@@ -145,6 +149,8 @@ Options parse(int argc, char** argv, bool& help) {
       o.noise_distance = parse_real(a, value());
     else if (a == "--rim-steps")
       o.rim_steps = parse_integer(a, value());
+    else if (a == "--rim-reach")
+      o.rim_reach = parse_real(a, value());
     else if (a == "--repulsion-passes")
       o.repulsion_passes = parse_integer(a, value());
     else if (a == "--selection-radius")
@@ -254,7 +260,7 @@ std::string json_report(const Options& o, const ICon::Consolidation_report& r) {
     << ", \"selection_radius\": " << r.selection_radius
     << ", \"project_added_points\": " << (o.no_projection ? "false" : "true") << ", \"rim_extension_steps\": "
     << o.rim_steps.value_or(static_cast<long long>(ICon::internal::consolidation_default_rim_extension_steps))
-    << ", \"spacing\": " << r.spacing
+    << ", \"rim_interpolation_reach\": " << r.rim_interpolation_reach << ", \"spacing\": " << r.spacing
     << ", \"drop_ratio\": " << o.drop_ratio.value_or(ICon::internal::consolidation_default_drop_ratio)
     << ", \"min_new_fraction\": " << o.min_new_fraction.value_or(ICon::internal::consolidation_default_min_new_fraction)
     << ", \"min_component_fraction\": "
@@ -270,7 +276,8 @@ std::string json_report(const Options& o, const ICon::Consolidation_report& r) {
   s << "  \"input_points\": " << r.input_points << ", \"context_points\": " << r.context_points
     << ", \"removed_input_points\": " << r.removed_input_points
     << ", \"removed_component_points\": " << r.removed_component_points << ", \"added_points\": " << r.added_points
-    << ", \"rim_extension_points\": " << r.rim_extension_points << ", \"output_points\": " << r.output_points
+    << ", \"rim_extension_points\": " << r.rim_extension_points
+    << ", \"rim_interpolated_points\": " << r.rim_interpolated_points << ", \"output_points\": " << r.output_points
     << ",\n  \"input_normals_used\": " << (r.input_normals_used ? "true" : "false") << ", \"termination\": \""
     << termination_name(r.termination) << "\", \"time_normals\": " << r.time_normals
     << ", \"time_rim_extension\": " << r.time_rim_extension << ", \"time_total\": " << r.time_total
@@ -363,7 +370,10 @@ ICon::Consolidation_report run(std::vector<Point_with_normal>& points, const Opt
         };
         return o.noise_distance ? with_noise(p3.threshold_distance(*o.noise_distance)) : with_noise(p3);
       };
-      return o.selection_radius ? with_selection(p2.selection_radius(*o.selection_radius)) : with_selection(p2);
+      auto with_reach = [&](const auto& p3) {
+        return o.selection_radius ? with_selection(p3.selection_radius(*o.selection_radius)) : with_selection(p3);
+      };
+      return o.rim_reach ? with_reach(p2.rim_interpolation_reach(*o.rim_reach)) : with_reach(p2);
     };
     return o.spacing ? with_spacing(p1.target_spacing(*o.spacing)) : with_spacing(p1);
   };

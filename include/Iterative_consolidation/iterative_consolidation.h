@@ -113,6 +113,18 @@ namespace ICon {
 ///    more point. It fills the narrow occluded strips along the scan's rims that the particle
 ///    surface does not reach; the far-side test keeps open borders from growing (measured in
 ///    consolidation.md). 0: none.
+///  - `rim_interpolation_reach` (default: h, the WLOP support of the last iteration; a length, in
+///    [0, inf)): the rim extension's interpolation across holes (ours; consolidation.md,
+///    "Interpolation across the hole"). The first front also casts a ray into the gap of each rim
+///    point whose own candidate passed the tests but perhaps the far-side test (a hole wider than
+///    it sees), candidates 2, 3, ... selection radii along it up to this reach; these, and the
+///    candidates with no APSS of P under them, are placed on one algebraic sphere fitted to the
+///    points of P around the candidate (those within the smallest radius at which they surround it,
+///    leaving no angular gap wider than 135 degrees in its tangent plane, with 1.5 times that
+///    radius as support), and kept only when that sphere explains their normals (weighted mean
+///    1 - cos of the misfit at most 0.05) and moves the candidate by at most one selection radius.
+///    An open border, with nothing on its far side, never surrounds a candidate. 0: no
+///    interpolation (the rim extension as before: one step per front).
 ///  - `target_spacing` (default: the input's mean positive nearest-neighbour distance): spacing of
 ///    the up-sampling; fixed from outside for a tiled run.
 ///  - `neighbor_radius` (default: L_avg of the particles, recomputed each iteration): WLOP ball
@@ -188,6 +200,8 @@ Consolidation_report iterative_consolidation(PointRange& points,
   s.rim_extension_steps =
       unsigned(count_option(fn, "number_of_rim_extension_steps", np, ICon::internal_np::number_of_rim_extension_steps,
                             consolidation_default_rim_extension_steps, 0, 100));
+  s.rim_interpolation_reach = real_option(fn, "rim_interpolation_reach", np, ICon::internal_np::rim_interpolation_reach,
+                                          -1.0, non_negative_reals());
   s.spacing = real_option(fn, "target_spacing", np, ICon::internal_np::target_spacing, 0.0, positive_reals());
   s.radius = real_option(fn, "neighbor_radius", np, CGAL::internal_np::neighbor_radius, 0.0, positive_reals());
   s.noise_threshold =

@@ -103,6 +103,20 @@ std::vector<Point_with_normal> random_unit_sphere(std::size_t n, std::uint64_t s
   return out;
 }
 
+/// The points of an even (Fibonacci lattice) n-point sampling of the unit sphere with keep(z),
+/// appended to P with their exact normals to N.
+void fibonacci_unit_sphere(std::size_t n, const std::function<bool(double)>& keep, ICon::internal::Vec3_array& P,
+                           ICon::internal::Vec3_array& N) {
+  const double golden = 3.14159265358979323846 * (3.0 - std::sqrt(5.0));
+  for (std::size_t i = 0; i < n; ++i) {
+    const double z = 1.0 - (2.0 * double(i) + 1.0) / double(n);
+    if (!keep(z)) continue;
+    const double r = std::sqrt(1.0 - z * z), t = golden * double(i);
+    P.push_back(ICon::internal::Vec3(r * std::cos(t), r * std::sin(t), z));
+    N.push_back(P.back());
+  }
+}
+
 }  // namespace
 
 TEST_CASE("iterative_consolidation against ground truth and CGAL's WLOP consolidation on scans of cow and bear",
@@ -300,17 +314,7 @@ TEST_CASE("iterative_consolidation: a selected point with no surface of the scan
 TEST_CASE("iterative_consolidation: the rim extension fills a narrow strip and stops at an open border",
           "[consolidation]") {
   using namespace ICon::internal;
-  // Even (Fibonacci lattice) samplings of the unit sphere with exact normals.
-  auto fibonacci = [](std::size_t n, const std::function<bool(double)>& keep, Vec3_array& P, Vec3_array& N) {
-    const double golden = 3.14159265358979323846 * (3.0 - std::sqrt(5.0));
-    for (std::size_t i = 0; i < n; ++i) {
-      const double z = 1.0 - (2.0 * double(i) + 1.0) / double(n);
-      if (!keep(z)) continue;
-      const double r = std::sqrt(1.0 - z * z), t = golden * double(i);
-      P.push_back(Vec3(r * std::cos(t), r * std::sin(t), z));
-      N.push_back(P.back());
-    }
-  };
+  const auto fibonacci = fibonacci_unit_sphere;
   auto support_of = [](const Vec3_array& P) {
     return support_over_l_avg * order_independent_mean_knn_spacing<CGAL::Sequential_tag>(P, l_avg_neighbors);
   };
@@ -392,6 +396,14 @@ TEST_CASE("iterative_consolidation: the rim extension fills a narrow strip and s
               hout.size(), below);
   CHECK(with_test == 0);
   CHECK(below > 100);
+  // Nor does the interpolation across holes grow it: nothing beyond the border surrounds a candidate.
+  rs.across_neighbors = Rim_extension_settings().across_neighbors;
+  rs.interpolation_reach = 0.45;
+  Vec3_array iout, iout_n;
+  REQUIRE(extend_rims<CGAL::Sequential_tag>(H, HN, all_h, none, half_support, rs, iout, iout_n, [] { return true; }));
+  std::printf("hemisphere with the interpolation (reach 0.45): %zu rim points\n", iout.size());
+  CHECK(iout.empty());
+  rs.interpolation_reach = 0.0;
   // Blocked points (anchors, context) get no rim point next to them.
   Vec3_array bout, bout_n;
   const std::vector<std::uint8_t> blocked_all(P.size(), 1);
@@ -416,6 +428,75 @@ TEST_CASE("iterative_consolidation: the rim extension fills a narrow strip and s
   CHECK(r1.rim_extension_points > 20);
   REQUIRE(with_rim.size() == without_rim.size() + r1.rim_extension_points);
   CHECK(std::equal(without_rim.begin(), without_rim.end(), with_rim.begin()));
+}
+
+TEST_CASE("iterative_consolidation: the rim extension interpolates across a hole wider than its far-side test",
+          "[consolidation]") {
+  using namespace ICon::internal;
+  // A cap of angular radius 0.3 removed from an even sampling of the unit sphere: a round hole 12
+  // spacings in radius, wider than the far-side test's 128 neighbours reach (about 6 spacings), so
+  // the plain rim extension adds almost nothing. The interpolating fit of exact sphere samples with
+  // exact normals is the sphere itself.
+  const double cap = std::cos(0.3);
+  Vec3_array P, N;
+  fibonacci_unit_sphere(
+      20000, [&](double z) { return z <= cap; }, P, N);
+  Kd_tree tree(P.data(), P.size());
+  const double spacing = nearest_neighbor_stats<CGAL::Sequential_tag>(P, tree).mean;
+  const double support =
+      support_over_l_avg * order_independent_mean_knn_spacing<CGAL::Sequential_tag>(P, l_avg_neighbors);
+  Rim_extension_settings rs;
+  rs.step = consolidation_default_selection_radius_over_spacing * spacing;
+  rs.min_separation = spacing;
+  const std::vector<std::uint8_t> all(P.size(), 1), none;
+  Vec3_array plain, plain_n, out, out_n;
+  REQUIRE(extend_rims<CGAL::Sequential_tag>(P, N, all, none, support, rs, plain, plain_n, [] { return true; }));
+  rs.interpolation_reach = 0.45;
+  std::size_t interpolated = 0;
+  REQUIRE(extend_rims<CGAL::Sequential_tag>(
+      P, N, all, none, support, rs, out, out_n, [] { return true; }, &interpolated));
+  double worst_radius = 0.0, worst_normal = 1.0, closest_pair = 1e300;
+  std::size_t in_cap = 0;
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    worst_radius = std::max(worst_radius, std::abs(out[i].norm() - 1.0));
+    worst_normal = std::min(worst_normal, out_n[i].dot(out[i]) / (out_n[i].norm() * out[i].norm()));
+    in_cap += out[i].z() > cap ? 1 : 0;
+    for (std::size_t j = 0; j < i; ++j) closest_pair = std::min(closest_pair, (out[i] - out[j]).norm());
+  }
+  // Coverage of the cap: fine samples of it with a point within two spacings.
+  Vec3_array cap_v, cap_n;
+  fibonacci_unit_sphere(
+      400000, [&](double z) { return z > cap; }, cap_v, cap_n);
+  auto to_points = [](const Vec3_array& v) {
+    std::vector<Point_3> r;
+    for (const Vec3& p : v) r.emplace_back(p.x(), p.y(), p.z());
+    return r;
+  };
+  const std::vector<Point_3> cap_points = to_points(cap_v);
+  auto covered = [&](const Vec3_array& added) {
+    std::vector<Point_3> q = to_points(P);
+    for (const Vec3& p : added) q.emplace_back(p.x(), p.y(), p.z());
+    const std::vector<double> d = nearest_within(q, cap_points, 2.0 * spacing);
+    std::size_t c = 0;
+    for (double x : d) c += std::isfinite(x) ? 1 : 0;
+    return double(c) / double(cap_points.size());
+  };
+  const double c0 = covered(Vec3_array()), c_plain = covered(plain), c1 = covered(out);
+  std::printf(
+      "cap hole on a sphere: plain rim extension %zu points, with the interpolation %zu (%zu interpolated, %zu in the "
+      "cap), max ||p| - 1| %.3g, min normal cosine %.12f, closest pair %.3f spacings; cap covered within two "
+      "spacings %.1f%% -> %.1f%% (plain) -> %.1f%%\n",
+      plain.size(), out.size(), interpolated, in_cap, worst_radius, worst_normal, closest_pair / spacing, 100.0 * c0,
+      100.0 * c_plain, 100.0 * c1);
+  CHECK(interpolated > 0);
+  CHECK(interpolated <= out.size());
+  CHECK(in_cap == out.size());
+  CHECK(worst_radius <= 1e-9);
+  CHECK(worst_normal >= 1.0 - 1e-9);
+  CHECK(closest_pair >= spacing * (1.0 - 1e-12));
+  // Measured: 24.6% -> 24.6% (plain: no point) -> 99.9%.
+  CHECK(c1 >= 0.95);
+  CHECK(c1 >= c_plain + 0.5);
 }
 
 namespace {

@@ -36,7 +36,9 @@
 //   (outlier clusters, isolated outliers, and the points added around them), except the points
 //   within 2 spacings of the tangent plane of their 6 nearest points outside the small components;
 //   then (ours) the rim extension: each input rim point whose gap has a far side adds one point a
-//   selection radius across it, on the APSS of P (number_of_rim_extension_steps fronts).
+//   selection radius across it, on the APSS of P (number_of_rim_extension_steps fronts); the first
+//   front's rays reach further into wider holes, on spheres interpolating the scan around them
+//   (rim_interpolation_reach, default the last iteration's h).
 // Context points (Consolidation_data::context, DESIGN.md section 12): part of P in every sum (the WLOP
 // reference, the spacing, the selection's and the elevation guard's neighbours), never drawn as
 // particles, never removed, and an up-sampled point whose nearest point of P is a context point is
@@ -107,10 +109,12 @@ struct Consolidation_report {
   std::size_t removed_component_points = 0;  ///< of them, removed after the loop as small components
   std::size_t added_points = 0;              ///< up-sampled points appended (rim extension included)
   std::size_t rim_extension_points = 0;      ///< of them, added by the rim extension after the loop
+  std::size_t rim_interpolated_points = 0;   ///< of those, placed by its interpolation across the hole
   std::size_t output_points = 0;             ///< the container's size afterwards
   double noise_threshold = 0.0;              ///< distance of the sample-noise removal
   double spacing = 0.0;                      ///< target spacing of the up-sampling (P0's mean NN distance)
   double selection_radius = 0.0;             ///< radius of the selection of up-sampled points
+  double rim_interpolation_reach = 0.0;      ///< reach of the rim extension's interpolation (0: none)
   bool input_normals_used = false;           ///< false: normals were estimated (PCA) and oriented (MST)
   Consolidation_termination termination = Consolidation_termination::MAXIMUM_ITERATIONS;
   double time_normals = 0.0;        ///< normal estimation and orientation (0 when given)
@@ -253,6 +257,8 @@ struct Consolidation_settings {
   double selection_radius = 0.0;  ///< 0: consolidation_default_selection_radius_over_spacing * spacing
   bool project_added_points = consolidation_default_project_added_points;
   unsigned rim_extension_steps = consolidation_default_rim_extension_steps;  ///< 0: no rim extension
+  /// Reach of the rim extension's interpolation across holes; < 0: the last iteration's h; 0: none.
+  double rim_interpolation_reach = -1.0;
   double noise_threshold = 0.0;  ///< sample-noise removal distance; 0: 3h/8 of iteration 0
   double max_elevation_sine = consolidation_max_elevation_sine;                  ///< >= 1: no elevation guard
   double min_component_fraction = consolidation_default_min_component_fraction;  ///< 0: no component removal
@@ -712,9 +718,14 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
       rs.step = selection_radius;
       rs.min_separation = spacing;
       rs.steps = s.rim_extension_steps;
+      rs.interpolation_reach = s.rim_interpolation_reach >= 0.0 ? s.rim_interpolation_reach
+                               : rep.iterations.empty()         ? 0.0
+                                                                : rep.iterations.back().h;
+      rep.rim_interpolation_reach = rs.interpolation_reach;
       Vec3_array rim_points, rim_normals;
-      if (!extend_rims<ConcurrencyTag>(P, PN, centre, PX, support_over_l_avg * l_avg_p, rs, rim_points, rim_normals,
-                                       [&] { return progress.report(1.0); }))
+      if (!extend_rims<ConcurrencyTag>(
+              P, PN, centre, PX, support_over_l_avg * l_avg_p, rs, rim_points, rim_normals,
+              [&] { return progress.report(1.0); }, &rep.rim_interpolated_points))
         return false;
       for (std::size_t k = 0; k < rim_points.size(); ++k) {
         P.push_back(rim_points[k]);

@@ -50,6 +50,11 @@ inline Real_range positive_reals() {
   return Real_range{0.0, HUGE_VAL, true, true};
 }
 
+/// Non-negative and finite: [0, inf).
+inline Real_range non_negative_reals() {
+  return Real_range{0.0, HUGE_VAL, false, true};
+}
+
 /// `value` checked against `range`; throws "ICon::<fn>: <name> must be in <range>, got <value>".
 inline double checked_real(const char* fn, const char* name, double value, const Real_range& range) {
   if (!range.contains(value)) {

@@ -62,3 +62,5 @@ ICON_add_named_parameter(repulsion_weight_t, repulsion_weight, repulsion_weight)
                                         ICON_add_named_parameter(number_of_rim_extension_steps_t,
                                                                  number_of_rim_extension_steps,
                                                                  number_of_rim_extension_steps)
+                                            ICON_add_named_parameter(rim_interpolation_reach_t, rim_interpolation_reach,
+                                                                     rim_interpolation_reach)

@@ -26,7 +26,22 @@
 // so far, still projected onto the APSS of P, so the front cannot leave the support of its wide
 // fit).
 //
-// Every new point lies within `steps * 1.5 * step` of a point of P. Deterministic: per-centre and
+// Interpolation across the hole (`interpolation_reach` > 0): the first front also casts a ray from
+// each rim point whose plain candidate passed the tests (the far-side test aside), candidates 2, 3,
+// ... steps along u (up to the reach, stopping where the ray meets a point of the set). These, and the candidates where even the wide fit is undefined, are placed
+// by an interpolating fit instead: the points of P within the reach of the candidate, of c's
+// orientation and not above their tangential distance, sorted by distance; the smallest radius
+// R* whose points surround the candidate in c's tangent plane (widest angular gap at most
+// `interpolation_max_gap`); one algebraic sphere fitted with support rho R* (rho =
+// `interpolation_support_ratio`) and the candidate projected onto it. The fit is trusted only when
+// that one sphere explains the oriented points around the hole: their weighted mean normal
+// misfit 1 - cos(angle(grad s(p), n_p)) at most `interpolation_max_normal_misfit`. Surrounded
+// candidates skip the far-side test (the surround test is a stricter one: an open border has
+// nothing on its far side); ray candidate k may move by at most min(ray_max_move_ratio,
+// max_move_ratio k) steps; the other tests are as above. Measured in consolidation.md
+// ("Interpolation across the hole").
+//
+// Every new point lies within max(steps * 1.5 * step, interpolation_reach + step) of a point of P. Deterministic: per-centre and
 // per-candidate slots in parallel, the merge sequential in a total order.
 #ifndef ICON_INTERNAL_RIM_EXTENSION_ENGINE_H
 #define ICON_INTERNAL_RIM_EXTENSION_ENGINE_H
@@ -67,6 +82,23 @@ constexpr double rim_extension_wide_support_factor = 2.0;
 /// no ring to speak of, and a gap around it says nothing about a hole.
 constexpr std::size_t rim_extension_min_ring = 3;
 
+/// Widest angular gap, in the candidate's tangent plane, that the points around an interpolated
+/// candidate may leave: they surround it (a hole), not lie to one side of it (an open border).
+constexpr double rim_extension_interpolation_max_gap_degrees = 135.0;
+/// Support of the interpolating fit over the radius at which the points first surround the
+/// candidate (the points at that radius must have positive weight).
+constexpr double rim_extension_interpolation_support_ratio = 1.5;
+/// Largest weighted mean normal misfit 1 - cos of the interpolating sphere over its points (0.05:
+/// about 18 degrees). Measured on the end-to-end scans (consolidation.md, "Interpolation across the
+/// hole"): of 1 900 interpolated candidates, 217 farther than 1% of the diagonal from the mesh;
+/// this gate kept 871 of the others and 38 of those.
+constexpr double rim_extension_interpolation_max_normal_misfit = 0.05;
+/// An interpolated candidate k steps along its ray moves by at most min(this, max_move_ratio k)
+/// steps (measured with the gate: the far candidates are those that move most).
+constexpr double rim_extension_ray_max_move_ratio = 1.0;
+/// Fewest points of P around a candidate for an interpolating fit.
+constexpr std::size_t rim_extension_interpolation_min_points = 8;
+
 struct Rim_extension_settings {
   double step = 0.0;            ///< distance of a new point from its rim point (> 0)
   double min_separation = 0.0;  ///< between two new points (> 0)
@@ -82,6 +114,13 @@ struct Rim_extension_settings {
   /// A rim point extends only when one of its this many nearest points lies across its gap (0: no
   /// test): the reach of the up-sampling's rim fans (refinement_gap_neighbors_factor x 16).
   std::size_t across_neighbors = refinement_gap_neighbors_factor * refinement_default_neighbors;
+  /// Reach of the interpolation across the hole (a length; 0: none, the candidates stay one step
+  /// from their centre and a candidate with no APSS is dropped).
+  double interpolation_reach = 0.0;
+  double interpolation_max_gap = rim_extension_interpolation_max_gap_degrees * 3.14159265358979323846 / 180.0;
+  double interpolation_support_ratio = rim_extension_interpolation_support_ratio;
+  double interpolation_max_normal_misfit = rim_extension_interpolation_max_normal_misfit;
+  double ray_max_move_ratio = rim_extension_ray_max_move_ratio;
 };
 
 namespace rim_detail {
@@ -161,6 +200,87 @@ inline void points_near(const Vec3_array& P, const Vec3_array& PN, const Uniform
     }
 }
 
+/// Buffers of interpolate_across (one per thread).
+struct Interpolation_buffers {
+  std::vector<std::pair<double, Index>> near;  ///< (squared distance, index), sorted
+  std::vector<double> angles;
+  Vec3_array points, normals;  ///< the fit's points
+};
+
+/// The interpolating fit of a candidate q in a hole (see the file comment): false when the points
+/// of P within `reach` (same orientation as nc, not above their tangential distance) do not
+/// surround q, the sphere is undefined, or it does not explain their normals. Otherwise `out_p`
+/// is q projected onto the sphere (the APSS iteration: refit at the projection, project q again)
+/// and `out_n` the sphere's unit normal there.
+inline bool interpolate_across(const Vec3_array& P, const Vec3_array& PN, const Uniform_grid& grid_of_p, const Vec3& q,
+                               const Vec3& nc, double min_support, const Rim_extension_settings& s,
+                               Interpolation_buffers& b, Vec3& out_p, Vec3& out_n) {
+  const double reach = s.interpolation_reach;
+  b.near.clear();
+  grid_of_p.for_each_in_ball(q, reach, [&](Index k, double d2) {
+    if (!(PN[k].dot(nc) > 0.0)) return;
+    const double height = (P[k] - q).dot(nc);
+    if (height * height > d2 - height * height) return;  // above its tangential distance
+    b.near.emplace_back(d2, k);
+  });
+  if (b.near.size() < rim_extension_interpolation_min_points) return false;
+  std::sort(b.near.begin(), b.near.end());
+  // The smallest prefix (by distance) whose points surround q: grown by a quarter at a time.
+  const Vec3 e1 = refinement_detail::any_orthogonal_unit(nc);
+  const Vec3 e2 = nc.cross(e1);
+  constexpr double two_pi = 2.0 * 3.14159265358979323846;
+  double surround_radius = -1.0;
+  for (std::size_t m = rim_extension_interpolation_min_points;;
+       m = std::min(b.near.size(), m + std::max<std::size_t>(4, m / 4))) {
+    b.angles.clear();
+    for (std::size_t j = 0; j < m; ++j) {
+      const Vec3 d = P[b.near[j].second] - q;
+      b.angles.push_back(std::atan2(d.dot(e2), d.dot(e1)));
+    }
+    std::sort(b.angles.begin(), b.angles.end());
+    double widest = b.angles.front() + two_pi - b.angles.back();
+    for (std::size_t j = 0; j + 1 < b.angles.size(); ++j) widest = std::max(widest, b.angles[j + 1] - b.angles[j]);
+    if (widest <= s.interpolation_max_gap) {
+      surround_radius = std::sqrt(b.near[m - 1].first);
+      break;
+    }
+    if (m == b.near.size()) break;
+  }
+  if (!(surround_radius > 0.0)) return false;
+  const double h = std::max(min_support, s.interpolation_support_ratio * surround_radius);
+  b.points.clear();
+  b.normals.clear();
+  for (const auto& e : b.near) {
+    if (e.first >= h * h) break;
+    b.points.push_back(P[e.second]);
+    b.normals.push_back(PN[e.second]);
+  }
+  // The APSS iteration over this neighbourhood of q, kept while the fit moves x (a kept candidate
+  // moves by at most one step, small against h).
+  Vec3 x = q;
+  Sphere_fit f;
+  for (unsigned it = 0; it < apss_default_max_projection_steps; ++it) {
+    f = fit_sphere_on_points(x, b.points.data(), b.normals.data(), b.points.size(), h);
+    if (!f.is_defined()) return false;
+    const Vec3 next = f.project(q);
+    const double move = (next - x).norm();
+    x = next;
+    if (move < apss_default_projection_tolerance * h) break;
+  }
+  // Does one sphere explain the oriented points around the hole?
+  double weight = 0.0, misfit = 0.0;
+  const double inv_h2 = 1.0 / (h * h);
+  for (std::size_t i = 0; i < b.points.size(); ++i) {
+    const double w = apss_weight((b.points[i] - x).squaredNorm(), inv_h2);
+    weight += w;
+    misfit += w * (1.0 - f.normal(b.points[i]).dot(b.normals[i]));
+  }
+  if (!(weight > 0.0) || !(misfit <= s.interpolation_max_normal_misfit * weight)) return false;
+  out_p = x;
+  out_n = f.normal(x);
+  return x.allFinite() && out_n.squaredNorm() > 0.0;
+}
+
 /// Hash of the integer cell (ix, iy, iz) (for the merge's separation test; collisions only cost
 /// distance tests).
 inline std::uint64_t cell_hash(std::int64_t ix, std::int64_t iy, std::int64_t iz) {
@@ -172,7 +292,9 @@ inline std::uint64_t cell_hash(std::int64_t ix, std::int64_t iy, std::int64_t iz
 /// Extends the rims of P (points, unit oriented normals) onto the APSS of P of support `support`
 /// (> 0). Centres are the points with `is_centre[k]`; `blocked[k]` (empty: none) marks points of P
 /// next to which nothing is added. Appends the new points and their normals to `out_points` /
-/// `out_normals`; returns false when `keep_going()` (called once per step) returns false.
+/// `out_normals`; returns false when `keep_going()` (called once per step) returns false. Adds the
+/// number of new points placed by the interpolation across the hole to `*interpolated_points`
+/// (when given).
 ///
 /// The APSS surface is built over the points of P near the first front's candidates only (within
 /// the support, its gather margin and the fronts' reach): a fit reads only the points within the
@@ -181,10 +303,18 @@ inline std::uint64_t cell_hash(std::int64_t ix, std::int64_t iy, std::int64_t iz
 template <typename ConcurrencyTag, typename KeepGoing>
 bool extend_rims(const Vec3_array& P, const Vec3_array& PN, const std::vector<std::uint8_t>& is_centre,
                  const std::vector<std::uint8_t>& blocked, double support, const Rim_extension_settings& s,
-                 Vec3_array& out_points, Vec3_array& out_normals, KeepGoing&& keep_going) {
+                 Vec3_array& out_points, Vec3_array& out_normals, KeepGoing&& keep_going,
+                 std::size_t* interpolated_points = nullptr) {
   if (s.steps == 0 || P.size() < 3 || !(s.step > 0.0) || !(s.min_separation > 0.0) || !(support > 0.0)) return true;
   Apss_surface surface, wide_surface;
-  Uniform_grid grid_of_p;  // over P, for the subsets of P that the surfaces are built over
+  Uniform_grid grid_of_p;           // over P, for the subsets of P that the surfaces are built over
+  Uniform_grid interpolation_grid;  // over P, cells of the interpolation's reach (built when first needed)
+  bool interpolation_grid_built = false;
+  const bool interpolates = s.interpolation_reach > 0.0 && std::isfinite(s.interpolation_reach);
+  // Ray candidates 2..ray_end-1 steps from the rim point (none when the reach is below two steps).
+  const std::size_t ray_end =
+      interpolates ? std::size_t(std::min(1e6, std::floor(s.interpolation_reach / s.step))) + 1 : 0;
+  Per_thread<rim_detail::Interpolation_buffers> interpolation_buffers;
   const bool has_wide = s.wide_support_factor > 1.0;
   Vec3_array S = P, SN = PN;  // P and every point kept so far
   std::vector<Index> front;
@@ -275,34 +405,109 @@ bool extend_rims(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
           }
       }
     }
-    // Tests against the current set, one slot per candidate.
-    std::vector<double> clearance(queries.size(), -1.0);
-    for_each_index<ConcurrencyTag>(queries.size(), [&](std::size_t q) {
-      if (!defined[q] || !projected[q].allFinite()) return;
-      const double nn = projected_normals[q].norm();
-      if (!(nn > 0.0) || !std::isfinite(nn)) return;
-      const Index c = front[slot[q]];
-      if (!(projected_normals[q].dot(SN[c]) >= cos_normal * nn)) return;
-      if (!((projected[q] - queries[q]).norm() <= s.max_move_ratio * s.step)) return;
-      auto& buffers = knn_buffers.local();
-      Knn_buffer& knn = buffers.first;
-      tree.knn(projected[q], 1, knn, buffers.second);
-      if (knn.empty()) return;
-      const double d = std::sqrt(knn[0].squared_distance);
-      const Index nearest = knn[0].index;
-      if (!(d >= clearance_min)) return;
-      if (!blocked.empty() && nearest < P.size() && blocked[nearest]) return;
-      // Last (the costliest test, on the few candidates left): the gap has a far side.
-      if (s.across_neighbors > 0 && !rim_detail::has_far_side(S, SN, c, dirs[slot[q]], tree, s, knn, buffers.second))
+    std::vector<unsigned> ray_k(queries.size(), 1);  // steps from the rim point (1: the plain candidate)
+    std::vector<std::uint8_t> interpolated(queries.size(), 0);
+    // Interpolation across the hole for the candidates in [first, queries.size()) still without a
+    // surface.
+    auto interpolate = [&](std::size_t first) {
+      if (!interpolates ||
+          std::find(defined.begin() + std::ptrdiff_t(first), defined.end(), std::uint8_t(0)) == defined.end())
         return;
-      clearance[q] = d;
-    });
+      if (!interpolation_grid_built) {
+        interpolation_grid.build(P.data(), P.size(), s.interpolation_reach);
+        interpolation_grid_built = true;
+      }
+      const double min_support = has_wide ? s.wide_support_factor * support : support;
+      for_each_index<ConcurrencyTag>(queries.size() - first, [&](std::size_t i) {
+        const std::size_t q = first + i;
+        if (defined[q]) return;
+        Vec3 p, n;
+        if (!rim_detail::interpolate_across(P, PN, interpolation_grid, queries[q], SN[front[slot[q]]], min_support, s,
+                                            interpolation_buffers.local(), p, n))
+          return;
+        projected[q] = p;
+        projected_normals[q] = n;
+        defined[q] = 1;
+        interpolated[q] = 1;
+      });
+    };
+    // Tests against the current set, one slot per candidate, for [first, queries.size()): status 1
+    // (kept: clearance set), 0 (only the far-side test failed), -1 (failed before).
+    std::vector<double> clearance(queries.size(), -1.0);
+    std::vector<signed char> status(queries.size(), -1);
+    auto test = [&](std::size_t first) {
+      for_each_index<ConcurrencyTag>(queries.size() - first, [&](std::size_t i) {
+        const std::size_t q = first + i;
+        if (!defined[q] || !projected[q].allFinite()) return;
+        const double nn = projected_normals[q].norm();
+        if (!(nn > 0.0) || !std::isfinite(nn)) return;
+        const Index c = front[slot[q]];
+        if (!(projected_normals[q].dot(SN[c]) >= cos_normal * nn)) return;
+        const double max_move =
+            ray_k[q] > 1 ? std::min(s.ray_max_move_ratio, s.max_move_ratio * double(ray_k[q])) : s.max_move_ratio;
+        if (!((projected[q] - queries[q]).norm() <= max_move * s.step)) return;
+        auto& buffers = knn_buffers.local();
+        Knn_buffer& knn = buffers.first;
+        tree.knn(projected[q], 1, knn, buffers.second);
+        if (knn.empty()) return;
+        const double d = std::sqrt(knn[0].squared_distance);
+        const Index nearest = knn[0].index;
+        if (!(d >= clearance_min)) return;
+        if (!blocked.empty() && nearest < P.size() && blocked[nearest]) return;
+        status[q] = 0;
+        // Last (the costliest test, on the few candidates left): the gap has a far side. An
+        // interpolated candidate has passed the surround test instead, which is stricter.
+        if (s.across_neighbors > 0 && !interpolated[q] &&
+            !rim_detail::has_far_side(S, SN, c, dirs[slot[q]], tree, s, knn, buffers.second))
+          return;
+        status[q] = 1;
+        clearance[q] = d;
+      });
+    };
+    interpolate(0);
+    test(0);
+    // The rays of the first front: from each rim point whose plain candidate passed the tests but
+    // perhaps the far-side test (a hole wider than that test sees), candidates k = 2, 3, ... steps
+    // along u, until the ray's next position has a point of the set within the early clearance
+    // (it has crossed the hole) or leaves the reach; all interpolated.
+    if (step == 0 && ray_end > 2) {
+      const std::size_t plain = queries.size();
+      std::vector<Vec3_array> rays(plain);
+      for_each_index<ConcurrencyTag>(plain, [&](std::size_t q) {
+        if (status[q] < 0) return;
+        auto& buffers = knn_buffers.local();
+        const std::size_t f = slot[q];
+        for (std::size_t k = 2; k < ray_end; ++k) {
+          const Vec3 candidate = S[front[f]] + (double(k) * s.step) * dirs[f];
+          tree.knn(candidate, 1, buffers.first, buffers.second);
+          if (!buffers.first.empty() &&
+              std::sqrt(buffers.first[0].squared_distance) < (s.clearance_ratio - s.max_move_ratio) * s.step)
+            break;
+          rays[q].push_back(candidate);
+        }
+      });
+      for (std::size_t q = 0; q < plain; ++q)
+        for (std::size_t j = 0; j < rays[q].size(); ++j) {
+          queries.push_back(rays[q][j]);
+          slot.push_back(slot[q]);
+          ray_k.push_back(unsigned(j + 2));
+          projected.push_back(rays[q][j]);
+          projected_normals.push_back(Vec3::Zero());
+          defined.push_back(0);
+          interpolated.push_back(0);
+          clearance.push_back(-1.0);
+          status.push_back(-1);
+        }
+      interpolate(plain);
+      test(plain);
+    }
     std::vector<std::size_t> order;
     for (std::size_t q = 0; q < queries.size(); ++q)
       if (clearance[q] >= 0.0) order.push_back(q);
     std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
       if (clearance[a] != clearance[b]) return clearance[a] > clearance[b];
-      return front[slot[a]] < front[slot[b]];
+      if (front[slot[a]] != front[slot[b]]) return front[slot[a]] < front[slot[b]];
+      return ray_k[a] < ray_k[b];
     });
     // Greedy merge in that order: a hash grid of the points kept in this step.
     std::unordered_map<std::uint64_t, std::vector<Index>> grid;
@@ -328,6 +533,7 @@ bool extend_rims(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
       if (!clear) continue;
       const Index id = Index(S.size());
       grid[rim_detail::cell_hash(ix, iy, iz)].push_back(id);
+      if (interpolated_points && interpolated[q]) ++*interpolated_points;
       S.push_back(p);
       SN.push_back(projected_normals[q] / projected_normals[q].norm());
       next.push_back(id);
