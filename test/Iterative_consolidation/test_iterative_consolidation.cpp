@@ -497,6 +497,14 @@ TEST_CASE("iterative_consolidation: the rim extension interpolates across a hole
   // Measured: 24.6% -> 24.6% (plain: no point) -> 99.9%.
   CHECK(c1 >= 0.95);
   CHECK(c1 >= c_plain + 0.5);
+  // The same points, bit for bit, in parallel.
+  Vec3_array par, par_n;
+  std::size_t par_interpolated = 0;
+  REQUIRE(extend_rims<CGAL::Parallel_if_available_tag>(
+      P, N, all, none, support, rs, par, par_n, [] { return true; }, &par_interpolated));
+  CHECK(par == out);
+  CHECK(par_n == out_n);
+  CHECK(par_interpolated == interpolated);
 }
 
 namespace {
