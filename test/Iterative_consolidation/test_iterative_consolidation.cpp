@@ -117,6 +117,13 @@ void fibonacci_unit_sphere(std::size_t n, const std::function<bool(double)>& kee
   }
 }
 
+/// The CGAL points of an array of Vec3 (for the evaluation's metrics).
+std::vector<Point_3> cgal_points(const ICon::internal::Vec3_array& v) {
+  std::vector<Point_3> r;
+  for (const ICon::internal::Vec3& p : v) r.emplace_back(p.x(), p.y(), p.z());
+  return r;
+}
+
 }  // namespace
 
 TEST_CASE("iterative_consolidation against ground truth and CGAL's WLOP consolidation on scans of cow and bear",
@@ -318,11 +325,6 @@ TEST_CASE("iterative_consolidation: the rim extension fills a narrow strip and s
   auto support_of = [](const Vec3_array& P) {
     return support_over_l_avg * order_independent_mean_knn_spacing<CGAL::Sequential_tag>(P, l_avg_neighbors);
   };
-  auto to_points = [](const Vec3_array& v) {
-    std::vector<Point_3> r;
-    for (const Vec3& p : v) r.emplace_back(p.x(), p.y(), p.z());
-    return r;
-  };
   // The engine on a band |z| < 0.06 removed (5 spacings wide: two rims facing each other). On
   // these exact samples the driver's loop fills the band itself, so the engine is called alone.
   const double w = 0.06;
@@ -341,7 +343,7 @@ TEST_CASE("iterative_consolidation: the rim extension fills a narrow strip and s
   REQUIRE(out.size() > 250);  // more than one rim's circumference (about 260 spacings)
   double worst_radius = 0.0, worst_normal = 1.0, nearest_min = 1e300, nearest_max = 0.0, closest_pair = 1e300;
   std::size_t in_strip = 0;
-  const std::vector<Point_3> scan_points = to_points(P), rim_points = to_points(out);
+  const std::vector<Point_3> scan_points = cgal_points(P), rim_points = cgal_points(out);
   const std::vector<double> to_scan = nearest_within(scan_points, rim_points, 1.0);
   for (std::size_t i = 0; i < out.size(); ++i) {
     worst_radius = std::max(worst_radius, std::abs(out[i].norm() - 1.0));
@@ -355,7 +357,7 @@ TEST_CASE("iterative_consolidation: the rim extension fills a narrow strip and s
   Vec3_array band_v, band_n;
   fibonacci(
       400000, [&](double z) { return std::abs(z) < w; }, band_v, band_n);
-  const std::vector<Point_3> band = to_points(band_v);
+  const std::vector<Point_3> band = cgal_points(band_v);
   auto covered = [&](const std::vector<Point_3>& q) {
     const std::vector<double> d = nearest_within(q, band, spacing);
     std::size_t c = 0;
@@ -467,14 +469,9 @@ TEST_CASE("iterative_consolidation: the rim extension interpolates across a hole
   Vec3_array cap_v, cap_n;
   fibonacci_unit_sphere(
       400000, [&](double z) { return z > cap; }, cap_v, cap_n);
-  auto to_points = [](const Vec3_array& v) {
-    std::vector<Point_3> r;
-    for (const Vec3& p : v) r.emplace_back(p.x(), p.y(), p.z());
-    return r;
-  };
-  const std::vector<Point_3> cap_points = to_points(cap_v);
+  const std::vector<Point_3> cap_points = cgal_points(cap_v);
   auto covered = [&](const Vec3_array& added) {
-    std::vector<Point_3> q = to_points(P);
+    std::vector<Point_3> q = cgal_points(P);
     for (const Vec3& p : added) q.emplace_back(p.x(), p.y(), p.z());
     const std::vector<double> d = nearest_within(q, cap_points, 2.0 * spacing);
     std::size_t c = 0;

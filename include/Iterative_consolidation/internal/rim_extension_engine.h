@@ -96,6 +96,10 @@ constexpr double rim_extension_interpolation_max_normal_misfit = 0.05;
 /// An interpolated candidate k steps along its ray moves by at most min(this, max_move_ratio k)
 /// steps (measured with the gate: the far candidates are those that move most).
 constexpr double rim_extension_ray_max_move_ratio = 1.0;
+/// Longest ray, in steps, whatever the reach: a ray that meets no point (past an open border, where
+/// no candidate is surrounded) costs one kNN query per step, so a reach far beyond the scan's size
+/// must not make it unbounded. The default reach, h, is about 9 steps on the end-to-end scans.
+constexpr std::size_t rim_extension_max_ray_steps = 64;
 /// Fewest points of P around a candidate for an interpolating fit.
 constexpr std::size_t rim_extension_interpolation_min_points = 8;
 
@@ -311,9 +315,12 @@ bool extend_rims(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
   Uniform_grid interpolation_grid;  // over P, cells of the interpolation's reach (built when first needed)
   bool interpolation_grid_built = false;
   const bool interpolates = s.interpolation_reach > 0.0 && std::isfinite(s.interpolation_reach);
-  // Ray candidates 2..ray_end-1 steps from the rim point (none when the reach is below two steps).
+  // Ray candidates 2..ray_end-1 steps from the rim point (none when the reach is below two steps;
+  // at most rim_extension_max_ray_steps, whatever the reach).
   const std::size_t ray_end =
-      interpolates ? std::size_t(std::min(1e6, std::floor(s.interpolation_reach / s.step))) + 1 : 0;
+      interpolates
+          ? std::size_t(std::min(double(rim_extension_max_ray_steps), std::floor(s.interpolation_reach / s.step))) + 1
+          : 0;
   Per_thread<rim_detail::Interpolation_buffers> interpolation_buffers;
   const bool has_wide = s.wide_support_factor > 1.0;
   Vec3_array S = P, SN = PN;  // P and every point kept so far
