@@ -35,6 +35,9 @@ struct Orientation_report {
   std::size_t number_of_ambiguous_components = 0;
   /// Graph edges recognised as joining two facing sheets of a thin feature (PRIORITY_PROPAGATION only).
   std::size_t number_of_thin_feature_edges = 0;
+  /// Patches negated by the last pass (PRIORITY_PROPAGATION only): whole regions that the
+  /// propagation left on the wrong side of a thin part, found by their dipole couplings.
+  std::size_t number_of_flipped_patches = 0;
 };
 
 }  // namespace ICon

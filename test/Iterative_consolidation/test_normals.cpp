@@ -9,6 +9,7 @@
 #include <Iterative_consolidation/estimate_orientation_aware_normals.h>
 #include <Iterative_consolidation/estimate_pca_normals.h>
 #include <Iterative_consolidation/internal/normal_estimation.h>
+#include <Iterative_consolidation/internal/orientation_signs.h>
 #include <Iterative_consolidation/orient_normals.h>
 #include <Iterative_consolidation/orient_normals_from_reference.h>
 
@@ -156,6 +157,27 @@ ICon_test::Parallel_sheets test_sheets(std::size_t n, double gap_over_radius) {
   const double radius = std::sqrt(19.0 / (3.14159265358979323846 * density));
   return ICon_test::Parallel_sheets(ICon_test::Plane_patch::with_normal(Point_3(0, 0, 0), Vector_3(0, 0, 1), 0.5),
                                     gap_over_radius * radius);
+}
+
+// The demo's and the end-to-end tests' kind of scan (support/pipelines.h, end_to_end_scanner): 4
+// views, depth noise 0.25% of the diagonal, `outliers` uniform outliers plus 3 clusters of 30, seed 1.
+ICon_test::Scanner_options noisy_scan_options(std::size_t grid, double outliers) {
+  ICon_test::Scanner_options opt;
+  opt.n_viewpoints = 4;
+  opt.grid_resolution = grid;
+  opt.depth_noise = 0.0025;
+  opt.outlier_fraction = outliers;
+  opt.n_clusters = 3;
+  opt.cluster_size = 30;
+  opt.seed = 1;
+  return opt;
+}
+
+// Percentage of a scan's inliers (its first n_inliers points) whose normal points outward.
+double inliers_outward_percentage(const PN_vector& pts, const ICon_test::Scan& scan) {
+  std::size_t good = 0;
+  for (std::size_t i = 0; i < scan.n_inliers; ++i) good += pts[i].second * scan.normals[i] > 0.0;
+  return 100.0 * double(good) / double(scan.n_inliers);
 }
 
 }  // namespace
@@ -396,6 +418,48 @@ TEST_CASE("normals: orientation of scanned CGAL meshes (bear, elk, cow) vs mst_o
   }
 }
 
+TEST_CASE("normals: the dipole coupling is Hoppe's rule along the surface and reversed across a thin part",
+          "[normals]") {
+  using ICon::internal::dipole_coupling;
+  using V = ICon::internal::Vec3;
+  const V z(0, 0, 1), o(0, 0, 0);
+  // Along the surface (d in the tangent plane): n_a . n_b, times (rho / |d|)^3.
+  CHECK(dipole_coupling(o, V(1, 0, 0), z, z, 1.0) == Approx(1.0));
+  CHECK(dipole_coupling(o, V(2, 0, 0), z, z, 1.0) == Approx(0.125));
+  CHECK(dipole_coupling(o, V(1, 0, 0), z, -z, 1.0) == Approx(-1.0));
+  // Across a thin part (d along the normals): facing sheets with opposite normals agree (+2),
+  // a sheet and its flipped neighbour sheet disagree (-2), whichever way they face.
+  CHECK(dipole_coupling(o, V(0, 0, 1), -z, z, 1.0) == Approx(2.0));
+  CHECK(dipole_coupling(o, V(0, 0, 1), z, -z, 1.0) == Approx(2.0));
+  CHECK(dipole_coupling(o, V(0, 0, 1), z, z, 1.0) == Approx(-2.0));
+  // Symmetric; coincident points count as one surface point (Hoppe's rule).
+  const V a(0.3, -0.2, 0.1), b(1.1, 0.4, -0.5), na = V(0.2, 0.1, 1).normalized(), nb = V(-0.3, 0.5, 1).normalized();
+  CHECK(dipole_coupling(a, b, na, nb, 0.7) == Approx(dipole_coupling(b, a, nb, na, 0.7)));
+  CHECK(dipole_coupling(a, a, na, nb, 0.7) == Approx(na.dot(nb)));
+}
+
+TEST_CASE("normals: the priority policy's patch flips turn the elk's inward patch outward", "[normals]") {
+  // The end-to-end scans (4 views, depth noise 0.25% of the diagonal, 2% outliers): steps 2-5 of
+  // the priority policy left a patch of a thin part inward, 6.1% of the scan at grid 160 and 17.1%
+  // at grid 220 (scratch, points within 1% of the mesh: 93.85% / 82.95% outward before the patch
+  // flips, 99.33% / 99.30% after; this test's inliers: 99.35% / 99.31%, 1 and 2 patches flipped).
+  const auto mesh = development_mesh("elk");
+  if (!mesh) return;
+  for (std::size_t grid : {160, 220}) {
+    const ICon_test::Scan scan = ICon_test::scan(*mesh, noisy_scan_options(grid, 0.02));
+    PN_vector pts;
+    for (const Point_3& p : scan.points) pts.emplace_back(p, Vector_3(0, 0, 0));
+    ICon::estimate_pca_normals(pts, 18, pn_params());
+    const auto rep =
+        ICon::orient_normals(pts, 18, pn_params().orientation_policy(ICon::Orientation_policy::PRIORITY_PROPAGATION));
+    const double inliers_outward = inliers_outward_percentage(pts, scan);
+    INFO("grid " << grid << ", " << pts.size() << " points: inliers " << inliers_outward << "% outward, "
+                 << rep.number_of_flipped_patches << " patches flipped");
+    CHECK(rep.number_of_flipped_patches >= 1);
+    CHECK(inliers_outward >= 99.0);
+  }
+}
+
 TEST_CASE("normals: orientation of scans with outliers stays outward", "[normals]") {
   // The demo's scan (4 views, depth noise 0.25% of the diagonal, 2% uniform outliers, 3 clusters
   // of 30): the outliers join the surface's component through the kNN graph; with unclamped areas
@@ -404,23 +468,13 @@ TEST_CASE("normals: orientation of scans with outliers stays outward", "[normals
     const auto mesh = development_mesh(name);
     if (!mesh) continue;
     for (double outliers : {0.02, 0.05}) {
-      ICon_test::Scanner_options opt;
-      opt.n_viewpoints = 4;
-      opt.grid_resolution = 200;
-      opt.depth_noise = 0.0025;
-      opt.outlier_fraction = outliers;
-      opt.n_clusters = 3;
-      opt.cluster_size = 30;
-      opt.seed = 1;
-      const ICon_test::Scan scan = ICon_test::scan(*mesh, opt);
+      const ICon_test::Scan scan = ICon_test::scan(*mesh, noisy_scan_options(200, outliers));
       PN_vector pca;
       for (const Point_3& p : scan.points) pca.emplace_back(p, Vector_3(0, 0, 0));
       ICon::estimate_pca_normals(pca, 18, pn_params());
       PN_vector ours = pca;
       ICon::orient_normals(ours, 18, pn_params());
-      std::size_t good = 0;
-      for (std::size_t i = 0; i < scan.n_inliers; ++i) good += ours[i].second * scan.normals[i] > 0.0;
-      const double inliers_outward = 100.0 * double(good) / double(scan.n_inliers);
+      const double inliers_outward = inliers_outward_percentage(ours, scan);
       // Over all points (outliers have no true normal and count as wrong for both).
       std::vector<Vector_3> truth(scan.points.size(), Vector_3(0, 0, 0));
       for (std::size_t i = 0; i < scan.n_inliers; ++i) truth[i] = scan.normals[i];

@@ -190,6 +190,30 @@ void detect_thin_features(const Vec3_array& points, const Knn_graph& g, const Ve
   });
 }
 
+/// Step 6 (patch flips): a subtree is flipped only when its cut's dipole couplings sum below -0.25
+/// times their absolute sum and it holds at least 0.5% of the points; at most 32 flips. Measured on
+/// simulated scans of CGAL meshes at grids 120-500 and on noisy analytic shapes (normals.md, "Patch
+/// flips"): with a margin of 0.1, correct patches of 100-850 points were flipped on a torus with
+/// 0.5% noise (at -0.10 to -0.22); with a minimum of k points, 100-350-point subtrees on scans.
+constexpr double dipole_flip_margin = 0.25;
+constexpr double dipole_flip_min_fraction = 0.005;
+constexpr std::size_t dipole_flip_passes = 32;
+/// A point counts towards a patch's size when its nearest neighbour is at most this many times the
+/// median nearest-neighbour distance away.
+constexpr double dipole_flip_dense_ratio = 2.0;
+/// Step 6 is skipped when the median surface variation of the neighbourhoods exceeds this (1/3 is
+/// isotropic): there the depth noise tilts every short edge out of the tangent plane, and the
+/// dipole couplings of same-sheet neighbours turn negative on average (simulated scans with 0.25%
+/// depth noise: medians 0.02-0.11 up to 130 000 points, where the pass helped; 0.13 at 190 000 on
+/// the cow, where it flipped a correct patch).
+constexpr double dipole_flip_max_median_variation = 0.12;
+
+/// The median of a copy of `values` (not empty).
+inline double median_of(std::vector<double> values) {
+  std::nth_element(values.begin(), values.begin() + std::ptrdiff_t(values.size() / 2), values.end());
+  return values[values.size() / 2];
+}
+
 /// PRIORITY_PROPAGATION on local arrays (see Orientation_policy). `normals` unit, any signs; on
 /// return they are re-estimated by OAPCA and oriented. Per round:
 ///  1. thin features are detected (detect_thin_features); an edge is *thin* when one end lies on
@@ -207,7 +231,12 @@ void detect_thin_features(const Vec3_array& points, const Knn_graph& g, const Ve
 ///     one wrong edge cannot flip a sheet;
 ///  4. each connected component is turned outward; one OAPCA pass re-estimates the normals;
 ///  5. sign relaxation (relax_signs) of the OAPCA normals over the edges that are not thin, with the
-///     MST policy's couplings, and each component outward again.
+///     MST policy's couplings, and each component outward again;
+///  6. after the rounds, patch flips: on the minimum spanning forest of all edges under the step-2
+///     cost plus the edge steepness, the subtrees of at least dipole_flip_min_fraction of the points
+///     whose cut the dipole couplings (dipole_coupling) contradict by a margin are negated
+///     (flip_subtrees), and each component outward again. Steps 2-5 leave whole patches flipped
+///     where a front crossed a thin part that the slab test does not see (normals.md, "Patch flips").
 /// This overload works on a kNN graph of the points (build_knn_graph) and the surface variations
 /// of its neighbourhoods (pca_normals_on_graph): no neighbour search of its own.
 template <class ConcurrencyTag>
@@ -316,6 +345,45 @@ Orientation_report orient_normals_priority(const Vec3_array& points, const Knn_g
     if (progress && !progress->report(double(round + 1) / double(rounds + 1))) {
       if (completed) *completed = false;
       return rep;
+    }
+  }
+  // 6. Patch flips by the dipole couplings, on a forest that avoids steep edges: a front that crossed
+  // a thin part entered the wrong sheet through one, so the flipped patch hangs below it. Skipped
+  // where the depth noise dominates the neighbourhoods (dipole_flip_max_median_variation).
+  if (n > 0 && g.k > 0 && median_of(variation) <= dipole_flip_max_median_variation) {
+    // The key's top 16 bits (a monotone truncation of the float): a two-pass radix sort.
+    for_each_index<ConcurrencyTag>(m, [&](std::size_t e) {
+      const Index a = g.edge_a[e], b = g.edge_b[e];
+      key[e] = weight_key((1.0 - std::abs(normals[a].dot(normals[b]))) + variation[a] + variation[b] +
+                          edge_steepness(points[a], points[b], normals[a], normals[b])) &
+               0xFFFF0000u;
+    });
+    std::vector<Index> flip_tree, flip_component;
+    spanning_forest(g, key, flip_tree, flip_component);
+    Signed_graph sg;
+    build_signed_graph_from_knn<ConcurrencyTag>(
+        g,
+        [&](Index a, Index b) {
+          const double rho = std::sqrt(std::sqrt(g.knn_d2[a * g.k] * g.knn_d2[b * g.k]));
+          const double trust = std::max(0.0, 1.0 - 3.0 * variation[a]) * std::max(0.0, 1.0 - 3.0 * variation[b]);
+          return float(trust) * dipole_coupling(points[a], points[b], normals[a], normals[b], rho);
+        },
+        sg);
+    // Only surface points count towards a patch's size: an isolated outlier's normal is arbitrary,
+    // and a subtree of outliers is no patch (its nearest neighbour is over twice the median's distance).
+    std::vector<double> nearest_d2(n);
+    for (std::size_t i = 0; i < n; ++i) nearest_d2[i] = g.knn_d2[i * g.k];
+    const double limit = dipole_flip_dense_ratio * dipole_flip_dense_ratio * median_of(nearest_d2);
+    std::vector<unsigned char> dense(n);
+    for (std::size_t i = 0; i < n; ++i) dense[i] = g.knn_d2[i * g.k] <= limit;
+    std::vector<signed char> sign(n, 1);
+    const std::size_t min_size = std::max<std::size_t>(g.k, std::size_t(dipole_flip_min_fraction * double(n)));
+    rep.number_of_flipped_patches =
+        flip_subtrees(g, sg, flip_tree, flip_component, sign, dipole_flip_passes, min_size, dipole_flip_margin, &dense);
+    if (rep.number_of_flipped_patches > 0) {
+      for (std::size_t i = 0; i < n; ++i)
+        if (sign[i] < 0) normals[i] = -normals[i];
+      rep.number_of_ambiguous_components = orient_components_outward(points, g, component, normals);
     }
   }
   rep.number_of_components = 0;

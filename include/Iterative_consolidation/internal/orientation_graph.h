@@ -135,14 +135,20 @@ class Disjoint_sets {
 /// Stable LSD radix sort of `order` (edge ids) by the 32-bit keys key[id]: equal keys keep their
 /// relative order, so the result is (key, id) order when `order` starts increasing. 4 passes of 8 bits.
 inline void radix_sort_by_key(const std::vector<std::uint32_t>& key, std::vector<Index>& order) {
-  std::vector<Index> tmp(order.size());
+  // The four histograms in one pass over the keys; a byte that is the same in every key moves nothing.
+  std::size_t hist[4][257] = {{0}};
+  for (Index id : order) {
+    const std::uint32_t k = key[id];
+    for (int pass = 0; pass < 4; ++pass) ++hist[pass][((k >> (8 * pass)) & 0xFFu) + 1];
+  }
+  std::vector<Index> tmp;
   for (int pass = 0; pass < 4; ++pass) {
+    std::size_t* h = hist[pass];
+    if (std::find(h + 1, h + 257, order.size()) != h + 257) continue;  // constant byte
+    if (tmp.empty()) tmp.resize(order.size());
+    for (int b = 0; b < 256; ++b) h[b + 1] += h[b];
     const int shift = 8 * pass;
-    std::size_t hist[257] = {0};
-    for (Index id : order) ++hist[((key[id] >> shift) & 0xFFu) + 1];
-    if (hist[1] == order.size()) continue;  // this byte is constant: nothing moves
-    for (int b = 0; b < 256; ++b) hist[b + 1] += hist[b];
-    for (Index id : order) tmp[hist[(key[id] >> shift) & 0xFFu]++] = id;
+    for (Index id : order) tmp[h[(key[id] >> shift) & 0xFFu]++] = id;
     order.swap(tmp);
   }
 }

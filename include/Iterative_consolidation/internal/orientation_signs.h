@@ -114,6 +114,23 @@ inline float relaxation_coupling(const Vec3& pa, const Vec3& pb, const Vec3& na,
   return float(na.dot(nb) * t * t);
 }
 
+/// Coupling of the priority policy's last pass (orient_normals_priority, step 6): the interaction
+/// energy of two surface dipoles, the kernel of the generalized winding number's gradient,
+///   c_ab = (n_a . n_b - 3 (n_a . u)(n_b . u)) (rho / |d|)^3,  d = p_b - p_a, u = d / |d|,
+/// rho the geometric mean of the two ends' nearest-neighbour distances (so |c_ab| <= 2 on a kNN edge).
+/// On a tangential edge (u perpendicular to both normals) it is Hoppe's n_a . n_b; on an edge across
+/// a thin part (u along the normals) it is -2 n_a . n_b: facing sheets with opposite normals agree,
+/// the case Hoppe's rule and relaxation_coupling get wrong where the slab test sees no two sheets.
+/// Per edge it is noisy (depth noise tilts u), so it only decides whole subtrees (flip_subtrees).
+inline float dipole_coupling(const Vec3& pa, const Vec3& pb, const Vec3& na, const Vec3& nb, double rho) {
+  const Vec3 d = pb - pa;
+  const double len = d.norm();
+  if (!(len > 0.0) || !(rho > 0.0)) return float(na.dot(nb));  // coincident points: one surface point
+  const Vec3 u = d / len;
+  const double r = std::min(1.0, rho / len);
+  return float((na.dot(nb) - 3.0 * na.dot(u) * nb.dot(u)) * r * r * r);
+}
+
 /// Sign relaxation: point i flips when its weighted vote disagrees,
 ///   v_i = s_i sum_j c_ij s_j < 0,
 /// in Jacobi rounds (every vote reads the previous round's signs), until no point flips or after
@@ -146,26 +163,32 @@ std::size_t relax_signs(const Signed_graph& sg, std::vector<signed char>& sign, 
 /// tree's decision at that edge. Computed for every c at once: V(c) = sum_{v in S(c)} (x_v - 2 y_v),
 /// x_v = s_v sum_j c_vj s_j (all edges at v), y_v = sum of c_ab s_a s_b over the edges whose lowest
 /// common ancestor is v (Tarjan's offline LCA over a reverse preorder). Per pass, the subtree of at
-/// least `min_size` points with the most negative V is negated; at most `passes` passes. Sequential,
-/// fixed order: deterministic. Returns the number of subtrees flipped.
+/// least `min_size` points (and as many in the rest of its tree) with the most negative V is
+/// negated, provided V < -min_margin * A(c), A(c) the sum of |c_ab| over the same cut edges (the
+/// same LCA sums, on |c_ab|): a cut that its edges contradict by a small majority is kept; at most
+/// `passes` passes. With `counts`, only the points i with (*counts)[i] != 0 count towards min_size.
+/// Sequential, fixed order: deterministic. Returns the number of subtrees flipped.
 inline std::size_t flip_subtrees(const Knn_graph& g, const Signed_graph& sg, const std::vector<Index>& tree_edges,
                                  const std::vector<Index>& component, std::vector<signed char>& sign,
-                                 std::size_t passes, std::size_t min_size) {
+                                 std::size_t passes, std::size_t min_size, double min_margin = 0.0,
+                                 const std::vector<unsigned char>* counts = nullptr) {
   const std::size_t n = g.n;
   const Index none = std::numeric_limits<Index>::max();
   // x_v = s_v sum_j c_vj s_j; no edge with c_ab s_a s_b < 0 means V >= 0 everywhere: nothing to do
-  // (the usual case on clean data: the tree is skipped).
-  std::vector<double> z(n);
+  // (the usual case on clean data: the tree is skipped). za: the same sums on |c|.
+  std::vector<double> z(n), za(n);
   auto sweep = [&]() {
     bool any = false;
     for (std::size_t i = 0; i < n; ++i) {
-      double x = 0.0;
+      double x = 0.0, xa = 0.0;
       sg.for_each_neighbor(i, [&](Index j, float c) {
         const double q = double(c) * double(sign[j]);
         x += q;
+        xa += std::abs(double(c));
         any = any || double(sign[i]) * q < 0.0;
       });
       z[i] = double(sign[i]) * x;
+      za[i] = xa;
     }
     return any;
   };
@@ -176,8 +199,21 @@ inline std::size_t flip_subtrees(const Knn_graph& g, const Signed_graph& sg, con
   walk_forest(
       g, tree_edges, component, [&](Index u) { pre.push_back(u); }, [&](Index, Index u, Index v) { parent[v] = u; });
   for (std::size_t k = 0; k < n; ++k) pos[pre[k]] = Index(k);
+  // counted[u]: the points of the subtree of u that count towards min_size.
+  std::vector<Index> counted(n);
+  for (std::size_t i = 0; i < n; ++i) counted[i] = (!counts || (*counts)[i]) ? 1 : 0;
   for (std::size_t k = n; k-- > 0;)
-    if (parent[pre[k]] != none) size[parent[pre[k]]] += size[pre[k]];
+    if (parent[pre[k]] != none) {
+      size[parent[pre[k]]] += size[pre[k]];
+      counted[parent[pre[k]]] += counted[pre[k]];
+    }
+  // Negating a subtree is negating the rest of its tree, relative to it: both must hold min_size
+  // points (a subtree of all points but one would flip one point in effect).
+  std::vector<Index> tree_counted(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const Index u = pre[k];
+    tree_counted[u] = parent[u] == none ? counted[u] : tree_counted[parent[u]];
+  }
   std::vector<Index> ancestor(n);
   std::vector<unsigned char> done(n);
   std::size_t flipped = 0;
@@ -191,7 +227,11 @@ inline std::size_t flip_subtrees(const Knn_graph& g, const Signed_graph& sg, con
       done[u] = 1;
       ancestor[ds.find(u)] = u;
       sg.for_each_neighbor(u, [&](Index w, float c) {
-        if (done[w] && w != u) z[ancestor[ds.find(w)]] -= 2.0 * double(c) * double(sign[u]) * double(sign[w]);
+        if (done[w] && w != u) {
+          const Index lca = ancestor[ds.find(w)];
+          z[lca] -= 2.0 * double(c) * double(sign[u]) * double(sign[w]);
+          za[lca] -= 2.0 * std::abs(double(c));
+        }
       });
       if (parent[u] != none) {
         ds.unite(parent[u], u);
@@ -203,11 +243,13 @@ inline std::size_t flip_subtrees(const Knn_graph& g, const Signed_graph& sg, con
     for (std::size_t k = n; k-- > 0;) {  // subtree sums, children first
       const Index u = pre[k];
       if (parent[u] == none) continue;
-      if (z[u] < best && size[u] >= min_size) {
+      if (z[u] < best && counted[u] >= min_size && tree_counted[u] - counted[u] >= min_size &&
+          z[u] < -min_margin * za[u]) {
         best = z[u];
         at = u;
       }
       z[parent[u]] += z[u];
+      za[parent[u]] += za[u];
     }
     if (at == none) break;
     for (Index k = pos[at]; k < pos[at] + size[at]; ++k) sign[pre[k]] = static_cast<signed char>(-sign[pre[k]]);
