@@ -365,6 +365,7 @@ Orientation_report orient_normals_priority(const Vec3_array& points, const Knn_g
         g,
         [&](Index a, Index b) {
           const double rho = std::sqrt(std::sqrt(g.knn_d2[a * g.k] * g.knn_d2[b * g.k]));
+          // Confidence of each end's PCA plane: 1 when flat, 0 at isotropic scatter (variation 1/3).
           const double trust = std::max(0.0, 1.0 - 3.0 * variation[a]) * std::max(0.0, 1.0 - 3.0 * variation[b]);
           return float(trust) * dipole_coupling(points[a], points[b], normals[a], normals[b], rho);
         },

@@ -133,7 +133,8 @@ class Disjoint_sets {
 };
 
 /// Stable LSD radix sort of `order` (edge ids) by the 32-bit keys key[id]: equal keys keep their
-/// relative order, so the result is (key, id) order when `order` starts increasing. 4 passes of 8 bits.
+/// relative order, so the result is (key, id) order when `order` starts increasing. At most 4 passes
+/// of 8 bits: a byte equal in every key is skipped (the patch flips' 16-bit keys take two).
 inline void radix_sort_by_key(const std::vector<std::uint32_t>& key, std::vector<Index>& order) {
   // The four histograms in one pass over the keys; a byte that is the same in every key moves nothing.
   std::size_t hist[4][257] = {{0}};
