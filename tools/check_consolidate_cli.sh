@@ -59,6 +59,11 @@ expect 0 "no interpolation" "$dir/noint.xyz" -- "$dir/sphere.xyz" "$dir/noint.xy
 grep -q '"rim_interpolation_reach": 0,' "$dir/noint.json" || fail "--rim-reach 0 not in the JSON settings"
 grep -q '"rim_interpolated_points": 0,' "$dir/noint.json" || fail "--rim-reach 0 interpolated points"
 expect nonzero "negative rim reach" "$dir/bad.xyz" -- "$dir/sphere.xyz" "$dir/bad.xyz" --rim-reach -1
+grep -q '"normal_neighbors": 18,' "$dir/report.json" || fail "the exact sphere's chosen normal neighbourhood is not 18"
+expect 0 "normal neighbours" "$dir/k27.xyz" -- "$dir/sphere.xyz" "$dir/k27.xyz" --normal-neighbors 27 \
+  --report "$dir/k27.json" --quiet
+grep -q '"normal_neighbors": 27,' "$dir/k27.json" || fail "--normal-neighbors 27 not in the JSON settings"
+expect nonzero "negative normal neighbours" "$dir/bad.xyz" -- "$dir/sphere.xyz" "$dir/bad.xyz" --normal-neighbors -1
 expect 0 "help" "$dir/none" -- --help
 grep -q -- "--context" "$dir/stdout" || fail "--help does not explain --context"
 grep -q -- "--particles" "$dir/stdout" || fail "--help does not explain the options"

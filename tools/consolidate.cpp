@@ -79,6 +79,8 @@ const char* usage_text =
     "  --context FILE           indices (0-based) of context-only points: used in every sum, never\n"
     "                           moved, removed or written differently, no point added next to them\n"
     "                           (a tile's halo)\n"
+    "  --normal-neighbors K     k of the PCA normals when the input has none (default 0: chosen by\n"
+    "                           the noise, 18 to 90)\n"
     "  --orientation-policy P   orientation of estimated normals: priority (default) or mst\n"
     "  --seed N                 random seed (default fixed: runs are reproducible)\n"
     "  --threads N              worker threads (default all)\n"
@@ -96,7 +98,7 @@ struct Options {
   ICon::Orientation_policy policy = ICon::Orientation_policy::PRIORITY_PROPAGATION;
   std::optional<double> mean_shift_factor, particles, noise_distance, selection_radius, rim_reach, spacing, radius,
       drop_ratio, min_new_fraction, min_component_fraction;
-  std::optional<long long> iterations, wlop_iterations, repulsion_passes, rim_steps, threads;
+  std::optional<long long> iterations, wlop_iterations, repulsion_passes, rim_steps, normal_neighbors, threads;
   std::optional<unsigned long long> seed;
   bool plain_wlop = false, no_particle_outliers = false, no_noise_removal = false, no_projection = false, quiet = false,
        ascii = false;
@@ -147,6 +149,8 @@ Options parse(int argc, char** argv, bool& help) {
       o.no_projection = true;
     else if (a == "--noise-distance")
       o.noise_distance = parse_real(a, value());
+    else if (a == "--normal-neighbors")
+      o.normal_neighbors = parse_integer(a, value());
     else if (a == "--rim-steps")
       o.rim_steps = parse_integer(a, value());
     else if (a == "--rim-reach")
@@ -266,7 +270,7 @@ std::string json_report(const Options& o, const ICon::Consolidation_report& r) {
     << ", \"min_component_fraction\": "
     << o.min_component_fraction.value_or(ICon::internal::consolidation_default_min_component_fraction)
     << ", \"mean_shift_factor\": " << o.mean_shift_factor.value_or(ICon::internal::mean_shift_default_factor)
-    << ", \"orientation_policy\": \""
+    << ", \"normal_neighbors\": " << r.normal_neighbors << ", \"orientation_policy\": \""
     << (o.policy == ICon::Orientation_policy::MINIMUM_SPANNING_TREE ? "mst" : "priority") << "\", \"seed\": ";
   if (o.seed)
     s << *o.seed;
@@ -352,6 +356,7 @@ ICon::Consolidation_report run(std::vector<Point_with_normal>& points, const Opt
                 .min_component_fraction(
                     o.min_component_fraction.value_or(ICon::internal::consolidation_default_min_component_fraction))
                 .mean_shift_factor(o.mean_shift_factor.value_or(ICon::internal::mean_shift_default_factor))
+                .number_of_neighbors(o.normal_neighbors.value_or(0LL))
                 .orientation_policy(o.policy)
                 .random_seed(static_cast<unsigned int>(o.seed.value_or(ICon::internal::default_random_seed)));
   auto with_radius = [&](const auto& p1) {

@@ -33,6 +33,40 @@
 
 namespace ICon {
 
+namespace internal {
+
+/// The driver's normals of an input without normals (points in spatial order, `tree` on them):
+/// PCA over k neighbours, k = `requested` (clamped to n - 1) or, when 0, choose_normal_neighbors();
+/// oriented by `policy` (1 round). Up to 18 neighbours the priority propagation runs on the PCA's
+/// own kNN graph (one kNN pass for the PCA, the propagation and its OAPCA pass); above, on a thinned
+/// subset (orient_normals_priority_thinned). The MST policy orients over min(k, 18) neighbours.
+/// Returns k. Deterministic for any thread count.
+template <class ConcurrencyTag>
+std::size_t estimate_consolidation_normals(const Vec3_array& points, const Kd_tree& tree, Orientation_policy policy,
+                                           std::size_t requested, Vec3_array& normals) {
+  const std::size_t n = points.size();
+  const std::size_t k =
+      requested > 0 ? std::min(requested, n - 1) : choose_normal_neighbors<ConcurrencyTag>(points, tree);
+  if (policy == Orientation_policy::PRIORITY_PROPAGATION && k <= consolidation_normal_neighbors) {
+    Knn_graph graph;
+    build_knn_graph<ConcurrencyTag>(points, tree, k, graph);
+    std::vector<double> variation;
+    pca_normals_on_graph<ConcurrencyTag>(points, graph, normals, &variation);
+    orient_normals_priority<ConcurrencyTag>(points, graph, variation, consolidation_orientation_rounds, normals);
+  } else if (policy == Orientation_policy::PRIORITY_PROPAGATION) {
+    std::vector<double> variation;
+    pca_normals<ConcurrencyTag>(points, tree, k, normals, &variation);
+    orient_normals_priority_thinned<ConcurrencyTag>(points, k, consolidation_normal_neighbors, variation,
+                                                    consolidation_orientation_rounds, normals);
+  } else {
+    pca_normals<ConcurrencyTag>(points, tree, k, normals);
+    orient_normals_mst<ConcurrencyTag>(points, tree, std::min(k, consolidation_normal_neighbors), normals);
+  }
+  return k;
+}
+
+}  // namespace internal
+
 /// \ingroup PkgIconRef
 /// \brief Consolidates `points` in place (thesis Algorithm 1): input outliers are removed,
 /// up-sampled points that fill the holes are appended, and an oriented unit normal is written for
@@ -142,6 +176,14 @@ namespace ICon {
 ///    neighbouring tile), and the context point itself comes back bit-identical (its point and
 ///    normal are not written; a normal property that a `CGAL::Point_set_3` gets from this call
 ///    holds CGAL's default there). At least 24 particles must come from the other points.
+///  - `number_of_neighbors` (default 0: chosen from the data): k of the PCA normal estimation when
+///    the input has no normals, an integer in [0, 1000]. 0 chooses it by the noise
+///    (ours; normals.md, "Neighbourhood size"): the first of 18, 27, 40, 60, 90 whose neighbourhoods
+///    have a median surface variation of at most 0.07 (18 on the scans of the tests; 60-90 where
+///    the depth noise is comparable to the spacing). Above 18 the orientation runs on a subset
+///    thinned by sqrt(k / 18) in spatial order with 18 neighbours, and each point takes the sign of
+///    its nearest subset point (the MST policy orients over min(k, 18) neighbours). The value used
+///    is `Consolidation_report::normal_neighbors`.
 ///  - `orientation_policy` (default `ICon::Orientation_policy::PRIORITY_PROPAGATION`): how the
 ///    estimated normals are oriented when the input has none (as in orient_normals(), 1 round);
 ///    `MINIMUM_SPANNING_TREE` is the MST policy.
@@ -207,6 +249,8 @@ Consolidation_report iterative_consolidation(PointRange& points,
   s.noise_threshold =
       real_option(fn, "threshold_distance", np, CGAL::internal_np::threshold_distance, 0.0, positive_reals());
   s.seed = random_seed(np);
+  const std::size_t normal_neighbors =
+      count_option(fn, "number_of_neighbors", np, ICon::internal_np::number_of_neighbors, 0, 0, 1000);
   const Orientation_policy policy =
       value_option(np, ICon::internal_np::orientation_policy, consolidation_default_orientation_policy);
   require(policy == Orientation_policy::MINIMUM_SPANNING_TREE || policy == Orientation_policy::PRIORITY_PROPAGATION, fn,
@@ -262,18 +306,8 @@ Consolidation_report iterative_consolidation(PointRange& points,
     const auto tn = Clock::now();
     const Sorted_input sorted(in, ConcurrencyTag());
     Vec3_array normals;
-    if (policy == Orientation_policy::PRIORITY_PROPAGATION) {
-      // One kNN pass for the PCA, the priority propagation and its OAPCA pass.
-      Knn_graph graph;
-      build_knn_graph<ConcurrencyTag>(sorted.points, sorted.tree, consolidation_normal_neighbors, graph);
-      std::vector<double> variation;
-      pca_normals_on_graph<ConcurrencyTag>(sorted.points, graph, normals, &variation);
-      orient_normals_priority<ConcurrencyTag>(sorted.points, graph, variation, consolidation_orientation_rounds,
-                                              normals);
-    } else {
-      pca_normals<ConcurrencyTag>(sorted.points, sorted.tree, consolidation_normal_neighbors, normals);
-      orient_normals_mst<ConcurrencyTag>(sorted.points, sorted.tree, consolidation_normal_neighbors, normals);
-    }
+    rep.normal_neighbors =
+        estimate_consolidation_normals<ConcurrencyTag>(sorted.points, sorted.tree, policy, normal_neighbors, normals);
     d.normals = sorted.permutation.scatter(normals);
     rep.time_normals = seconds_between(tn, Clock::now());
   }

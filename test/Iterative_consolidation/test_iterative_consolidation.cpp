@@ -939,4 +939,109 @@ TEST_CASE("iterative_consolidation: the components of fewer than min_component_f
   }
 }
 
+// ============================================================= the normals' neighbourhood size
+
+TEST_CASE("iterative_consolidation: the normals' neighbourhood grows with the depth noise", "[consolidation]") {
+  using ICon::internal::Vec3;
+  using ICon::internal::Vec3_array;
+  // An even sampling of the unit sphere, spacing about sqrt(4 pi / n), displaced along the normal by
+  // Gaussian noise s. On a plane the variation of a ball of radius r is s^2 / (s^2 + r^2 / 2): it
+  // falls to 0.07 at k + 1 = pi r^2 / spacing^2 = 84 s^2 / spacing^2, about 5 for s = spacing / 4
+  // (k = 18 is enough), 41 for s = 0.7 spacing and 84 for s = spacing.
+  const std::size_t n = 20000;
+  const double spacing = std::sqrt(4.0 * 3.14159265358979323846 / double(n));
+  Vec3_array clean, truth;
+  fibonacci_unit_sphere(
+      n, [](double) { return true; }, clean, truth);
+  std::vector<std::size_t> chosen;
+  std::vector<double> error_auto, error_18;
+  for (double s : {0.0, 0.25, 0.7, 1.0}) {
+    Vec3_array pts = clean;
+    std::mt19937_64 rng(3);
+    std::normal_distribution<double> gauss(0.0, 1.0);
+    for (std::size_t i = 0; i < pts.size(); ++i) pts[i] += s * spacing * gauss(rng) * truth[i];
+    ICon::internal::Kd_tree tree;
+    tree.build<CGAL::Sequential_tag>(pts.data(), pts.size());
+    std::vector<double> medians;
+    const std::size_t k = ICon::internal::choose_normal_neighbors<CGAL::Sequential_tag>(pts, tree, &medians);
+    chosen.push_back(k);
+    REQUIRE(!medians.empty());
+    // The medians fall with k, the last one tried is the first under the target (or the largest k).
+    for (std::size_t r = 1; r < medians.size(); ++r) CHECK(medians[r] < medians[r - 1]);
+    CHECK((medians.back() <= ICon::internal::adaptive_normal_target_variation || k == 90));
+    for (std::size_t r = 0; r + 1 < medians.size(); ++r)
+      CHECK(medians[r] > ICon::internal::adaptive_normal_target_variation);
+    // The driver's normals with that k and with k = 18: oriented, closer to the truth with the k chosen.
+    auto mean_error = [&](std::size_t requested, Vec3_array& normals) {
+      ICon::internal::estimate_consolidation_normals<CGAL::Parallel_tag>(
+          pts, tree, ICon::Orientation_policy::PRIORITY_PROPAGATION, requested, normals);
+      double sum = 0.0;
+      std::size_t outward = 0;
+      for (std::size_t i = 0; i < pts.size(); ++i) {
+        sum += std::acos(std::min(1.0, std::abs(normals[i].dot(truth[i]))));
+        outward += normals[i].dot(truth[i]) > 0.0;
+      }
+      CHECK(outward == pts.size());
+      return sum / double(pts.size()) * 180.0 / 3.14159265358979323846;
+    };
+    Vec3_array normals_auto, normals_18;
+    error_auto.push_back(mean_error(0, normals_auto));
+    error_18.push_back(mean_error(18, normals_18));
+    INFO("noise " << s << " spacing: k " << k << ", mean error " << error_auto.back()
+                  << " deg (k = 18: " << error_18.back() << ")");
+    CHECK(error_auto.back() <= error_18.back());
+    if (k == 18) CHECK(error_auto.back() == error_18.back());
+    if (s == 1.0) {
+      // The thinned orientation is deterministic for any thread count.
+      Vec3_array sequential;
+      ICon::internal::estimate_consolidation_normals<CGAL::Sequential_tag>(
+          pts, tree, ICon::Orientation_policy::PRIORITY_PROPAGATION, 0, sequential);
+      CHECK(sequential == normals_auto);
+    }
+  }
+  CHECK(chosen[0] == 18);
+  CHECK(chosen[1] == 18);
+  CHECK(chosen[2] > 18);
+  CHECK(chosen[3] >= 60);
+  for (std::size_t i = 1; i < chosen.size(); ++i) CHECK(chosen[i] >= chosen[i - 1]);
+  // With noise of one spacing the larger neighbourhood at least halves the error of k = 18.
+  CHECK(error_auto[3] < 0.5 * error_18[3]);
+}
+
+TEST_CASE("iterative_consolidation: normals of a dense scan whose noise exceeds its spacing", "[consolidation]") {
+  // The cow at grid 600 (4 views, 0.25% depth noise, 2% outliers: 273k points, mean spacing 0.24%
+  // of the diagonal): with k = 18 the PCA normals are 21 degrees off and 58% outward (normals.md,
+  // "Neighbourhood size").
+  if (!load_development_mesh("cow")) return;
+  const Scanned s = make_scan("cow", 0.0025, 0.02, 600);
+  ICon::internal::Vec3_array pts;
+  for (const Point_3& p : s.scan.points) pts.emplace_back(p.x(), p.y(), p.z());
+  ICon::internal::Kd_tree tree;
+  tree.build<CGAL::Parallel_tag>(pts.data(), pts.size());
+  for (std::size_t requested : {std::size_t(18), std::size_t(0)}) {
+    ICon::internal::Vec3_array normals;
+    const std::size_t k = ICon::internal::estimate_consolidation_normals<CGAL::Parallel_tag>(
+        pts, tree, ICon::Orientation_policy::PRIORITY_PROPAGATION, requested, normals);
+    std::size_t outward = 0;
+    double error = 0.0;
+    for (std::size_t i = 0; i < s.scan.n_inliers; ++i) {
+      const ICon::internal::Vec3 t(s.scan.normals[i].x(), s.scan.normals[i].y(), s.scan.normals[i].z());
+      outward += normals[i].dot(t) > 0.0;
+      error += std::acos(std::min(1.0, std::abs(normals[i].dot(t))));
+    }
+    const double outward_pct = 100.0 * double(outward) / double(s.scan.n_inliers);
+    error *= 180.0 / 3.14159265358979323846 / double(s.scan.n_inliers);
+    INFO(pts.size() << " points, k " << k << ": inliers " << outward_pct << "% outward, mean error " << error
+                    << " deg");
+    if (requested == 18) {
+      CHECK(error > 15.0);
+      CHECK(outward_pct < 90.0);
+    } else {
+      CHECK(k >= 60);
+      CHECK(error < 10.0);
+      CHECK(outward_pct >= 99.0);
+    }
+  }
+}
+
 }  // namespace test_iterative_consolidation_cpp

@@ -115,7 +115,8 @@ struct Consolidation_report {
   double spacing = 0.0;                      ///< target spacing of the up-sampling (P0's mean NN distance)
   double selection_radius = 0.0;             ///< radius of the selection of up-sampled points
   double rim_interpolation_reach = 0.0;      ///< reach of the rim extension's interpolation (0: none)
-  bool input_normals_used = false;           ///< false: normals were estimated (PCA) and oriented (MST)
+  bool input_normals_used = false;           ///< false: normals were estimated (PCA) and oriented
+  std::size_t normal_neighbors = 0;          ///< k of that PCA estimation (0 when the input's normals were used)
   Consolidation_termination termination = Consolidation_termination::MAXIMUM_ITERATIONS;
   double time_normals = 0.0;        ///< normal estimation and orientation (0 when given)
   double time_rim_extension = 0.0;  ///< the rim extension after the loop

@@ -214,6 +214,74 @@ void pca_normals(const Vec3_array& points, const Kd_tree& tree, std::size_t k, V
   pca_normals_in_range<ConcurrencyTag>(points, tree, k, normals, order, 0, points.size(), surface_variation);
 }
 
+/// Neighbourhood sizes that choose_normal_neighbors() tries, smallest first (factors of 1.5).
+constexpr std::size_t adaptive_normal_neighbor_ladder[] = {18, 27, 40, 60, 90};
+/// choose_normal_neighbors() stops at the first size whose median surface variation is at most this.
+/// Simulated 4-view scans of CGAL meshes (normals.md, "Neighbourhood size"): the size of the least
+/// mean PCA error had a median variation of 0.04-0.08; clean scans have 0.02-0.05 at k = 18.
+constexpr double adaptive_normal_target_variation = 0.07;
+/// choose_normal_neighbors() estimates the medians on at most about this many points.
+constexpr std::size_t adaptive_normal_sample_size = 16384;
+
+/// \brief The number of neighbours of a PCA normal estimation, adapted to the noise (ours).
+///
+/// When the depth noise is comparable to the spacing, k = 18 nearest points form a ball that the
+/// noise fills: the PCA normal is 15-23 degrees off and the orientation fails (a 270k-point cow scan
+/// with 0.25% noise: 58% outward). The surface variation lambda_0 / sum(lambda) of a neighbourhood
+/// measures that (about s^2 / (s^2 + r^2 / 2) on a plane with noise s in a ball of radius r), so the
+/// size returned is the first of adaptive_normal_neighbor_ladder whose median variation, over an
+/// evenly spaced subset of the points in spatial order, is at most adaptive_normal_target_variation
+/// (else the largest). One query of the largest size per sampled point; the covariances of all the
+/// sizes are accumulated along its sorted neighbours. `medians` (optional) receives the median of
+/// each size tried. Deterministic for any thread count; at most points.size() - 1.
+template <class ConcurrencyTag>
+std::size_t choose_normal_neighbors(const Vec3_array& points, const Kd_tree& tree,
+                                    std::vector<double>* medians = nullptr) {
+  constexpr std::size_t sizes = sizeof(adaptive_normal_neighbor_ladder) / sizeof(adaptive_normal_neighbor_ladder[0]);
+  const std::size_t n = points.size();
+  if (medians) medians->clear();
+  if (n < 2) return 0;
+  const std::vector<Index> order = spatial_order<ConcurrencyTag>(points);
+  const std::size_t stride = std::max<std::size_t>(1, n / adaptive_normal_sample_size);
+  const std::size_t samples = (n + stride - 1) / stride;
+  const std::size_t query = std::min(adaptive_normal_neighbor_ladder[sizes - 1] + 1, n);
+  std::vector<double> variation(samples * sizes, 0.0);
+  for_each_block<ConcurrencyTag>(samples, normal_block_size, [&](std::size_t b, std::size_t e) {
+    Knn_buffer buf;
+    buf.reserve(query);
+    Knn_chain chain;
+    for (std::size_t j = b; j < e; ++j) {
+      const Vec3& origin = points[order[j * stride]];
+      chain.knn(tree, origin, query, buf);
+      // Raw moments relative to the sampled point (a neighbourhood's own scale: no cancellation).
+      Vec3 sum = Vec3::Zero();
+      Eigen::Matrix3d sum2 = Eigen::Matrix3d::Zero();
+      std::size_t r = 0;
+      for (std::size_t q = 0; q < buf.size() && r < sizes; ++q) {
+        const Vec3 d = points[buf[q].index] - origin;
+        sum += d;
+        sum2.noalias() += d * d.transpose();
+        // Size k: the point and its k nearest others (k + 1 points, as pca_normals()).
+        while (r < sizes && q == std::min(adaptive_normal_neighbor_ladder[r], query - 1)) {
+          const double m = double(q + 1);
+          const Vec3 mean = sum / m;
+          variation[j * sizes + r] = normal_of_covariance(sum2 / m - mean * mean.transpose()).surface_variation;
+          ++r;
+        }
+      }
+    }
+  });
+  std::vector<double> v(samples);
+  for (std::size_t r = 0; r < sizes; ++r) {
+    for (std::size_t j = 0; j < samples; ++j) v[j] = variation[j * sizes + r];
+    std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(samples / 2), v.end());
+    if (medians) medians->push_back(v[samples / 2]);
+    if (v[samples / 2] <= adaptive_normal_target_variation || r + 1 == sizes)
+      return std::min(adaptive_normal_neighbor_ladder[r], n - 1);
+  }
+  return std::min(adaptive_normal_neighbor_ladder[sizes - 1], n - 1);
+}
+
 /// \brief PCA normals from a fixed-radius neighbourhood (CGAL's `neighbor_radius` mode).
 ///
 /// Neighbourhood of points[i]: every point of `grid` (built on `points`) within `radius`, the point

@@ -393,6 +393,52 @@ Orientation_report orient_normals_priority(const Vec3_array& points, const Knn_g
   return rep;
 }
 
+/// PRIORITY_PROPAGATION of normals estimated over `k_wide` neighbours (choose_normal_neighbors(): the
+/// depth noise is comparable to the spacing), on a subset thinned so that its `k_graph`-NN graph
+/// spans about sqrt(k_wide / k_graph) times the full set's: the orientation's edges must be long
+/// enough for the noise not to tilt them out of the tangent plane (on the full set's k_graph-NN
+/// graph the couplings were noise and the cow scan of choose_normal_neighbors() stayed 57% outward),
+/// and its graph small. The subset is every f-th point in spatial order, f = sqrt(k_wide / k_graph);
+/// it is oriented as orient_normals_priority() does (its normals re-estimated over its own graph),
+/// then each point takes the sign of its nearest subset point's oriented normal; the directions stay
+/// the `normals` given. Thinning by k_wide / k_graph (the same reach as the full set's k_wide-NN
+/// graph) lost the elk's thin parts (95.6% outward against 99.9%: normals.md, "Neighbourhood size").
+template <class ConcurrencyTag>
+Orientation_report orient_normals_priority_thinned(const Vec3_array& points, std::size_t k_wide, std::size_t k_graph,
+                                                   const std::vector<double>& variation, std::size_t rounds,
+                                                   Vec3_array& normals, Progress* progress = nullptr,
+                                                   bool* completed = nullptr) {
+  const std::size_t n = points.size();
+  const double step = std::sqrt(double(k_wide) / double(std::max<std::size_t>(k_graph, 1)));
+  const std::vector<Index> order = spatial_order<ConcurrencyTag>(points);
+  std::vector<Index> subset;
+  for (double t = 0.0; std::size_t(t) < n; t += std::max(step, 1.0)) subset.push_back(order[std::size_t(t)]);
+  Vec3_array sub_points(subset.size()), sub_normals(subset.size());
+  std::vector<double> sub_variation(subset.size());
+  for (std::size_t j = 0; j < subset.size(); ++j) {
+    sub_points[j] = points[subset[j]];
+    sub_normals[j] = normals[subset[j]];
+    sub_variation[j] = variation[subset[j]];
+  }
+  Kd_tree sub_tree;
+  sub_tree.build<ConcurrencyTag>(sub_points.data(), sub_points.size());
+  Knn_graph g;
+  build_knn_graph<ConcurrencyTag>(sub_points, sub_tree, k_graph, g);
+  const Orientation_report rep =
+      orient_normals_priority<ConcurrencyTag>(sub_points, g, sub_variation, rounds, sub_normals, progress, completed);
+  if (completed && !*completed) return rep;
+  for_each_block<ConcurrencyTag>(n, normal_block_size, [&](std::size_t b, std::size_t e) {
+    Knn_buffer buf;
+    Knn_chain chain;
+    for (std::size_t j = b; j < e; ++j) {
+      const std::size_t i = order[j];
+      chain.knn(sub_tree, points[i], 1, buf);
+      if (normals[i].dot(sub_normals[buf[0].index]) < 0.0) normals[i] = -normals[i];
+    }
+  });
+  return rep;
+}
+
 /// PRIORITY_PROPAGATION with its own kNN graph (k nearest other points, from `tree`).
 template <class ConcurrencyTag>
 Orientation_report orient_normals_priority(const Vec3_array& points, const Kd_tree& tree, std::size_t k,
