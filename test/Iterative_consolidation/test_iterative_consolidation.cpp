@@ -1044,4 +1044,57 @@ TEST_CASE("iterative_consolidation: normals of a dense scan whose noise exceeds 
   }
 }
 
+TEST_CASE("iterative_consolidation: the sample-noise removal keeps points on a sheet, not outliers or clusters",
+          "[consolidation]") {
+  using ICon::internal::Vec3;
+  // A noisy 40 x 40 sheet of spacing 1 (noise 0.2 along z), one point 3 above it, one 1.5 above
+  // it, a ball of 30 points of radius 1 above it, 30 far points: all flagged far; the sheet's
+  // points are kept (keep_sheet_samples: variation <= 0.1, height <= 1 spacing, the 18th
+  // neighbour within 4 spacings, which the sheet's corners, with a quarter disc, may miss), the
+  // points off it are not. A ball's point sees 18 of its 29 others as a flattened cap: a few
+  // pass (2 of 30 here); the small-component removal after the loop takes such clusters.
+  ICon::internal::Vec3_array P;
+  std::mt19937_64 rng(9);
+  std::normal_distribution<double> gauss(0.0, 0.2);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  for (int i = 0; i < 40; ++i)
+    for (int j = 0; j < 40; ++j) P.emplace_back(double(i), double(j), gauss(rng));
+  const std::size_t sheet = P.size();
+  P.emplace_back(20.3, 20.4, 3.0);
+  P.emplace_back(10.3, 10.4, 1.5);
+  while (P.size() < sheet + 32) {
+    const Vec3 d(uni(rng), uni(rng), uni(rng));
+    if (d.norm() <= 1.0) P.push_back(Vec3(30.0, 30.0, 8.0) + d);
+  }
+  for (int i = 0; i < 30; ++i) P.emplace_back(100.0 + 10.0 * i, -50.0, 40.0);
+  ICon::internal::Kd_tree tree;
+  tree.build<CGAL::Sequential_tag>(P.data(), P.size());
+  std::vector<std::uint8_t> far(P.size(), 1);
+  ICon::internal::keep_sheet_samples<CGAL::Parallel_tag>(P, tree, 1.0, far);
+  std::size_t sheet_kept = 0, interior = 0, interior_kept = 0;
+  for (std::size_t i = 0; i < sheet; ++i) {
+    sheet_kept += far[i] == 0;
+    const bool inside = P[i].x() >= 3.0 && P[i].x() <= 36.0 && P[i].y() >= 3.0 && P[i].y() <= 36.0;
+    interior += inside;
+    interior_kept += inside && far[i] == 0;
+  }
+  CHECK(interior_kept == interior);
+  CHECK(sheet_kept >= sheet - 40);
+  CHECK(far[sheet] == 1);
+  CHECK(far[sheet + 1] == 1);
+  std::size_t ball_kept = 0;
+  for (std::size_t i = sheet + 2; i < sheet + 32; ++i) ball_kept += far[i] == 0;
+  CHECK(ball_kept <= 5);
+  for (std::size_t i = sheet + 32; i < P.size(); ++i) CHECK(far[i] == 1);
+  // The thresholds: the same sheet with noise 0.8 (variation about 0.18) keeps less than half.
+  for (std::size_t i = 0; i < sheet; ++i) P[i].z() *= 4.0;
+  tree.build<CGAL::Sequential_tag>(P.data(), P.size());
+  std::fill(far.begin(), far.end(), std::uint8_t(1));
+  ICon::internal::keep_sheet_samples<CGAL::Sequential_tag>(P, tree, 1.0, far);
+  sheet_kept = 0;
+  for (std::size_t i = 0; i < sheet; ++i) sheet_kept += far[i] == 0;
+  INFO(sheet_kept << " of " << sheet << " kept with noise 0.8");
+  CHECK(sheet_kept < sheet / 2);
+}
+
 }  // namespace test_iterative_consolidation_cpp

@@ -56,6 +56,7 @@
 #include <Iterative_consolidation/internal/far_point_engine.h>
 #include <Iterative_consolidation/internal/mean_shift_engine.h>
 #include <Iterative_consolidation/internal/neighbor_search.h>
+#include <Iterative_consolidation/internal/normal_estimation.h>
 #include <Iterative_consolidation/internal/random.h>
 #include <Iterative_consolidation/internal/refinement_engine.h>
 #include <Iterative_consolidation/internal/rim_extension_engine.h>
@@ -150,6 +151,52 @@ constexpr std::size_t consolidation_normal_neighbors = 18;
 /// starts removing inliers (36 on the cow) where the up-sampled set does not reach (thin parts), and
 /// h/4 removes hundreds, which costs completeness.
 constexpr double consolidation_noise_threshold_over_h = 0.375;
+/// Sample-noise exemption (ours): a point farther than the threshold from the up-sampled set is kept
+/// when its consolidation_sheet_neighbors nearest other points of P form a sheet it lies on: their
+/// surface variation at most consolidation_sheet_max_variation, the point within
+/// consolidation_sheet_max_height_over_spacing spacings of their plane, and the farthest of them
+/// within consolidation_sheet_max_radius_over_spacing spacings. Uniform outliers lie at least 2%
+/// of the diagonal (3 spacings of the tests' scans) off the surface; a few points of an outlier
+/// cluster pass (18 of its points look like a flattened cap), which the small-component removal
+/// takes after the loop. The up-sampled particle surface does not reach a thin part's tip (the
+/// README demo's cow horns: 82 inliers removed; consolidation.md, "Sheet samples are not noise").
+constexpr std::size_t consolidation_sheet_neighbors = 18;
+constexpr double consolidation_sheet_max_variation = 0.1;
+constexpr double consolidation_sheet_max_height_over_spacing = 1.0;
+constexpr double consolidation_sheet_max_radius_over_spacing = 4.0;
+
+/// Clears far[i] for the points that consolidation_sheet_* describes as samples of a sheet.
+template <class ConcurrencyTag>
+void keep_sheet_samples(const Vec3_array& P, const Kd_tree& tree, double spacing, std::vector<std::uint8_t>& far) {
+  Per_thread<Knn_buffer> bufs;
+  for_each_index<ConcurrencyTag>(P.size(), [&](std::size_t i) {
+    if (!far[i]) return;
+    Knn_buffer& b = bufs.local();
+    tree.knn(P[i], consolidation_sheet_neighbors + 1, b);
+    if (b.size() < 4) return;
+    const double r = consolidation_sheet_max_radius_over_spacing * spacing;
+    if (!(b[b.size() - 1].squared_distance <= r * r)) return;
+    Vec3 c = Vec3::Zero();
+    std::size_t m = 0;
+    for (const Neighbor& q : b)
+      if (q.index != Index(i)) {
+        c += P[q.index] - P[i];
+        ++m;
+      }
+    c /= double(m);
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (const Neighbor& q : b)
+      if (q.index != Index(i)) {
+        const Vec3 d = (P[q.index] - P[i]) - c;
+        cov.noalias() += d * d.transpose();
+      }
+    const Plane_normal pn = normal_of_covariance(cov);
+    if (pn.surface_variation <= consolidation_sheet_max_variation &&
+        std::abs(c.dot(pn.normal)) <= consolidation_sheet_max_height_over_spacing * spacing)
+      far[i] = 0;
+  });
+}
+
 /// Selection guard (ours, not in the thesis): an up-sampled point q far from P (selection radius)
 /// fills a hole only when it lies near the tangent plane of P around the hole's border: with c
 /// the centroid and nbar the mean normal of its consolidation_elevation_neighbors nearest points of
@@ -542,6 +589,9 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
         std::vector<std::uint8_t> far;
         Progress sub = stage(0.9, 0.95);
         if (!points_far_from<ConcurrencyTag>(P, grid, threshold, test.data(), order.data(), far, sub)) return false;
+        // A far point that lies on a flat sheet of its nearest points of P is a surface sample the
+        // up-sampled set does not reach (a thin part's tip), not noise: it stays (ours).
+        keep_sheet_samples<ConcurrencyTag>(P, tree, spacing, far);
         std::size_t w = 0;
         for (std::size_t k = 0; k < P.size(); ++k) {
           if (far[k]) continue;
