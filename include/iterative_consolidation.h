@@ -15,6 +15,7 @@
 
 // Normals (doc/Iterative_consolidation/normals.md)
 #include <Iterative_consolidation/estimate_pca_normals.h>
+#include <Iterative_consolidation/estimate_normal_neighbors.h>
 #include <Iterative_consolidation/estimate_orientation_aware_normals.h>
 #include <Iterative_consolidation/orient_normals.h>
 #include <Iterative_consolidation/orient_normals_from_reference.h>

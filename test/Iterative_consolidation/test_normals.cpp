@@ -7,6 +7,7 @@
 // CGAL mesh scanned by the simulated scanner; oracles: CGAL's jet_estimate_normals,
 // pca_estimate_normals and mst_orient_normals, run on the same points in the same test.
 #include <Iterative_consolidation/estimate_orientation_aware_normals.h>
+#include <Iterative_consolidation/estimate_normal_neighbors.h>
 #include <Iterative_consolidation/estimate_pca_normals.h>
 #include <Iterative_consolidation/internal/normal_estimation.h>
 #include <Iterative_consolidation/internal/orientation_signs.h>
@@ -866,6 +867,49 @@ TEST_CASE("normals: translation by 1e6 and scaling by 1000 give the same normals
   INFO("largest angle change " << worst << " deg");
   CHECK(worst < 1e-5);
   CHECK(same_sign == a.size());
+}
+
+// ================================================================ estimate_normal_neighbors
+
+TEST_CASE("estimate_normal_neighbors: 18 on clean points, more where the noise fills the neighbourhoods", "[normals]") {
+  // A random sample of the unit sphere, 20 000 points (spacing about 0.025), with isotropic
+  // Gaussian noise of 0, 0.2% and 0.75% of the diagonal (0.75% is about one spacing).
+  std::vector<std::size_t> chosen;
+  for (double noise : {0.0, 0.002, 0.0075}) {
+    Sample s = make_sample(ICon_test::Sphere(), 20000, noise);
+    std::vector<double> medians;
+    const std::size_t k = ICon::estimate_normal_neighbors(s.points, pn_params(), &medians);
+    chosen.push_back(k);
+    REQUIRE(!medians.empty());
+    CHECK(medians.size() <= 5);
+    CHECK((medians.back() <= 0.07 || k == 90));
+    CHECK(ICon::estimate_normal_neighbors<CGAL::Sequential_tag>(s.points, pn_params()) == k);
+    // The order of the points does not matter (the medians run over every point below 16 384 x 2).
+    PN_vector shuffled = s.points;
+    std::mt19937_64 rng(3);
+    std::shuffle(shuffled.begin(), shuffled.end(), rng);
+    CHECK(ICon::estimate_normal_neighbors(shuffled, pn_params()) == k);
+    // The PCA normals with that k are no worse than with 18, and much better with one spacing of noise.
+    PN_vector with_k = s.points, with_18 = s.points;
+    ICon::estimate_pca_normals(with_k, unsigned(k), pn_params());
+    ICon::estimate_pca_normals(with_18, 18, pn_params());
+    const double e_k = mean_angle_error(with_k, s.truth), e_18 = mean_angle_error(with_18, s.truth);
+    INFO("noise " << noise << ": k " << k << ", mean error " << e_k << " deg (k = 18: " << e_18 << ")");
+    CHECK(e_k <= e_18);
+    if (noise == 0.0075) CHECK(e_k < 0.6 * e_18);
+  }
+  CHECK(chosen[0] == 18);
+  CHECK(chosen[2] >= 60);
+  CHECK(chosen[1] <= chosen[2]);
+  // Bad input.
+  PN_vector two{{Point_3(0, 0, 0), Vector_3(0, 0, 1)}, {Point_3(1, 0, 0), Vector_3(0, 0, 1)}};
+  CHECK_THROWS_AS(ICon::estimate_normal_neighbors(two, pn_params()), ICon::Invalid_input);
+  PN_vector with_nan = make_sample(ICon_test::Sphere(), 100, 0.0).points;
+  with_nan[7].first = Point_3(std::nan(""), 0, 0);
+  CHECK_THROWS_AS(ICon::estimate_normal_neighbors(with_nan, pn_params()), ICon::Invalid_input);
+  PN_vector line;
+  for (int i = 0; i < 50; ++i) line.emplace_back(Point_3(i, 2 * i, 0), Vector_3(0, 0, 1));
+  CHECK_THROWS_AS(ICon::estimate_normal_neighbors(line, pn_params()), ICon::Invalid_input);
 }
 
 }  // namespace test_normals_cpp
