@@ -59,6 +59,12 @@ expect 0 "no interpolation" "$dir/noint.xyz" -- "$dir/sphere.xyz" "$dir/noint.xy
 grep -q '"rim_interpolation_reach": 0,' "$dir/noint.json" || fail "--rim-reach 0 not in the JSON settings"
 grep -q '"rim_interpolated_points": 0,' "$dir/noint.json" || fail "--rim-reach 0 interpolated points"
 expect nonzero "negative rim reach" "$dir/bad.xyz" -- "$dir/sphere.xyz" "$dir/bad.xyz" --rim-reach -1
+grep -q '"fill_pockets": true' "$dir/report.json" || fail "the default pocket filling not in the JSON settings"
+grep -q '"rim_pocket_points": ' "$dir/report.json" || fail "no rim_pocket_points in the JSON report"
+expect 0 "no pockets" "$dir/nopocket.xyz" -- "$dir/sphere.xyz" "$dir/nopocket.xyz" --no-pockets \
+  --report "$dir/nopocket.json" --quiet
+grep -q '"fill_pockets": false' "$dir/nopocket.json" || fail "--no-pockets not in the JSON settings"
+grep -q '"rim_pocket_points": 0,' "$dir/nopocket.json" || fail "--no-pockets filled pockets"
 grep -q '"normal_neighbors": 18,' "$dir/report.json" || fail "the exact sphere's chosen normal neighbourhood is not 18"
 expect 0 "normal neighbours" "$dir/k27.xyz" -- "$dir/sphere.xyz" "$dir/k27.xyz" --normal-neighbors 27 \
   --report "$dir/k27.json" --quiet

@@ -71,6 +71,9 @@ const char* usage_text =
     "                           candidates up to R into each gap, placed on one sphere fitted to\n"
     "                           the scan around them where its points surround them (default h,\n"
     "                           the WLOP support of the last iteration; 0: none)\n"
+    "  --no-pockets             the rim extension does not fill pockets (empty circles of one to\n"
+    "                           four selection radii, too narrow for its rim rule: their centres\n"
+    "                           are added where the scan surrounds them; default: filled)\n"
     "  --spacing S              target spacing of the up-sampling (default the input's spacing)\n"
     "  --radius R               WLOP ball radius, h = 2R (default L_avg of the particles)\n"
     "  --drop-ratio F           stop when new points drop by less than F per iteration (default 0.4)\n"
@@ -100,8 +103,8 @@ struct Options {
       drop_ratio, min_new_fraction, min_component_fraction;
   std::optional<long long> iterations, wlop_iterations, repulsion_passes, rim_steps, normal_neighbors, threads;
   std::optional<unsigned long long> seed;
-  bool plain_wlop = false, no_particle_outliers = false, no_noise_removal = false, no_projection = false, quiet = false,
-       ascii = false;
+  bool plain_wlop = false, no_particle_outliers = false, no_noise_removal = false, no_projection = false,
+       no_pockets = false, quiet = false, ascii = false;
 };
 
 double parse_real(const std::string& opt, const std::string& v) {
@@ -147,6 +150,8 @@ Options parse(int argc, char** argv, bool& help) {
       o.no_noise_removal = true;
     else if (a == "--no-projection")
       o.no_projection = true;
+    else if (a == "--no-pockets")
+      o.no_pockets = true;
     else if (a == "--noise-distance")
       o.noise_distance = parse_real(a, value());
     else if (a == "--normal-neighbors")
@@ -264,7 +269,8 @@ std::string json_report(const Options& o, const ICon::Consolidation_report& r) {
     << ", \"selection_radius\": " << r.selection_radius
     << ", \"project_added_points\": " << (o.no_projection ? "false" : "true") << ", \"rim_extension_steps\": "
     << o.rim_steps.value_or(static_cast<long long>(ICon::internal::consolidation_default_rim_extension_steps))
-    << ", \"rim_interpolation_reach\": " << r.rim_interpolation_reach << ", \"spacing\": " << r.spacing
+    << ", \"rim_interpolation_reach\": " << r.rim_interpolation_reach
+    << ", \"fill_pockets\": " << (o.no_pockets ? "false" : "true") << ", \"spacing\": " << r.spacing
     << ", \"drop_ratio\": " << o.drop_ratio.value_or(ICon::internal::consolidation_default_drop_ratio)
     << ", \"min_new_fraction\": " << o.min_new_fraction.value_or(ICon::internal::consolidation_default_min_new_fraction)
     << ", \"min_component_fraction\": "
@@ -281,7 +287,8 @@ std::string json_report(const Options& o, const ICon::Consolidation_report& r) {
     << ", \"removed_input_points\": " << r.removed_input_points
     << ", \"removed_component_points\": " << r.removed_component_points << ", \"added_points\": " << r.added_points
     << ", \"rim_extension_points\": " << r.rim_extension_points
-    << ", \"rim_interpolated_points\": " << r.rim_interpolated_points << ", \"output_points\": " << r.output_points
+    << ", \"rim_interpolated_points\": " << r.rim_interpolated_points
+    << ", \"rim_pocket_points\": " << r.rim_pocket_points << ", \"output_points\": " << r.output_points
     << ",\n  \"input_normals_used\": " << (r.input_normals_used ? "true" : "false") << ", \"termination\": \""
     << termination_name(r.termination) << "\", \"time_normals\": " << r.time_normals
     << ", \"time_rim_extension\": " << r.time_rim_extension << ", \"time_total\": " << r.time_total
@@ -346,6 +353,7 @@ ICon::Consolidation_report run(std::vector<Point_with_normal>& points, const Opt
                 .remove_particle_outliers(!o.no_particle_outliers)
                 .remove_sample_noise(!o.no_noise_removal)
                 .project_added_points(!o.no_projection)
+                .fill_pockets(!o.no_pockets)
                 .number_of_rim_extension_steps(o.rim_steps.value_or(
                     static_cast<long long>(ICon::internal::consolidation_default_rim_extension_steps)))
                 .number_of_repulsion_passes(

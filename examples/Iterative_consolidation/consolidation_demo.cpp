@@ -194,8 +194,10 @@ int main(int argc, char** argv) {
         i, it.alive_particles, it.static_particles, it.removed_particles, it.upsampled_points, it.selected_points,
         it.unsupported_points, it.time_total);
   }
-  std::printf("    after the loop: %zu points added by the rim extension (%zu interpolated across holes), %.2f s\n",
-              report.rim_extension_points, report.rim_interpolated_points, report.time_rim_extension);
+  std::printf(
+      "    after the loop: %zu points added by the rim extension (%zu interpolated across holes, %zu in pockets), "
+      "%.2f s\n",
+      report.rim_extension_points, report.rim_interpolated_points, report.rim_pocket_points, report.time_rim_extension);
   std::printf("  wrote %s\n", out.c_str());
   // One line the test suite checks (examples/Iterative_consolidation/CMakeLists.txt).
   std::printf("\n  consolidation check: completeness %s, outliers %s\n",

@@ -159,6 +159,15 @@ std::size_t estimate_consolidation_normals(const Vec3_array& points, const Kd_tr
 ///    1 - cos of the misfit at most 0.05) and moves the candidate by at most one selection radius.
 ///    An open border, with nothing on its far side, never surrounds a candidate. 0: no
 ///    interpolation (the rim extension as before: one step per front).
+///  - `fill_pockets` (default `true`): the rim extension also fills pockets (ours; consolidation.md,
+///    "Pockets"): a centre (an input point; in the later fronts, a point of the front before) that is
+///    not a rim point, whose widest gap's two ends lie with it on a circle (in its tangent plane) of
+///    radius at least `selection_radius` and at most four times it, proposes that circle's centre; kept when the candidate's own nearest points (its
+///    orientation, not above their tangential distance) surround it, leaving no angular gap wider
+///    than 135 degrees, then under the tests of the rim extension's candidates but the far-side test
+///    (projection, normal, move, clearance, separation). It fills the holes of one to a few
+///    selection radii, most of whose border points are not rim points (counted in
+///    `Consolidation_report::rim_pocket_points`). Needs `number_of_rim_extension_steps` > 0.
 ///  - `target_spacing` (default: the input's mean positive nearest-neighbour distance): spacing of
 ///    the up-sampling; fixed from outside for a tiled run.
 ///  - `neighbor_radius` (default: L_avg of the particles, recomputed each iteration): WLOP ball
@@ -244,6 +253,7 @@ Consolidation_report iterative_consolidation(PointRange& points,
                             consolidation_default_rim_extension_steps, 0, 100));
   s.rim_interpolation_reach = real_option(fn, "rim_interpolation_reach", np, ICon::internal_np::rim_interpolation_reach,
                                           -1.0, non_negative_reals());
+  s.fill_pockets = value_option(np, ICon::internal_np::fill_pockets, consolidation_default_fill_pockets);
   s.spacing = real_option(fn, "target_spacing", np, ICon::internal_np::target_spacing, 0.0, positive_reals());
   s.radius = real_option(fn, "neighbor_radius", np, CGAL::internal_np::neighbor_radius, 0.0, positive_reals());
   s.noise_threshold =

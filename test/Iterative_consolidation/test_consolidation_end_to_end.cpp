@@ -18,6 +18,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -193,22 +194,36 @@ TEST_CASE("end to end on an open surface: the output does not grow past the open
   const Pipeline_result ours = run_ours(s.points);
   const auto pn = split(ours.points);
   std::vector<double> d = distances_to(ref, pn.first);
+  // Growth past the open border: the points whose closest point of the half mesh lies within 1% of
+  // the diagonal of its border (a border vertex); a far point elsewhere is an error of the interior,
+  // which the far fraction counts (issue 12: at most 0.2% of the output).
+  std::vector<Point_3> border;
+  for (auto v : half.vertices())
+    if (half.is_border(v)) border.push_back(half.point(v));
+  REQUIRE(!border.empty());
   std::size_t grown = 0;
-  double max_d = 0;
-  for (double x : d) {
-    grown += x > 0.01 * diag ? 1 : 0;
-    max_d = std::max(max_d, x);
+  double max_d = 0, max_at_border = 0;
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    grown += d[i] > 0.01 * diag ? 1 : 0;
+    max_d = std::max(max_d, d[i]);
+    if (d[i] <= max_at_border) continue;
+    const Point_3 c = ref.closest(pn.first[i]).point;
+    double to_border = std::numeric_limits<double>::infinity();
+    for (const Point_3& b : border) to_border = std::min(to_border, std::sqrt(CGAL::squared_distance(c, b)));
+    if (to_border <= 0.01 * diag) max_at_border = d[i];
   }
   const double raw_max = accuracy(s.points, ref).max;
   std::printf(
       "open half bear: %zu scan points (max distance %.4f%%), %zu output points, %zu added, %zu farther than 1%% "
-      "(%.4f%% of the output), max distance %.4f%% of the diagonal, completeness@1%% raw %.4f ours %.4f\n",
+      "(%.4f%% of the output), max distance %.4f%% of the diagonal (%.4f%% at the border), completeness@1%% raw %.4f "
+      "ours %.4f\n",
       s.size(), 100 * raw_max, pn.first.size(), ours.report->added_points, grown,
-      100 * double(grown) / double(pn.first.size()), 100 * max_d / diag, completeness_at(s.points, ref, 0.01, 200000),
-      completeness_at(pn.first, ref, 0.01, 200000));
+      100 * double(grown) / double(pn.first.size()), 100 * max_d / diag, 100 * max_at_border / diag,
+      completeness_at(s.points, ref, 0.01, 200000), completeness_at(pn.first, ref, 0.01, 200000));
   CHECK(raw_max <= 0.01);  // the scan itself does not reach that far
   CHECK(ours.report->added_points > 0);
-  CHECK(max_d <= 0.01 * diag);
+  CHECK(max_at_border <= 0.01 * diag);
+  CHECK(double(grown) <= 0.002 * double(pn.first.size()));
 }
 
 }  // namespace test_consolidation_end_to_end_cpp

@@ -13,6 +13,7 @@
 #include <support/scanner.h>
 
 #include <CGAL/Point_set_3.h>
+#include <CGAL/Random.h>
 #include <CGAL/jet_estimate_normals.h>
 #include <CGAL/mst_orient_normals.h>
 #include <CGAL/property_map.h>
@@ -502,6 +503,141 @@ TEST_CASE("iterative_consolidation: the rim extension interpolates across a hole
   CHECK(par == out);
   CHECK(par_n == out_n);
   CHECK(par_interpolated == interpolated);
+}
+
+TEST_CASE("iterative_consolidation: the rim extension fills pockets too narrow for its rim rule", "[consolidation]") {
+  using namespace ICon::internal;
+  // Eight round holes of 1.8 spacings in radius in a jittered even sampling of the unit sphere
+  // (each point moved by up to 0.3 lattice spacings per coordinate, then put back on the sphere):
+  // wider than the selection radius (1.5 spacings), and most of their border points are not rim
+  // points (their 16-point rings leave no gap wider than 120 degrees).
+  Vec3_array full, full_n;
+  fibonacci_unit_sphere(
+      20000, [](double) { return true; }, full, full_n);
+  CGAL::Random jitter(5);
+  const double lattice = std::sqrt(4.0 * 3.14159265358979323846 / 20000.0);
+  for (Vec3& p : full) {
+    const Vec3 d(jitter.get_double(-1.0, 1.0), jitter.get_double(-1.0, 1.0), jitter.get_double(-1.0, 1.0));
+    p = (p + 0.3 * lattice * d).normalized();
+  }
+  full_n = full;
+  Kd_tree full_tree(full.data(), full.size());
+  const double spacing = nearest_neighbor_stats<CGAL::Sequential_tag>(full, full_tree).mean;
+  const double hole_radius = 1.8 * spacing;
+  Vec3_array centres;
+  for (int i = 0; i < 8; ++i)
+    centres.push_back(Vec3(i & 1 ? 1.0 : -1.0, i & 2 ? 1.0 : -1.0, i & 4 ? 1.0 : -1.0).normalized());
+  auto in_hole = [&](const Vec3& p) {
+    for (const Vec3& c : centres)
+      if ((p - c).norm() < hole_radius) return true;
+    return false;
+  };
+  Vec3_array P, N;
+  for (std::size_t i = 0; i < full.size(); ++i)
+    if (!in_hole(full[i])) {
+      P.push_back(full[i]);
+      N.push_back(full_n[i]);
+    }
+  const double support =
+      support_over_l_avg * order_independent_mean_knn_spacing<CGAL::Sequential_tag>(P, l_avg_neighbors);
+  Rim_extension_settings rs;
+  rs.step = consolidation_default_selection_radius_over_spacing * spacing;
+  rs.min_separation = spacing;
+  const std::vector<std::uint8_t> all(P.size(), 1), none;
+  Vec3_array plain, plain_n, out, out_n;
+  REQUIRE(extend_rims<CGAL::Sequential_tag>(P, N, all, none, support, rs, plain, plain_n, [] { return true; }));
+  rs.pocket_radius = rs.step;
+  std::size_t pockets = 0;
+  REQUIRE(extend_rims<CGAL::Sequential_tag>(
+      P, N, all, none, support, rs, out, out_n, [] { return true; }, nullptr, &pockets));
+  double worst_radius = 0.0, worst_normal = 1.0, nearest_min = 1e300;
+  std::size_t in_holes = 0;
+  std::vector<std::size_t> per_hole(centres.size(), 0);
+  const std::vector<double> to_scan = nearest_within(cgal_points(P), cgal_points(out), 1.0);
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    worst_radius = std::max(worst_radius, std::abs(out[i].norm() - 1.0));
+    worst_normal = std::min(worst_normal, out_n[i].dot(out[i]) / (out_n[i].norm() * out[i].norm()));
+    nearest_min = std::min(nearest_min, to_scan[i]);
+    for (std::size_t c = 0; c < centres.size(); ++c)
+      if ((out[i] - centres[c]).norm() < hole_radius) ++per_hole[c], ++in_holes;
+  }
+  // Coverage of the holes: fine samples of them with a point within one selection radius (the
+  // selection's own standard of a gap) and within one spacing.
+  Vec3_array fine, fine_n, hole_samples;
+  fibonacci_unit_sphere(
+      2000000, [](double) { return true; }, fine, fine_n);
+  for (const Vec3& p : fine)
+    if (in_hole(p)) hole_samples.push_back(p);
+  auto covered = [&](const Vec3_array& added, double radius) {
+    std::vector<Point_3> q = cgal_points(P);
+    for (const Vec3& p : added) q.emplace_back(p.x(), p.y(), p.z());
+    const std::vector<double> d = nearest_within(q, cgal_points(hole_samples), radius);
+    std::size_t c = 0;
+    for (double x : d) c += std::isfinite(x) ? 1 : 0;
+    return double(c) / double(hole_samples.size());
+  };
+  const double c_plain = covered(plain, rs.step), c1 = covered(out, rs.step);
+  const double f_plain = covered(plain, spacing), f1 = covered(out, spacing);
+  std::printf(
+      "pockets on a sphere: plain rim extension %zu points; with pockets %zu (%zu pocket centres, %zu in the holes, "
+      "fewest per hole %zu), max ||p| - 1| %.3g, min normal cosine %.12f, nearest scan point %.3f steps; holes "
+      "covered within a selection radius %.1f%% (plain) -> %.1f%%, within a spacing %.1f%% -> %.1f%%\n",
+      plain.size(), out.size(), pockets, in_holes, *std::min_element(per_hole.begin(), per_hole.end()), worst_radius,
+      worst_normal, nearest_min / rs.step, 100.0 * c_plain, 100.0 * c1, 100.0 * f_plain, 100.0 * f1);
+  CHECK(pockets >= centres.size());
+  CHECK(pockets <= out.size());
+  CHECK(in_holes == out.size());
+  CHECK(*std::min_element(per_hole.begin(), per_hole.end()) >= 1);
+  CHECK(worst_radius <= 1e-9);
+  CHECK(worst_normal >= 1.0 - 1e-9);
+  CHECK(nearest_min >= rim_extension_clearance_ratio * rs.step * (1.0 - 1e-12));
+  // Measured: 90.3% -> 100% within a selection radius, 51.6% -> 83.0% within a spacing.
+  CHECK(c1 >= 0.99);
+  CHECK(c1 >= c_plain + 0.05);
+  CHECK(f1 >= f_plain + 0.2);
+  // The same points, bit for bit, in parallel.
+  Vec3_array par, par_n;
+  std::size_t par_pockets = 0;
+  REQUIRE(extend_rims<CGAL::Parallel_if_available_tag>(
+      P, N, all, none, support, rs, par, par_n, [] { return true; }, nullptr, &par_pockets));
+  CHECK(par == out);
+  CHECK(par_n == out_n);
+  CHECK(par_pockets == pockets);
+
+  // No pocket in the jittered sampling itself, nor past an open border (a hemisphere), nor next to
+  // blocked points.
+  const std::vector<std::uint8_t> all_full(full.size(), 1);
+  const double full_support =
+      support_over_l_avg * order_independent_mean_knn_spacing<CGAL::Sequential_tag>(full, l_avg_neighbors);
+  Vec3_array fout, fout_n;
+  REQUIRE(extend_rims<CGAL::Sequential_tag>(full, full_n, all_full, none, full_support, rs, fout, fout_n,
+                                            [] { return true; }));
+  CHECK(fout.empty());
+  Vec3_array H, HN;
+  fibonacci_unit_sphere(
+      20000, [](double z) { return z > 0.0; }, H, HN);
+  const std::vector<std::uint8_t> all_h(H.size(), 1);
+  const double half_support =
+      support_over_l_avg * order_independent_mean_knn_spacing<CGAL::Sequential_tag>(H, l_avg_neighbors);
+  Vec3_array hout, hout_n;
+  REQUIRE(extend_rims<CGAL::Sequential_tag>(H, HN, all_h, none, half_support, rs, hout, hout_n, [] { return true; }));
+  std::printf("pockets: %zu points on the whole jittered sphere, %zu on the hemisphere\n", fout.size(), hout.size());
+  CHECK(hout.empty());
+  const std::vector<std::uint8_t> blocked_all(P.size(), 1);
+  Vec3_array bout, bout_n;
+  REQUIRE(extend_rims<CGAL::Sequential_tag>(P, N, all, blocked_all, support, rs, bout, bout_n, [] { return true; }));
+  CHECK(bout.empty());
+
+  // The driver: fill_pockets(false) switches them off; the default fills some on a scan.
+  Scanned s = make_scan("bear", 0.0025, 0.0, 160);
+  std::vector<Point_with_normal> with_pockets = s.points, without_pockets = s.points;
+  const auto r1 = ICon::iterative_consolidation(with_pockets, maps());
+  const auto r0 = ICon::iterative_consolidation(without_pockets, maps().fill_pockets(false));
+  std::printf("bear scan: %zu pocket points of %zu rim points (without pockets: %zu rim points)\n",
+              r1.rim_pocket_points, r1.rim_extension_points, r0.rim_extension_points);
+  CHECK(r0.rim_pocket_points == 0);
+  CHECK(r1.rim_pocket_points > 20);
+  CHECK(r1.rim_extension_points > r0.rim_extension_points);
 }
 
 namespace {

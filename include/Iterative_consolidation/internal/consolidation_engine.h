@@ -38,7 +38,9 @@
 //   then (ours) the rim extension: each input rim point whose gap has a far side adds one point a
 //   selection radius across it, on the APSS of P (number_of_rim_extension_steps fronts); the first
 //   front's rays reach further into wider holes, on spheres interpolating the scan around them
-//   (rim_interpolation_reach, default the last iteration's h).
+//   (rim_interpolation_reach, default the last iteration's h); an input point that is not a rim
+//   point but borders an empty circle wider than the selection radius adds that circle's centre
+//   (fill_pockets).
 // Context points (Consolidation_data::context, DESIGN.md section 12): part of P in every sum (the WLOP
 // reference, the spacing, the selection's and the elevation guard's neighbours), never drawn as
 // particles, never removed, and an up-sampled point whose nearest point of P is a context point is
@@ -111,6 +113,7 @@ struct Consolidation_report {
   std::size_t added_points = 0;              ///< up-sampled points appended (rim extension included)
   std::size_t rim_extension_points = 0;      ///< of them, added by the rim extension after the loop
   std::size_t rim_interpolated_points = 0;   ///< of those, placed by its interpolation across the hole
+  std::size_t rim_pocket_points = 0;         ///< of those, centres of pockets (empty circles, no rim)
   std::size_t output_points = 0;             ///< the container's size afterwards
   double noise_threshold = 0.0;              ///< distance of the sample-noise removal
   double spacing = 0.0;                      ///< target spacing of the up-sampling (P0's mean NN distance)
@@ -285,6 +288,11 @@ constexpr double consolidation_component_plane_tolerance_over_spacing = 2.0;
 /// the hidden surface bends away), the open half bear's farthest point 0.85% -> 0.96% of the
 /// diagonal (an added point; the requirement is 1%). Fronts 4-6 added at most 7 points.
 constexpr unsigned consolidation_default_rim_extension_steps = 3;
+/// Whether the rim extension also fills pockets (ours; rim_extension_engine.h): holes of one to a
+/// few selection radii, narrower than the rim rule sees, get their centre. Measured on the
+/// end-to-end scans (consolidation.md, "Pockets"), default seed: recovered area cow 75.1 -> 79.2%,
+/// bear 81.8 -> 85.2%, triceratops 74.5 -> 78.8%, homer 51.9 -> 55.9%, far points unchanged.
+constexpr bool consolidation_default_fill_pockets = true;
 
 /// Cap on the points one up-sampling may insert, as a multiple of |P0| (memory guard only).
 constexpr std::size_t consolidation_max_growth = 64;
@@ -307,7 +315,8 @@ struct Consolidation_settings {
   unsigned rim_extension_steps = consolidation_default_rim_extension_steps;  ///< 0: no rim extension
   /// Reach of the rim extension's interpolation across holes; < 0: the last iteration's h; 0: none.
   double rim_interpolation_reach = -1.0;
-  double noise_threshold = 0.0;  ///< sample-noise removal distance; 0: 3h/8 of iteration 0
+  bool fill_pockets = consolidation_default_fill_pockets;  ///< the rim extension's pockets
+  double noise_threshold = 0.0;                            ///< sample-noise removal distance; 0: 3h/8 of iteration 0
   double max_elevation_sine = consolidation_max_elevation_sine;                  ///< >= 1: no elevation guard
   double min_component_fraction = consolidation_default_min_component_fraction;  ///< 0: no component removal
   std::uint64_t seed = 0;
@@ -769,6 +778,7 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
       rs.step = selection_radius;
       rs.min_separation = spacing;
       rs.steps = s.rim_extension_steps;
+      rs.pocket_radius = s.fill_pockets ? selection_radius : 0.0;
       rs.interpolation_reach = s.rim_interpolation_reach >= 0.0 ? s.rim_interpolation_reach
                                : rep.iterations.empty()         ? 0.0
                                                                 : rep.iterations.back().h;
@@ -776,7 +786,7 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
       Vec3_array rim_points, rim_normals;
       if (!extend_rims<ConcurrencyTag>(
               P, PN, centre, PX, support_over_l_avg * l_avg_p, rs, rim_points, rim_normals,
-              [&] { return progress.report(1.0); }, &rep.rim_interpolated_points))
+              [&] { return progress.report(1.0); }, &rep.rim_interpolated_points, &rep.rim_pocket_points))
         return false;
       for (std::size_t k = 0; k < rim_points.size(); ++k) {
         P.push_back(rim_points[k]);

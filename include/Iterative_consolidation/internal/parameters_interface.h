@@ -64,3 +64,4 @@ ICON_add_named_parameter(repulsion_weight_t, repulsion_weight, repulsion_weight)
                                                                  number_of_rim_extension_steps)
                                             ICON_add_named_parameter(rim_interpolation_reach_t, rim_interpolation_reach,
                                                                      rim_interpolation_reach)
+                                                ICON_add_named_parameter(fill_pockets_t, fill_pockets, fill_pockets)

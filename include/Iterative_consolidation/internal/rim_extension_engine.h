@@ -41,6 +41,20 @@
 // max_move_ratio k) steps; the other tests are as above. Measured in consolidation.md
 // ("Interpolation across the hole").
 //
+// Pockets (`pocket_radius` > 0): a centre that is not a rim point may border a small hole, an empty
+// circle too narrow for the rim rule: from a point on the border of a circular hole of radius R,
+// the ring points at distance d lie in the hole's angle only within acos(d / 2R) of the inward
+// direction (a gap of about 116 degrees for d = 2.3 spacings, the 16-NN ring's radius, and R = 2.2
+// spacings), so most border points of a hole of 1 to 2.5 selection radii, wider than the
+// up-sampling's selection leaves, are not rim points. The ring's widest gap bounds such a pocket: its two ends and c lie on the pocket's border, and the
+// circle through them (in c's tangent plane) is the pocket. When that circle's radius is at least
+// `pocket_radius` (and at most rim_extension_pocket_max_radius_ratio steps: a wider circle comes
+// from three almost collinear points), its centre is a candidate, kept when its own `neighbors`
+// nearest points surround it (same orientation as c, not above their tangential distance, no
+// angular gap wider than `pocket_max_gap`: an open border never does) and then as a plain candidate
+// (projection, normal, move, clearance, merge), without the far-side test (the surround test is
+// stricter) and without a ray. Measured in consolidation.md ("Pockets").
+//
 // Every new point lies within max(steps * 1.5 * step, interpolation_reach + step) of a point of P. Deterministic: per-centre and
 // per-candidate slots in parallel, the merge sequential in a total order.
 #ifndef ICON_INTERNAL_RIM_EXTENSION_ENGINE_H
@@ -57,6 +71,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <unordered_map>
 #include <utility>
 #include <vector>
@@ -102,6 +117,14 @@ constexpr double rim_extension_ray_max_move_ratio = 1.0;
 constexpr std::size_t rim_extension_max_ray_steps = 64;
 /// Fewest points of P around a candidate for an interpolating fit.
 constexpr std::size_t rim_extension_interpolation_min_points = 8;
+/// Widest angular gap that a pocket candidate's nearest points may leave around it in its tangent
+/// plane (the interpolation's surround rule). Measured on the end-to-end scans (consolidation.md,
+/// "Pockets"): 160 degrees recovers 0-2 points more of the missed area but doubles the bear's far
+/// points; 110 recovers 0.6-1.5 points less.
+constexpr double rim_extension_pocket_max_gap_degrees = 135.0;
+/// Largest pocket radius, in steps: a circle through c and its ring's gap ends wider than this comes
+/// from three almost collinear points, not from a hole (a wider hole has rim points).
+constexpr double rim_extension_pocket_max_radius_ratio = 4.0;
 
 struct Rim_extension_settings {
   double step = 0.0;            ///< distance of a new point from its rim point (> 0)
@@ -125,51 +148,119 @@ struct Rim_extension_settings {
   double interpolation_support_ratio = rim_extension_interpolation_support_ratio;
   double interpolation_max_normal_misfit = rim_extension_interpolation_max_normal_misfit;
   double ray_max_move_ratio = rim_extension_ray_max_move_ratio;
+  /// Radius of the empty circles around a non-rim centre that make a pocket (a length; 0: none).
+  double pocket_radius = 0.0;
+  double pocket_max_gap = rim_extension_pocket_max_gap_degrees * 3.14159265358979323846 / 180.0;
 };
 
 namespace rim_detail {
 
-/// The candidate of centre c (true when c is a rim point): `dir` the unit bisector of the widest
-/// gap of c's ring in its tangent plane; `centroid` and `mean_normal` (not normalised) those of c
-/// and its ring points.
-inline bool rim_direction(const Vec3_array& S, const Vec3_array& SN, Index c, const Knn_buffer& knn,
-                          const Rim_extension_settings& s, std::vector<double>& angles, Vec3& dir, Vec3& centroid,
-                          Vec3& mean_normal) {
+/// The one-ring test of point k of S around q (normal nc, tangent frame e1, e2): its offset from q
+/// in that frame (x, y, height), false when it is at q, above its tangential distance or of the
+/// other orientation.
+inline bool one_ring_offset(const Vec3_array& S, const Vec3_array& SN, Index k, const Vec3& q, const Vec3& nc,
+                            const Vec3& e1, const Vec3& e2, double& x, double& y, double& height) {
+  const Vec3 d = S[k] - q;
+  height = d.dot(nc);
+  const Vec3 u = d - height * nc;
+  const double t = u.norm();
+  if (!(t > 0.0) || std::abs(height) > t || !(SN[k].dot(nc) > 0.0)) return false;
+  x = u.dot(e1);
+  y = u.dot(e2);
+  return true;
+}
+
+/// What the ring of a centre shows.
+enum class Ring_kind {
+  none,      ///< fewer than rim_extension_min_ring ring points
+  interior,  ///< widest gap at most max_fan_angle: not a rim point
+  rim        ///< widest gap wider than max_fan_angle
+};
+
+/// One ring point in c's tangent frame: its angle, coordinates and height.
+struct Ring_point {
+  double angle, x, y, height;
+  bool operator<(const Ring_point& o) const { return angle < o.angle; }
+};
+
+/// The ring of centre c (its `knn`, kept by the one-ring test: same side, height not above the
+/// tangential distance). For a rim: `dir` the unit bisector of the widest gap in c's tangent plane;
+/// `centroid` and `mean_normal` (not normalised) those of c and its ring points. For an interior
+/// point: `pocket_offset` the centre, relative to c, of the circle through c and the two ends of
+/// its widest gap (in the tangent plane), `pocket_radius` its radius (0 when they are collinear) and
+/// `pocket_clearance` the distance from that centre to the nearest ring point (in space).
+inline Ring_kind classify_ring(const Vec3_array& S, const Vec3_array& SN, Index c, const Knn_buffer& knn,
+                               const Rim_extension_settings& s, std::vector<Ring_point>& ring, Vec3& dir,
+                               Vec3& centroid, Vec3& mean_normal, Vec3& pocket_offset, double& pocket_radius,
+                               double& pocket_clearance) {
   const Vec3& pc = S[c];
   const Vec3& nc = SN[c];
   const Vec3 e1 = refinement_detail::any_orthogonal_unit(nc);
   const Vec3 e2 = nc.cross(e1);
-  angles.clear();
+  ring.clear();
   centroid = pc;
   mean_normal = nc;
   for (std::size_t j = 0; j < knn.size(); ++j) {
     const Index q = knn[j].index;
-    const Vec3 d = S[q] - pc;
-    const double height = d.dot(nc);
-    const Vec3 u = d - height * nc;
-    const double t = u.norm();
-    if (!(t > 0.0) || std::abs(height) > t) continue;
-    if (!(SN[q].dot(nc) > 0.0)) continue;
-    angles.push_back(std::atan2(u.dot(e2), u.dot(e1)));
+    double x, y, height;
+    if (!one_ring_offset(S, SN, q, pc, nc, e1, e2, x, y, height)) continue;
+    ring.push_back({std::atan2(y, x), x, y, height});
     centroid += S[q];
     mean_normal += SN[q];
   }
-  if (angles.size() < rim_extension_min_ring) return false;
-  std::sort(angles.begin(), angles.end());
+  if (ring.size() < rim_extension_min_ring) return Ring_kind::none;
+  std::sort(ring.begin(), ring.end());
   constexpr double two_pi = 2.0 * 3.14159265358979323846;
   double widest = -1.0, bisector = 0.0;
-  for (std::size_t j = 0; j < angles.size(); ++j) {
-    const double a = angles[j];
-    const double b = j + 1 < angles.size() ? angles[j + 1] : angles[0] + two_pi;
+  std::size_t first_end = 0;
+  for (std::size_t j = 0; j < ring.size(); ++j) {
+    const double a = ring[j].angle;
+    const double b = j + 1 < ring.size() ? ring[j + 1].angle : ring[0].angle + two_pi;
     if (b - a > widest) {
       widest = b - a;
       bisector = 0.5 * (a + b);
+      first_end = j;
     }
   }
-  if (!(widest > s.max_fan_angle)) return false;
-  centroid /= double(angles.size() + 1);
-  dir = std::cos(bisector) * e1 + std::sin(bisector) * e2;
-  return true;
+  if (widest > s.max_fan_angle) {
+    centroid /= double(ring.size() + 1);
+    dir = std::cos(bisector) * e1 + std::sin(bisector) * e2;
+    return Ring_kind::rim;
+  }
+  // The circumcentre of c (the origin), a and b: |o|^2 = 2 o.a = 2 o.b.
+  const Ring_point& a = ring[first_end];
+  const Ring_point& b = ring[first_end + 1 < ring.size() ? first_end + 1 : 0];
+  const double det = 2.0 * (a.x * b.y - a.y * b.x);
+  pocket_radius = 0.0;
+  if (det != 0.0) {
+    const double a2 = a.x * a.x + a.y * a.y, b2 = b.x * b.x + b.y * b.y;
+    const double ox = (b.y * a2 - a.y * b2) / det, oy = (a.x * b2 - b.x * a2) / det;
+    pocket_radius = std::sqrt(ox * ox + oy * oy);
+    pocket_offset = ox * e1 + oy * e2;
+    double nearest2 = std::numeric_limits<double>::infinity();
+    for (const Ring_point& r : ring)
+      nearest2 = std::min(nearest2, (r.x - ox) * (r.x - ox) + (r.y - oy) * (r.y - oy) + r.height * r.height);
+    pocket_clearance = std::sqrt(nearest2);
+  }
+  return Ring_kind::interior;
+}
+
+/// Whether the points of `knn` (the nearest points of q) of the orientation of nc, not above their
+/// tangential distance, surround q in the plane of nc: no angular gap wider than max_gap.
+inline bool is_surrounded(const Vec3_array& S, const Vec3_array& SN, const Vec3& q, const Vec3& nc,
+                          const Knn_buffer& knn, double max_gap, std::vector<double>& angles) {
+  const Vec3 e1 = refinement_detail::any_orthogonal_unit(nc);
+  const Vec3 e2 = nc.cross(e1);
+  angles.clear();
+  for (std::size_t j = 0; j < knn.size(); ++j) {
+    double x, y, height;
+    if (one_ring_offset(S, SN, knn[j].index, q, nc, e1, e2, x, y, height)) angles.push_back(std::atan2(y, x));
+  }
+  if (angles.size() < rim_extension_min_ring) return false;
+  std::sort(angles.begin(), angles.end());
+  double widest = angles.front() + 2.0 * 3.14159265358979323846 - angles.back();
+  for (std::size_t j = 0; j + 1 < angles.size(); ++j) widest = std::max(widest, angles[j + 1] - angles[j]);
+  return widest <= max_gap;
 }
 
 /// Whether the gap of rim point c in direction `dir` has a far side: one of c's `across_neighbors`
@@ -297,8 +388,8 @@ inline std::uint64_t cell_hash(std::int64_t ix, std::int64_t iy, std::int64_t iz
 /// (> 0). Centres are the points with `is_centre[k]`; `blocked[k]` (empty: none) marks points of P
 /// next to which nothing is added. Appends the new points and their normals to `out_points` /
 /// `out_normals`; returns false when `keep_going()` (called once per step) returns false. Adds the
-/// number of new points placed by the interpolation across the hole to `*interpolated_points`
-/// (when given).
+/// number of new points placed by the interpolation across the hole to `*interpolated_points`, and
+/// the number of pocket centres kept to `*pocket_points` (when given).
 ///
 /// The APSS surface is built over the points of P near the first front's candidates only (within
 /// the support, its gather margin and the fronts' reach): a fit reads only the points within the
@@ -308,7 +399,7 @@ template <typename ConcurrencyTag, typename KeepGoing>
 bool extend_rims(const Vec3_array& P, const Vec3_array& PN, const std::vector<std::uint8_t>& is_centre,
                  const std::vector<std::uint8_t>& blocked, double support, const Rim_extension_settings& s,
                  Vec3_array& out_points, Vec3_array& out_normals, KeepGoing&& keep_going,
-                 std::size_t* interpolated_points = nullptr) {
+                 std::size_t* interpolated_points = nullptr, std::size_t* pocket_points = nullptr) {
   if (s.steps == 0 || P.size() < 3 || !(s.step > 0.0) || !(s.min_separation > 0.0) || !(support > 0.0)) return true;
   Apss_surface surface, wide_surface;
   Uniform_grid grid_of_p;           // over P, for the subsets of P that the surfaces are built over
@@ -335,20 +426,47 @@ bool extend_rims(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
   // S grows by a front's few points per step: the first tree is kept, a second covers the fronts.
   Growing_kd_index tree;
   Per_thread<std::pair<Knn_buffer, Knn_buffer>> knn_buffers;
+  Per_thread<std::vector<rim_detail::Ring_point>> ring_buffers;
   Per_thread<std::vector<double>> angle_buffers;
+  const bool fills_pockets = s.pocket_radius > 0.0 && std::isfinite(s.pocket_radius);
   for (unsigned step = 0; step < s.steps && !front.empty(); ++step) {
     if (!keep_going()) return false;
     tree.update<ConcurrencyTag>(S.data(), S.size(), refinement_tree_rebuild_fraction);
     // Candidates, one slot per front point.
-    std::vector<std::uint8_t> has(front.size(), 0);
+    std::vector<std::uint8_t> has(front.size(), 0), is_pocket(front.size(), 0);
     Vec3_array raw(front.size(), Vec3::Zero()), dirs(front.size(), Vec3::Zero());
     for_each_index<ConcurrencyTag>(front.size(), [&](std::size_t f) {
       auto& buffers = knn_buffers.local();
       Knn_buffer& knn = buffers.first;
       const Index c = front[f];
       tree.knn_excluding(S[c], c, s.neighbors, knn, buffers.second);
-      Vec3 dir, centroid, mean_normal;
-      if (!rim_detail::rim_direction(S, SN, c, knn, s, angle_buffers.local(), dir, centroid, mean_normal)) return;
+      Vec3 dir, centroid, mean_normal, pocket_offset;
+      double pocket_radius = 0.0, pocket_clearance = 0.0;
+      const rim_detail::Ring_kind kind =
+          rim_detail::classify_ring(S, SN, c, knn, s, ring_buffers.local(), dir, centroid, mean_normal, pocket_offset,
+                                    pocket_radius, pocket_clearance);
+      if (kind == rim_detail::Ring_kind::none) return;
+      const bool pocket = kind == rim_detail::Ring_kind::interior;
+      if (pocket) {
+        // The pocket's centre: clear of every point (its ring's first: most circles through a noisy
+        // ring's gap ends hold a point), then surrounded by its own nearest points (an open
+        // border's notch is not).
+        const double early_clearance = (s.clearance_ratio - s.max_move_ratio) * s.step;
+        if (!fills_pockets || !(pocket_radius >= s.pocket_radius) ||
+            !(pocket_radius <= rim_extension_pocket_max_radius_ratio * s.step) ||
+            !(pocket_clearance >= early_clearance))
+          return;
+        const Vec3 centre = S[c] + pocket_offset;
+        tree.knn(centre, 1, knn, buffers.second);
+        if (knn.empty() || !(std::sqrt(knn[0].squared_distance) >= early_clearance)) return;
+        tree.knn(centre, s.neighbors, knn, buffers.second);
+        if (!rim_detail::is_surrounded(S, SN, centre, SN[c], knn, s.pocket_max_gap, angle_buffers.local())) return;
+        raw[f] = centre;
+        dirs[f] = pocket_offset / pocket_radius;
+        is_pocket[f] = 1;
+        has[f] = 1;
+        return;
+      }
       const Vec3 candidate = S[c] + s.step * dir;
       // Early rejections, before the projection (on a dense scan, whose depth noise exceeds its
       // spacing, one point in ten is a rim point of its anisotropic scan lines; at 1M points
@@ -463,8 +581,9 @@ bool extend_rims(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
         if (!blocked.empty() && nearest < P.size() && blocked[nearest]) return;
         status[q] = 0;
         // Last (the costliest test, on the few candidates left): the gap has a far side. An
-        // interpolated candidate has passed the surround test instead, which is stricter.
-        if (s.across_neighbors > 0 && !interpolated[q] &&
+        // interpolated candidate and a pocket centre have passed a surround test instead, which is
+        // stricter.
+        if (s.across_neighbors > 0 && !interpolated[q] && !(ray_k[q] == 1 && is_pocket[slot[q]]) &&
             !rim_detail::has_far_side(S, SN, c, dirs[slot[q]], tree, s, knn, buffers.second))
           return;
         status[q] = 1;
@@ -481,7 +600,7 @@ bool extend_rims(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
       const std::size_t plain = queries.size();
       std::vector<Vec3_array> rays(plain);
       for_each_index<ConcurrencyTag>(plain, [&](std::size_t q) {
-        if (status[q] < 0) return;
+        if (status[q] < 0 || is_pocket[slot[q]]) return;
         auto& buffers = knn_buffers.local();
         const std::size_t f = slot[q];
         for (std::size_t k = 2; k < ray_end; ++k) {
@@ -541,6 +660,7 @@ bool extend_rims(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
       const Index id = Index(S.size());
       grid[rim_detail::cell_hash(ix, iy, iz)].push_back(id);
       if (interpolated_points && interpolated[q]) ++*interpolated_points;
+      if (pocket_points && ray_k[q] == 1 && is_pocket[slot[q]]) ++*pocket_points;
       S.push_back(p);
       SN.push_back(projected_normals[q] / projected_normals[q].norm());
       next.push_back(id);
