@@ -119,8 +119,8 @@ constexpr std::size_t rim_extension_max_ray_steps = 64;
 constexpr std::size_t rim_extension_interpolation_min_points = 8;
 /// Widest angular gap that a pocket candidate's nearest points may leave around it in its tangent
 /// plane (the interpolation's surround rule). Measured on the end-to-end scans (consolidation.md,
-/// "Pockets"): 160 degrees recovers 0-2 points more of the missed area but doubles the bear's far
-/// points; 110 recovers 0.6-1.5 points less.
+/// "Pockets"): 160 degrees recovers 0-2.3 points more of the missed area but doubles the bear's far
+/// points; 110 recovers 0.2-1.5 points less.
 constexpr double rim_extension_pocket_max_gap_degrees = 135.0;
 /// Largest pocket radius, in steps: a circle through c and its ring's gap ends wider than this comes
 /// from three almost collinear points, not from a hole (a wider hole has rim points).
