@@ -18,6 +18,7 @@
 #include <CGAL/tags.h>
 
 #include <cstddef>
+#include <limits>
 #include <string>
 
 namespace ICon {
@@ -71,6 +72,20 @@ namespace ICon {
 ///     default 1 (later
 ///     rounds re-propagate from the OAPCA normals; on a closed thin plate they can reconnect the two
 ///     faces through the rim); ignored by the MST policy.
+///   - `orientation_neighbors`: m in [2, 2^32 - 1], the thinned orientation for wide neighbourhoods;
+///     default: not given (no thinning). When m < k, the graph is not the k-NN graph of the whole
+///     set: a subset, every f-th point in spatial order with f = sqrt(k / m), is oriented by the
+///     policy over its own m-NN graph (PRIORITY_PROPAGATION with the surface variations of the
+///     subset's points over their k nearest points), and every point takes the sign of its nearest
+///     subset point's normal. Only signs change, for both policies, and the report describes the
+///     subset's graph. Meant for normals estimated over many neighbours because the depth noise is
+///     comparable to the spacing (k = `estimate_normal_neighbors()`, 60-90 on such scans), where
+///     the k-NN graph costs 4-8 times the 18-NN graph and the whole set's 18-NN graph orients
+///     worse (its short edges are tilted by the noise). Measured on a 273k-point cow scan, k = 90,
+///     outward inliers and time, k-NN graph / 18-NN graph / thinned with m = 18: MST 98.99% 5.9 s /
+///     98.12% 1.4 s / 99.00% 0.7 s; PRIORITY_PROPAGATION 99.53% 9.3 s / 98.11% 1.5 s / 99.09%
+///     2.0 s (doc/Iterative_consolidation/normals.md, "Thinned orientation"). The driver orients
+///     this way above 18 neighbours (priority policy). Ignored when m >= k.
 ///   - `flip_orientation`: `bool`, negate every normal at the end (the user's inside/outside
 ///     choice); default `false`.
 ///   - `callback`: `std::function<bool(double)>`, progress in [0, 1]; returning false cancels.
@@ -79,7 +94,8 @@ namespace ICon {
 /// \throws ICon::Invalid_input before anything is modified when: the range is empty or has fewer than
 ///   k + 1 points, k < 2, a point or normal is not finite, a normal is zero (or the range, a
 ///   `CGAL::Point_set_3`, has no normal map), all points coincide, the points are collinear, the
-///   extent is outside [1e-140, 1e150], or `number_of_iterations` is not an integer in [1, 1e6].
+///   extent is outside [1e-140, 1e150], `number_of_iterations` is not an integer in [1, 1e6], or
+///   `orientation_neighbors` is not an integer in [2, 2^32 - 1].
 /// \throws ICon::Operation_cancelled when the callback cancels; the normals are then unchanged.
 template <typename ConcurrencyTag = CGAL::Parallel_if_available_tag, typename PointRange,
           typename NamedParameters = parameters::Default_named_parameters>
@@ -94,6 +110,9 @@ Orientation_report orient_normals(PointRange& points, unsigned int k,
       value_option(np, internal_np::orientation_policy, Orientation_policy::MINIMUM_SPANNING_TREE);
   const std::size_t rounds = count_option(fn, "number_of_iterations", np, CGAL::internal_np::number_of_iterations,
                                           priority_default_rounds, 1, max_iterations);
+  const std::size_t graph_k = count_option(fn, "orientation_neighbors", np, internal_np::orientation_neighbors, 0, 2,
+                                           std::numeric_limits<Index>::max());
+  const bool thinned = graph_k > 0 && graph_k < k;
   const bool flip = value_option(np, internal_np::flip_orientation, false);
   Progress progress(np);
 
@@ -104,7 +123,13 @@ Orientation_report orient_normals(PointRange& points, unsigned int k,
 
   Sorted_input sorted(in, ConcurrencyTag());
   Orientation_report rep;
-  if (policy == Orientation_policy::PRIORITY_PROPAGATION) {
+  if (thinned) {
+    Progress sub(progress, 0.0, 0.95);
+    bool completed = true;
+    rep = orient_normals_thinned<ConcurrencyTag>(sorted.points, sorted.tree, k, graph_k, policy, rounds, sorted.normals,
+                                                 &sub, &completed);
+    if (!completed) throw_cancelled(fn);
+  } else if (policy == Orientation_policy::PRIORITY_PROPAGATION) {
     Progress sub(progress, 0.0, 0.95);
     bool completed = true;
     rep = orient_normals_priority<ConcurrencyTag>(sorted.points, sorted.tree, k, rounds, sorted.normals, &sub,
@@ -114,7 +139,7 @@ Orientation_report orient_normals(PointRange& points, unsigned int k,
     rep = orient_normals_mst<ConcurrencyTag>(sorted.points, sorted.tree, k, sorted.normals);
   }
   Vec3_array normals = sorted.permutation.scatter(sorted.normals);
-  if (policy == Orientation_policy::MINIMUM_SPANNING_TREE) {  // only signs change: keep the user's vectors
+  if (thinned || policy == Orientation_policy::MINIMUM_SPANNING_TREE) {  // only signs change: the user's vectors
     Vec3_array original;
     access.read_normals(original);
     for (std::size_t i = 0; i < normals.size(); ++i)

@@ -869,6 +869,53 @@ TEST_CASE("normals: translation by 1e6 and scaling by 1000 give the same normals
   CHECK(same_sign == a.size());
 }
 
+TEST_CASE("orient_normals: the thinned orientation (orientation_neighbors) of normals over wide neighbourhoods",
+          "[normals]") {
+  // A random sample of the unit sphere, 20 000 points, with isotropic Gaussian noise of 0.75% of the
+  // diagonal (about one spacing): estimate_normal_neighbors() chooses 90, and the PCA normals over
+  // 90 neighbours are oriented over a subset thinned by sqrt(90 / 18) = 2.2 with its 18-NN graph.
+  Sample s = make_sample(ICon_test::Sphere(), 20000, 0.0075);
+  const std::size_t k = ICon::estimate_normal_neighbors(s.points, pn_params());
+  REQUIRE(k >= 60);
+  PN_vector unoriented = s.points;
+  ICon::estimate_pca_normals(unoriented, unsigned(k), pn_params());
+  // The PCA's canonical signs are no orientation (the no-op this test must fail).
+  CHECK(outward_percentage(unoriented, s.truth) < 90.0);
+  for (auto policy :
+       {ICon::Orientation_policy::MINIMUM_SPANNING_TREE, ICon::Orientation_policy::PRIORITY_PROPAGATION}) {
+    INFO("policy " << int(policy));
+    PN_vector thinned = unoriented, sequential = unoriented, full = unoriented, at_k = unoriented;
+    ICon::orient_normals(thinned, unsigned(k), pn_params().orientation_policy(policy).orientation_neighbors(18));
+    ICon::orient_normals<CGAL::Sequential_tag>(sequential, unsigned(k),
+                                               pn_params().orientation_policy(policy).orientation_neighbors(18));
+    ICon::orient_normals(full, unsigned(k), pn_params().orientation_policy(policy));
+    ICon::orient_normals(at_k, unsigned(k), pn_params().orientation_policy(policy).orientation_neighbors(k));
+    // Measured: 100% (MST) and 99.38% (priority); over the whole k-NN graph 100% for both.
+    CHECK(outward_percentage(thinned, s.truth) >= 99.0);
+    // Only signs change, for both policies (the priority policy's OAPCA runs on the subset only).
+    std::size_t same_direction = 0;
+    for (std::size_t i = 0; i < thinned.size(); ++i)
+      same_direction += thinned[i].second == unoriented[i].second || thinned[i].second == -unoriented[i].second;
+    CHECK(same_direction == thinned.size());
+    CHECK(same_normals(thinned, sequential));
+    // orientation_neighbors >= k: the k-NN graph, as without the option.
+    CHECK(same_normals(at_k, full));
+  }
+  // A bad value is refused before anything changes, as every option.
+  PN_vector bad = unoriented;
+  CHECK_THROWS_AS(ICon::orient_normals(bad, unsigned(k), pn_params().orientation_neighbors(1)), ICon::Invalid_input);
+  CHECK_THROWS_AS(ICon::orient_normals(bad, unsigned(k), pn_params().orientation_neighbors(-3)), ICon::Invalid_input);
+  CHECK(same_data(bad, unoriented));
+  // A cancel leaves the normals as they were.
+  CHECK_THROWS_AS(ICon::orient_normals(bad, unsigned(k),
+                                       pn_params()
+                                           .orientation_policy(ICon::Orientation_policy::PRIORITY_PROPAGATION)
+                                           .orientation_neighbors(18)
+                                           .callback([](double f) { return f < 0.5; })),
+                  ICon::Operation_cancelled);
+  CHECK(same_data(bad, unoriented));
+}
+
 // ================================================================ estimate_normal_neighbors
 
 TEST_CASE("estimate_normal_neighbors: 18 on clean points, more where the noise fills the neighbourhoods", "[normals]") {

@@ -393,6 +393,63 @@ Orientation_report orient_normals_priority(const Vec3_array& points, const Knn_g
   return rep;
 }
 
+/// The subset of a thinned orientation: every f-th point in spatial order (f = max(step, 1)), with
+/// its normals and a kd-tree on it.
+struct Thinned_subset {
+  std::vector<Index> order;   ///< spatial order of all points
+  std::vector<Index> subset;  ///< the subset's points, indices into the full set
+  Vec3_array points, normals;
+  Kd_tree tree;
+};
+
+template <class ConcurrencyTag>
+void build_thinned_subset(const Vec3_array& points, const Vec3_array& normals, double step, Thinned_subset& t) {
+  const std::size_t n = points.size();
+  t.order = spatial_order<ConcurrencyTag>(points);
+  t.subset.clear();
+  for (double x = 0.0; std::size_t(x) < n; x += std::max(step, 1.0)) t.subset.push_back(t.order[std::size_t(x)]);
+  t.points.resize(t.subset.size());
+  t.normals.resize(t.subset.size());
+  for (std::size_t j = 0; j < t.subset.size(); ++j) {
+    t.points[j] = points[t.subset[j]];
+    t.normals[j] = normals[t.subset[j]];
+  }
+  t.tree.build<ConcurrencyTag>(t.points.data(), t.points.size());
+}
+
+/// Each point takes the sign of its nearest subset point's (oriented) normal; directions unchanged.
+template <class ConcurrencyTag>
+void take_nearest_subset_signs(const Vec3_array& points, const Thinned_subset& t, Vec3_array& normals) {
+  for_each_block<ConcurrencyTag>(points.size(), normal_block_size, [&](std::size_t b, std::size_t e) {
+    Knn_buffer buf;
+    Knn_chain chain;
+    for (std::size_t j = b; j < e; ++j) {
+      const std::size_t i = t.order[j];
+      chain.knn(t.tree, points[i], 1, buf);
+      if (normals[i].dot(t.normals[buf[0].index]) < 0.0) normals[i] = -normals[i];
+    }
+  });
+}
+
+/// Thinning factor of a subset whose k_graph-NN graph spans about sqrt(k_wide / k_graph) times the
+/// full set's k_graph-NN graph (see orient_normals_priority_thinned()).
+inline double thinning_step(std::size_t k_wide, std::size_t k_graph) {
+  return std::sqrt(double(k_wide) / double(std::max<std::size_t>(k_graph, 1)));
+}
+
+/// PRIORITY_PROPAGATION of the subset over its own k_graph-NN graph; `variation`: the surface
+/// variation of every point of the full set (read at the subset's points only).
+template <class ConcurrencyTag>
+Orientation_report orient_subset_by_priority(Thinned_subset& t, const std::vector<double>& variation,
+                                             std::size_t k_graph, std::size_t rounds, Progress* progress,
+                                             bool* completed) {
+  std::vector<double> sub_variation(t.subset.size());
+  for (std::size_t j = 0; j < t.subset.size(); ++j) sub_variation[j] = variation[t.subset[j]];
+  Knn_graph g;
+  build_knn_graph<ConcurrencyTag>(t.points, t.tree, k_graph, g);
+  return orient_normals_priority<ConcurrencyTag>(t.points, g, sub_variation, rounds, t.normals, progress, completed);
+}
+
 /// PRIORITY_PROPAGATION of normals estimated over `k_wide` neighbours (choose_normal_neighbors(): the
 /// depth noise is comparable to the spacing), on a subset thinned so that its `k_graph`-NN graph
 /// spans about sqrt(k_wide / k_graph) times the full set's: the orientation's edges must be long
@@ -403,39 +460,50 @@ Orientation_report orient_normals_priority(const Vec3_array& points, const Knn_g
 /// then each point takes the sign of its nearest subset point's oriented normal; the directions stay
 /// the `normals` given. Thinning by k_wide / k_graph (the same reach as the full set's k_wide-NN
 /// graph) lost the elk's thin parts (95.6% outward against 99.9%: normals.md, "Neighbourhood size").
+/// `variation`: the surface variation of every point (read at the subset's points only).
 template <class ConcurrencyTag>
 Orientation_report orient_normals_priority_thinned(const Vec3_array& points, std::size_t k_wide, std::size_t k_graph,
                                                    const std::vector<double>& variation, std::size_t rounds,
                                                    Vec3_array& normals, Progress* progress = nullptr,
                                                    bool* completed = nullptr) {
-  const std::size_t n = points.size();
-  const double step = std::sqrt(double(k_wide) / double(std::max<std::size_t>(k_graph, 1)));
-  const std::vector<Index> order = spatial_order<ConcurrencyTag>(points);
-  std::vector<Index> subset;
-  for (double t = 0.0; std::size_t(t) < n; t += std::max(step, 1.0)) subset.push_back(order[std::size_t(t)]);
-  Vec3_array sub_points(subset.size()), sub_normals(subset.size());
-  std::vector<double> sub_variation(subset.size());
-  for (std::size_t j = 0; j < subset.size(); ++j) {
-    sub_points[j] = points[subset[j]];
-    sub_normals[j] = normals[subset[j]];
-    sub_variation[j] = variation[subset[j]];
-  }
-  Kd_tree sub_tree;
-  sub_tree.build<ConcurrencyTag>(sub_points.data(), sub_points.size());
-  Knn_graph g;
-  build_knn_graph<ConcurrencyTag>(sub_points, sub_tree, k_graph, g);
+  Thinned_subset t;
+  build_thinned_subset<ConcurrencyTag>(points, normals, thinning_step(k_wide, k_graph), t);
   const Orientation_report rep =
-      orient_normals_priority<ConcurrencyTag>(sub_points, g, sub_variation, rounds, sub_normals, progress, completed);
+      orient_subset_by_priority<ConcurrencyTag>(t, variation, k_graph, rounds, progress, completed);
   if (completed && !*completed) return rep;
-  for_each_block<ConcurrencyTag>(n, normal_block_size, [&](std::size_t b, std::size_t e) {
-    Knn_buffer buf;
-    Knn_chain chain;
-    for (std::size_t j = b; j < e; ++j) {
-      const std::size_t i = order[j];
-      chain.knn(sub_tree, points[i], 1, buf);
-      if (normals[i].dot(sub_normals[buf[0].index]) < 0.0) normals[i] = -normals[i];
-    }
-  });
+  take_nearest_subset_signs<ConcurrencyTag>(points, t, normals);
+  return rep;
+}
+
+/// The thinned orientation of the public orient_normals() (option `orientation_neighbors`): the
+/// subset of orient_normals_priority_thinned(), oriented by `policy` over its own k_graph-NN graph
+/// (PRIORITY_PROPAGATION: with the surface variations of the subset's points over their k_wide
+/// nearest points of the full set, `tree`, as the PCA of that size measures them; MST: as
+/// orient_normals_mst()); then every point takes its nearest subset point's sign. Only signs change.
+/// The report describes the subset's graph.
+template <class ConcurrencyTag>
+Orientation_report orient_normals_thinned(const Vec3_array& points, const Kd_tree& tree, std::size_t k_wide,
+                                          std::size_t k_graph, Orientation_policy policy, std::size_t rounds,
+                                          Vec3_array& normals, Progress* progress = nullptr,
+                                          bool* completed = nullptr) {
+  Thinned_subset t;
+  build_thinned_subset<ConcurrencyTag>(points, normals, thinning_step(k_wide, k_graph), t);
+  Orientation_report rep;
+  if (policy == Orientation_policy::PRIORITY_PROPAGATION) {
+    std::vector<double> variation(points.size(), 0.0);  // written at the subset's points only
+    for_each_knn_in_range<ConcurrencyTag>(
+        points, tree, k_wide, t.subset, 0, t.subset.size(), [&](std::size_t i, const Knn_buffer& buf) {
+          variation[i] = pca_plane(
+                             points, points[i], buf.size(), [&](std::size_t q) { return buf[q].index; },
+                             [](std::size_t) { return true; })
+                             .surface_variation;
+        });
+    rep = orient_subset_by_priority<ConcurrencyTag>(t, variation, k_graph, rounds, progress, completed);
+    if (completed && !*completed) return rep;
+  } else {
+    rep = orient_normals_mst<ConcurrencyTag>(t.points, t.tree, k_graph, t.normals);
+  }
+  take_nearest_subset_signs<ConcurrencyTag>(points, t, normals);
   return rep;
 }
 
