@@ -80,11 +80,12 @@ namespace ICon {
 ///     subset point's normal. Only signs change, for both policies, and the report describes the
 ///     subset's graph. Meant for normals estimated over many neighbours because the depth noise is
 ///     comparable to the spacing (k = `estimate_normal_neighbors()`, 60-90 on such scans), where
-///     the k-NN graph costs 4-8 times the 18-NN graph and the whole set's 18-NN graph orients
-///     worse (its short edges are tilted by the noise). Measured on a 273k-point cow scan, k = 90,
-///     outward inliers and time, k-NN graph / 18-NN graph / thinned with m = 18: MST 98.99% 5.9 s /
-///     98.12% 1.4 s / 99.00% 0.7 s; PRIORITY_PROPAGATION 99.53% 9.3 s / 98.11% 1.5 s / 99.09%
-///     2.0 s (doc/Iterative_consolidation/normals.md, "Thinned orientation"). The driver orients
+///     the k-NN graph costs 4-9 times the 18-NN graph and the whole set's 18-NN graph can orient
+///     worse (its short edges are tilted by the noise: on the cow below, not on the elk). Measured
+///     on a 273k-point cow scan, k = 90, outward inliers and time, k-NN graph / 18-NN graph /
+///     thinned with m = 18: MST 98.99% 5.9 s / 98.12% 1.4 s / 99.00% 0.7 s; PRIORITY_PROPAGATION
+///     99.53% 9.3 s / 98.11% 1.5 s / 99.09% 2.0 s (doc/Iterative_consolidation/normals.md,
+///     "Thinned orientation"). The driver orients
 ///     this way above 18 neighbours (priority policy). Ignored when m >= k.
 ///   - `flip_orientation`: `bool`, negate every normal at the end (the user's inside/outside
 ///     choice); default `false`.
