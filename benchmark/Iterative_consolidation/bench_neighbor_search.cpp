@@ -9,7 +9,8 @@
 // per ball. Build and query are timed separately; 1 thread is a plain loop, 2 threads is
 // tbb::parallel_for in a 2-thread arena for both sides. Each figure is the median of 5 runs, CGAL and
 // ours alternated run by run (the machine may be shared). Also timed: both sides with the queries
-// in a spatial order (our grid's cell order). Usage: bench_neighbor_search [n ...]
+// in a spatial order (our grid's cell order). Usage: bench_neighbor_search [k=K] [n ...] (k: 20 by
+// default).
 #include <Iterative_consolidation/huge_page_arrays.h>
 #include <Iterative_consolidation/internal/neighbor_search.h>
 
@@ -57,8 +58,11 @@ struct Counter {
   std::size_t* count;
   void operator()(const Point&) const { ++*count; }
 };
-constexpr std::size_t k_nn = 20;
+std::size_t k_nn = 20;  // the kNN rows' k (argument k=N)
 constexpr double target_neighbours = 40.0;
+std::string knn_label(const char* what) {
+  return "kNN k=" + std::to_string(k_nn) + what;
+}
 constexpr std::size_t max_queries = 250000;
 
 struct Clock_pair {
@@ -241,7 +245,7 @@ void bench(std::size_t n) {
         }
       });
     };
-    row("kNN k=20 (kd-tree)", n, threads, compare(cgal, ours));
+    row(knn_label(" (kd-tree)").c_str(), n, threads, compare(cgal, ours));
   }
   // Spatially ordered queries (what an operator can do with indices_in_cell_order()): the same
   // order for both sides, 1 thread.
@@ -286,9 +290,10 @@ void bench(std::size_t n) {
               }));
       if (std::abs(s_ours - s_cgal) > 1e-9 * s_cgal) std::printf("    WARNING: %s: kNN sums differ\n", what);
     };
-    sorted_knn_row("kNN k=20, queries sorted", [&](const Vec3& q, Knn_buffer& buf) { tree.knn(q, k_nn, buf); });
+    sorted_knn_row(knn_label(", queries sorted").c_str(),
+                   [&](const Vec3& q, Knn_buffer& buf) { tree.knn(q, k_nn, buf); });
     ICon::internal::Knn_chain chain;
-    sorted_knn_row("kNN k=20, sorted, Knn_chain",
+    sorted_knn_row(knn_label(", sorted, Knn_chain").c_str(),
                    [&](const Vec3& q, Knn_buffer& buf) { chain.knn(tree, q, k_nn, buf); });
     if (sink_ours != sink_cgal) std::printf("    WARNING: sorted ball counts differ\n");
   }
@@ -307,7 +312,13 @@ void bench(std::size_t n) {
 int main(int argc, char** argv) {
   ICon::set_huge_page_arrays(true);  // opt-in (index.md, "Memory"): the figures were measured with it
   std::vector<std::size_t> sizes;
-  for (int a = 1; a < argc; ++a) sizes.push_back(std::size_t(std::atoll(argv[a])));
+  for (int a = 1; a < argc; ++a) {
+    const std::string arg = argv[a];
+    if (arg.rfind("k=", 0) == 0)
+      k_nn = std::max<std::size_t>(1, std::size_t(std::atoll(arg.c_str() + 2)));
+    else
+      sizes.push_back(std::size_t(std::atoll(arg.c_str())));
+  }
   if (sizes.empty()) sizes = {50000, 200000, 1000000};
   std::printf(
       "Neighbour search, noisy unit sphere, one query per point, ~%.0f neighbours per ball, "

@@ -556,7 +556,7 @@ class Knn_buffer {
 /// node's points, leaves of at most `leaf_size` points, points copied in leaf order. Buffers are
 /// reused across rebuilds.
 /// Query: depth-first, near child first, far child pruned with the exact box distance; the running
-/// k best are kept in the caller's Knn_buffer. About O(log n + k^2) for k <= 48, O(log n + k log k)
+/// k best are kept in the caller's Knn_buffer. About O(log n + k^2) for k <= 300, O(log n + k log k)
 /// above, on well-spread data. Ties are resolved by (squared distance, index), so the result is
 /// unique and identical to a brute-force sort: also on duplicated or all-coincident points, where
 /// subtrees are pruned by their smallest index.
@@ -706,8 +706,11 @@ class Kd_tree {
 
   /// Up to this k the k best are kept in an ascending array with insertion (branch-predictable:
   /// measured 1.8 -> 1.3 us per k = 20 query on 50k points against a binary heap); above it, in a
-  /// bounded max-heap.
-  static constexpr std::size_t max_k_sorted_insertion = 48;
+  /// bounded max-heap. The insertion stays ahead far beyond small k (benchmarks.md, "kNN: the
+  /// sorted insertion up to k = 300"; 200k bear scan, 2 threads, Z-order queries: k = 61 0.30 s
+  /// against the heap's 0.51 s, k = 201 1.01 against 1.74 s, k = 301 2.24 against 2.64 s, k = 501
+  /// 4.87 against 4.47 s). Both keep the same k best in the same order.
+  static constexpr std::size_t max_k_sorted_insertion = 300;
 
   struct Context {
     Vec3 q;
