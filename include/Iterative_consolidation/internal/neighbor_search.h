@@ -565,8 +565,12 @@ class Knn_buffer {
 class Kd_tree {
  public:
   /// Leaves of 4 to 32 points were within 10 % of each other on noisy spheres of 50k and 200k
-  /// points at k = 20 (doc/Iterative_consolidation/benchmarks.md); 12 was among the fastest.
-  static constexpr std::size_t default_leaf_size = 12;
+  /// points at k = 20 (doc/Iterative_consolidation/benchmarks.md); 12 was among the fastest there.
+  /// On the scans the driver sees (anisotropic, noise above the spacing) and at the k it uses
+  /// (1-128), 32 was faster than 12 at every k measured: the 1M bench scan, Z-order queries, 2
+  /// threads, k = 16 0.51 s against 0.63-0.78 s, k = 91 2.18-2.26 against 2.55-2.63 s
+  /// (benchmarks.md, "kNN: leaves of 32").
+  static constexpr std::size_t default_leaf_size = 32;
   /// Larger requested leaves are capped (the leaf scan works in a fixed stack buffer).
   static constexpr std::size_t max_leaf_size = 64;
   /// "No index excluded".
