@@ -237,11 +237,12 @@ void check_knn_against_brute_force(const Vec3_array& p, const std::string& name,
   for (std::size_t leaf : {std::size_t(1), std::size_t(4), Kd_tree::default_leaf_size}) {
     Kd_tree tree(p.data(), p.size(), leaf);
     Knn_buffer buf;
-    // Up to 300 the sorted-insertion path (Kd_tree::max_k_sorted_insertion), 301 and above the heap
-    // path (on the sets larger than that).
+    // Up to Kd_tree::max_k_sorted_insertion the sorted-insertion path, above it the heap path (on the
+    // sets larger than that).
+    constexpr std::size_t last_sorted = Kd_tree::max_k_sorted_insertion;
     for (std::size_t k :
          {std::size_t(1), std::size_t(2), std::size_t(20), std::size_t(48), std::size_t(49), std::size_t(100),
-          std::size_t(300), std::size_t(301), std::size_t(400), p.size() - 1, p.size(), p.size() + 5}) {
+          last_sorted, last_sorted + 1, last_sorted + 100, p.size() - 1, p.size(), p.size() + 5}) {
       INFO("leaf size " << leaf << ", k " << k);
       std::size_t mismatches = 0;
       for (std::size_t qi = 0; qi < queries.size(); ++qi) {

@@ -573,6 +573,13 @@ class Kd_tree {
   static constexpr std::size_t default_leaf_size = 32;
   /// Larger requested leaves are capped (the leaf scan works in a fixed stack buffer).
   static constexpr std::size_t max_leaf_size = 64;
+  /// Up to this k the k best are kept in an ascending array with insertion (branch-predictable:
+  /// measured 1.8 -> 1.3 us per k = 20 query on 50k points against a binary heap); above it, in a
+  /// bounded max-heap. The insertion stays ahead far beyond small k (benchmarks.md, "kNN: the
+  /// sorted insertion up to k = 300"; 200k bear scan, 2 threads, Z-order queries: k = 61 0.30 s
+  /// against the heap's 0.51 s, k = 201 1.01 against 1.74 s, k = 301 2.24 against 2.64 s, k = 501
+  /// 4.87 against 4.47 s). Both keep the same k best in the same order.
+  static constexpr std::size_t max_k_sorted_insertion = 300;
   /// "No index excluded".
   static constexpr Index no_index = std::numeric_limits<Index>::max();
 
@@ -707,14 +714,6 @@ class Kd_tree {
     nodes_[id] = Node{split, first, last, right, std::min(nodes_[id + 1].min_index, nodes_[right].min_index), dim};
     return end;
   }
-
-  /// Up to this k the k best are kept in an ascending array with insertion (branch-predictable:
-  /// measured 1.8 -> 1.3 us per k = 20 query on 50k points against a binary heap); above it, in a
-  /// bounded max-heap. The insertion stays ahead far beyond small k (benchmarks.md, "kNN: the
-  /// sorted insertion up to k = 300"; 200k bear scan, 2 threads, Z-order queries: k = 61 0.30 s
-  /// against the heap's 0.51 s, k = 201 1.01 against 1.74 s, k = 301 2.24 against 2.64 s, k = 501
-  /// 4.87 against 4.47 s). Both keep the same k best in the same order.
-  static constexpr std::size_t max_k_sorted_insertion = 300;
 
   struct Context {
     Vec3 q;
