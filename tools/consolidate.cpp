@@ -74,6 +74,9 @@ const char* usage_text =
     "  --no-pockets             the rim extension does not fill pockets (empty circles of one to\n"
     "                           four selection radii, too narrow for its rim rule: their centres\n"
     "                           are added where the scan surrounds them; default: filled)\n"
+    "  --no-densify             skip the last stage, the densification of the regions the scan\n"
+    "                           samples sparsely (the points themselves up-sampled to the spacing,\n"
+    "                           new points on the scan's APSS surface; default: densified)\n"
     "  --spacing S              target spacing of the up-sampling (default the input's spacing)\n"
     "  --radius R               WLOP ball radius, h = 2R (default L_avg of the particles)\n"
     "  --drop-ratio F           stop when new points drop by less than F per iteration (default 0.4)\n"
@@ -104,7 +107,7 @@ struct Options {
   std::optional<long long> iterations, wlop_iterations, repulsion_passes, rim_steps, normal_neighbors, threads;
   std::optional<unsigned long long> seed;
   bool plain_wlop = false, no_particle_outliers = false, no_noise_removal = false, no_projection = false,
-       no_pockets = false, quiet = false, ascii = false;
+       no_pockets = false, no_densify = false, quiet = false, ascii = false;
 };
 
 double parse_real(const std::string& opt, const std::string& v) {
@@ -152,6 +155,8 @@ Options parse(int argc, char** argv, bool& help) {
       o.no_projection = true;
     else if (a == "--no-pockets")
       o.no_pockets = true;
+    else if (a == "--no-densify")
+      o.no_densify = true;
     else if (a == "--noise-distance")
       o.noise_distance = parse_real(a, value());
     else if (a == "--normal-neighbors")
@@ -270,7 +275,8 @@ std::string json_report(const Options& o, const ICon::Consolidation_report& r) {
     << ", \"project_added_points\": " << (o.no_projection ? "false" : "true") << ", \"rim_extension_steps\": "
     << o.rim_steps.value_or(static_cast<long long>(ICon::internal::consolidation_default_rim_extension_steps))
     << ", \"rim_interpolation_reach\": " << r.rim_interpolation_reach
-    << ", \"fill_pockets\": " << (o.no_pockets ? "false" : "true") << ", \"spacing\": " << r.spacing
+    << ", \"fill_pockets\": " << (o.no_pockets ? "false" : "true")
+    << ", \"densify_sparse_regions\": " << (o.no_densify ? "false" : "true") << ", \"spacing\": " << r.spacing
     << ", \"drop_ratio\": " << o.drop_ratio.value_or(ICon::internal::consolidation_default_drop_ratio)
     << ", \"min_new_fraction\": " << o.min_new_fraction.value_or(ICon::internal::consolidation_default_min_new_fraction)
     << ", \"min_component_fraction\": "
@@ -288,11 +294,12 @@ std::string json_report(const Options& o, const ICon::Consolidation_report& r) {
     << ", \"removed_component_points\": " << r.removed_component_points << ", \"added_points\": " << r.added_points
     << ", \"rim_extension_points\": " << r.rim_extension_points
     << ", \"rim_interpolated_points\": " << r.rim_interpolated_points
-    << ", \"rim_pocket_points\": " << r.rim_pocket_points << ", \"output_points\": " << r.output_points
+    << ", \"rim_pocket_points\": " << r.rim_pocket_points << ", \"densified_points\": " << r.densified_points
+    << ", \"output_points\": " << r.output_points
     << ",\n  \"input_normals_used\": " << (r.input_normals_used ? "true" : "false") << ", \"termination\": \""
     << termination_name(r.termination) << "\", \"time_normals\": " << r.time_normals
-    << ", \"time_rim_extension\": " << r.time_rim_extension << ", \"time_total\": " << r.time_total
-    << ",\n  \"iterations\": [";
+    << ", \"time_rim_extension\": " << r.time_rim_extension << ", \"time_densification\": " << r.time_densification
+    << ", \"time_total\": " << r.time_total << ",\n  \"iterations\": [";
   for (std::size_t i = 0; i < r.iterations.size(); ++i) {
     const auto& it = r.iterations[i];
     s << (i ? ",\n" : "\n") << "    {\"alive_particles\": " << it.alive_particles
@@ -354,6 +361,7 @@ ICon::Consolidation_report run(std::vector<Point_with_normal>& points, const Opt
                 .remove_sample_noise(!o.no_noise_removal)
                 .project_added_points(!o.no_projection)
                 .fill_pockets(!o.no_pockets)
+                .densify_sparse_regions(!o.no_densify)
                 .number_of_rim_extension_steps(o.rim_steps.value_or(
                     static_cast<long long>(ICon::internal::consolidation_default_rim_extension_steps)))
                 .number_of_repulsion_passes(

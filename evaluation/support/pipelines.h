@@ -289,6 +289,7 @@ Pipeline_result run_ours(const std::vector<Point_3>& scan) {
   r.stages.push_back({"sample noise", noise});
   r.stages.push_back({"selection", selection});
   r.stages.push_back({"rim extension", rep.time_rim_extension});
+  r.stages.push_back({"densification", rep.time_densification});
   return r;
 }
 

@@ -83,7 +83,9 @@ std::size_t estimate_consolidation_normals(const Vec3_array& points, const Kd_tr
 /// there, which join P. The next iteration
 /// draws `m_i = 2 m |P^i| / |P^0|` alive particles from the points just added; the earlier
 /// particles become static. Termination: ALGORITHMS.md 6.3. After the loop, the points of small
-/// connected components are removed (`min_component_fraction`).
+/// connected components are removed (`min_component_fraction`), the rim extension fills the
+/// strips along the scan's rims (`number_of_rim_extension_steps`), and the sparse regions are
+/// densified (`densify_sparse_regions`).
 ///
 /// \tparam ConcurrencyTag `CGAL::Sequential_tag`, `CGAL::Parallel_tag` or
 ///         `CGAL::Parallel_if_available_tag`; the result is bit-identical for all of them and for
@@ -168,6 +170,16 @@ std::size_t estimate_consolidation_normals(const Vec3_array& points, const Kd_tr
 ///    (projection, normal, move, clearance, separation). It fills the holes of one to a few
 ///    selection radii, most of whose border points are not rim points (counted in
 ///    `Consolidation_report::rim_pocket_points`). Needs `number_of_rim_extension_steps` > 0.
+///  - `densify_sparse_regions` (default `true`): the last stage (ours; consolidation.md,
+///    "Densification of the sparse regions"): the points themselves (the input's, the selected and
+///    the rim extension's) are up-sampled to the target spacing as `upsample_point_set` does, with
+///    the points whose 10th nearest neighbour is at least 3 target spacings away as centres
+///    (context points never); a new point is added when no point is closer than one target
+///    spacing, its nearest point is not an anchor or context point, the APSS of the points is
+///    defined there (it is projected onto it and takes its normal), and, projected, none of its 8
+///    nearest points is an anchor or context point and at most 5 of them are the rim extension's.
+///    It fills the areas the scan samples sparsely (grazing views), which the particles are too
+///    few to span (counted in `Consolidation_report::densified_points`).
 ///  - `target_spacing` (default: the input's mean positive nearest-neighbour distance): spacing of
 ///    the up-sampling; fixed from outside for a tiled run.
 ///  - `neighbor_radius` (default: L_avg of the particles, recomputed each iteration): WLOP ball
@@ -254,6 +266,8 @@ Consolidation_report iterative_consolidation(PointRange& points,
   s.rim_interpolation_reach = real_option(fn, "rim_interpolation_reach", np, ICon::internal_np::rim_interpolation_reach,
                                           -1.0, non_negative_reals());
   s.fill_pockets = value_option(np, ICon::internal_np::fill_pockets, consolidation_default_fill_pockets);
+  s.densify_sparse_regions =
+      value_option(np, ICon::internal_np::densify_sparse_regions, consolidation_default_densify_sparse_regions);
   s.spacing = real_option(fn, "target_spacing", np, ICon::internal_np::target_spacing, 0.0, positive_reals());
   s.radius = real_option(fn, "neighbor_radius", np, CGAL::internal_np::neighbor_radius, 0.0, positive_reals());
   s.noise_threshold =

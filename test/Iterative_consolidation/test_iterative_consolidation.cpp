@@ -308,8 +308,8 @@ TEST_CASE("iterative_consolidation: a selected point with no surface of the scan
   }
   std::printf("band: %zu selected points added, %zu unsupported dropped, %zu added off the sphere (max %.3g)\n",
               selected, unsupported, off_sphere, worst);
-  CHECK(unsupported > 0);  // the case is exercised
-  CHECK(rep.added_points == selected);
+  CHECK(unsupported > 0);                                      // the case is exercised
+  CHECK(rep.added_points == selected + rep.densified_points);  // the densification's are projected too
   CHECK(selected > 0);
   CHECK(off_sphere == 0);
   // Without the projection nothing is dropped.
@@ -423,8 +423,10 @@ TEST_CASE("iterative_consolidation: the rim extension fills a narrow strip and s
   CHECK(rh.rim_extension_points == 0);
   Scanned s = make_scan("bear", 0.0025, 0.0, 160);
   std::vector<Point_with_normal> with_rim = s.points, without_rim = s.points;
-  const auto r1 = ICon::iterative_consolidation(with_rim, maps());
-  const auto r0 = ICon::iterative_consolidation(without_rim, maps().number_of_rim_extension_steps(0));
+  // (the densification, the last stage, off in both: its points depend on the rim points)
+  const auto r1 = ICon::iterative_consolidation(with_rim, maps().densify_sparse_regions(false));
+  const auto r0 =
+      ICon::iterative_consolidation(without_rim, maps().number_of_rim_extension_steps(0).densify_sparse_regions(false));
   std::printf("bear scan: %zu rim points, %zu added by the loop, %.4f s\n", r1.rim_extension_points, r0.added_points,
               r1.time_rim_extension);
   CHECK(r0.rim_extension_points == 0);
@@ -638,6 +640,111 @@ TEST_CASE("iterative_consolidation: the rim extension fills pockets too narrow f
   CHECK(r0.rim_pocket_points == 0);
   CHECK(r1.rim_pocket_points > 20);
   CHECK(r1.rim_extension_points > r0.rim_extension_points);
+}
+
+TEST_CASE("iterative_consolidation: the densification fills a sparsely sampled cap on the surface", "[consolidation]") {
+  using namespace ICon::internal;
+  // The unit sphere sampled evenly below z = 0.6 (20 000 Fibonacci points) and 16 times more
+  // sparsely above (the cap has a sixteenth of the points, its spacing is 4 times larger): the
+  // cap is a sparse region, the rest is not.
+  Vec3_array P, N;
+  fibonacci_unit_sphere(
+      20000, [](double z) { return z < 0.6; }, P, N);
+  const std::size_t dense_count = P.size();
+  fibonacci_unit_sphere(
+      1250, [](double z) { return z >= 0.6; }, P, N);
+  Kd_tree dense_tree(P.data(), dense_count);
+  const Vec3_array dense(P.begin(), P.begin() + std::ptrdiff_t(dense_count));
+  const double spacing = nearest_neighbor_stats<CGAL::Sequential_tag>(dense, dense_tree).mean;
+  const double support =
+      support_over_l_avg * order_independent_mean_knn_spacing<CGAL::Sequential_tag>(P, l_avg_neighbors);
+  const std::vector<std::uint8_t> all(P.size(), 1), none(P.size(), 0);
+  Vec3_array out, out_n;
+  Progress progress;
+  REQUIRE(densify_sparse_regions<CGAL::Sequential_tag>(P, N, all, none, none, spacing, support, out, out_n, progress));
+
+  // Fine samples of the cap (away from its border): the largest distance to the points, before and after.
+  Vec3_array cap, cap_n;
+  fibonacci_unit_sphere(
+      200000, [](double z) { return z >= 0.65; }, cap, cap_n);
+  auto worst_gap = [&](const Vec3_array& pts) {
+    Kd_tree t(pts.data(), pts.size());
+    Knn_buffer b;
+    double worst = 0.0;
+    for (const Vec3& q : cap) {
+      t.knn(q, 1, b);
+      worst = std::max(worst, std::sqrt(b[0].squared_distance));
+    }
+    return worst;
+  };
+  Vec3_array after = P;
+  after.insert(after.end(), out.begin(), out.end());
+  const double before_gap = worst_gap(P), after_gap = worst_gap(after);
+  double worst_radius = 0.0, worst_normal = 1.0, lowest = 1.0;
+  for (std::size_t k = 0; k < out.size(); ++k) {
+    worst_radius = std::max(worst_radius, std::abs(out[k].norm() - 1.0));
+    worst_normal = std::min(worst_normal, out_n[k].normalized().dot(out[k].normalized()));
+    lowest = std::min(lowest, out[k].z());
+  }
+  std::printf(
+      "densification of a sparse cap: %zu points added (cap: %zu points); largest gap in the cap %.2f -> %.2f "
+      "spacings; worst | |p| - 1 | %.2e, worst normal cosine %.6f, lowest z %.3f\n",
+      out.size(), P.size() - dense_count, before_gap / spacing, after_gap / spacing, worst_radius, worst_normal,
+      lowest);
+  // Every new point on the sphere with its normal, in the cap or at its border, none closer than a
+  // spacing to another point (the selection radius; the refinement keeps them apart by half of it).
+  CHECK(out.size() > 1000);
+  CHECK(worst_radius < 1e-3);
+  CHECK(worst_normal > 0.999);
+  CHECK(lowest > 0.6 - 3.0 * spacing);
+  Kd_tree before_tree(P.data(), P.size());
+  Knn_buffer b;
+  std::size_t too_close = 0;
+  for (const Vec3& q : out) {
+    before_tree.knn(q, 1, b);
+    if (b[0].squared_distance < 0.99 * spacing * spacing) ++too_close;
+  }
+  CHECK(too_close == 0);
+  // The cap's largest gap shrinks by half (measured: from 3.2 to 1.5 spacings).
+  CHECK(before_gap > 2.5 * spacing);
+  CHECK(after_gap < 2.0 * spacing);
+
+  // Nothing on the evenly sampled part alone, nothing next to blocked points, nothing where most
+  // neighbours are extrapolated; the same result for any concurrency tag.
+  Vec3_array dense_n(N.begin(), N.begin() + std::ptrdiff_t(dense_count)), dout, dout_n;
+  const std::vector<std::uint8_t> dense_all(dense_count, 1), dense_none(dense_count, 0);
+  REQUIRE(densify_sparse_regions<CGAL::Sequential_tag>(dense, dense_n, dense_all, dense_none, dense_none, spacing,
+                                                       support, dout, dout_n, progress));
+  CHECK(dout.empty());
+  Vec3_array bout, bout_n;
+  REQUIRE(densify_sparse_regions<CGAL::Sequential_tag>(P, N, all, all, none, spacing, support, bout, bout_n, progress));
+  CHECK(bout.empty());
+  Vec3_array xout, xout_n;
+  REQUIRE(densify_sparse_regions<CGAL::Sequential_tag>(P, N, all, none, all, spacing, support, xout, xout_n, progress));
+  CHECK(xout.empty());
+  Vec3_array nout, nout_n;
+  REQUIRE(
+      densify_sparse_regions<CGAL::Sequential_tag>(P, N, none, none, none, spacing, support, nout, nout_n, progress));
+  CHECK(nout.empty());
+  Vec3_array par, par_n;
+  REQUIRE(densify_sparse_regions<CGAL::Parallel_if_available_tag>(P, N, all, none, none, spacing, support, par, par_n,
+                                                                  progress));
+  CHECK(par == out);
+  CHECK(par_n == out_n);
+
+  // The driver: the densification is its last stage (densify_sparse_regions(false) gives the same
+  // points without the densified ones) and adds points on a scan with sparse grazing regions.
+  Scanned s = make_scan("bear", 0.0025, 0.0, 160);
+  std::vector<Point_with_normal> with = s.points, without = s.points;
+  const auto r1 = ICon::iterative_consolidation(with, maps());
+  const auto r0 = ICon::iterative_consolidation(without, maps().densify_sparse_regions(false));
+  std::printf("bear scan: %zu densified points (%zu added in all; without the densification %zu)\n",
+              r1.densified_points, r1.added_points, r0.added_points);
+  CHECK(r0.densified_points == 0);
+  CHECK(r1.densified_points > 100);
+  CHECK(r1.added_points == r0.added_points + r1.densified_points);
+  REQUIRE(with.size() == without.size() + r1.densified_points);
+  CHECK(std::equal(without.begin(), without.end(), with.begin()));
 }
 
 namespace {

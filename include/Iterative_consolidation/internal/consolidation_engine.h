@@ -13,6 +13,9 @@
 //   Apss_surface + apss_project_all      (apss_engine.h)            projection of the selected points onto P
 //   small_component_flags, unflag_near_tangent_plane (this file)  small-component removal, after the loop
 //   extend_rims                          (rim_extension_engine.h)   rim extension, after the loop
+//   densify_sparse_regions               (this file: refine_points,  densification of the sparse
+//                                         select_far_from_input,     regions, last
+//                                         apss_project_all)
 //
 // Loop (ALGORITHMS.md 6.1):
 //   m = floor(rho |P0|); X = seeded random subset of P (alive, with P's normals); i = 0
@@ -40,7 +43,8 @@
 //   front's rays reach further into wider holes, on spheres interpolating the scan around them
 //   (rim_interpolation_reach, default the last iteration's h); an input point that is not a rim
 //   point but borders an empty circle wider than the selection radius adds that circle's centre
-//   (fill_pockets).
+//   (fill_pockets); last (ours), P itself is up-sampled where its points are sparse at the scale of
+//   several spacings, new points on the APSS of P (densify_sparse_regions).
 // Context points (Consolidation_data::context, DESIGN.md section 12): part of P in every sum (the WLOP
 // reference, the spacing, the selection's and the elevation guard's neighbours), never drawn as
 // particles, never removed, and an up-sampled point whose nearest point of P is a context point is
@@ -114,6 +118,7 @@ struct Consolidation_report {
   std::size_t rim_extension_points = 0;      ///< of them, added by the rim extension after the loop
   std::size_t rim_interpolated_points = 0;   ///< of those, placed by its interpolation across the hole
   std::size_t rim_pocket_points = 0;         ///< of those, centres of pockets (empty circles, no rim)
+  std::size_t densified_points = 0;          ///< of them, added by the densification of the sparse regions
   std::size_t output_points = 0;             ///< the container's size afterwards
   double noise_threshold = 0.0;              ///< distance of the sample-noise removal
   double spacing = 0.0;                      ///< target spacing of the up-sampling (P0's mean NN distance)
@@ -124,6 +129,7 @@ struct Consolidation_report {
   Consolidation_termination termination = Consolidation_termination::MAXIMUM_ITERATIONS;
   double time_normals = 0.0;        ///< normal estimation and orientation (0 when given)
   double time_rim_extension = 0.0;  ///< the rim extension after the loop
+  double time_densification = 0.0;  ///< the densification of the sparse regions, the last stage
   double time_total = 0.0;
 };
 
@@ -293,6 +299,40 @@ constexpr unsigned consolidation_default_rim_extension_steps = 3;
 /// end-to-end scans (consolidation.md, "Pockets"), default seed: recovered area cow 75.1 -> 79.2%,
 /// bear 81.8 -> 85.2%, triceratops 74.5 -> 78.8%, homer 51.9 -> 55.9%, far points unchanged.
 constexpr bool consolidation_default_fill_pockets = true;
+/// Densification of the sparse regions, the last stage (ours, not in the thesis; consolidation.md,
+/// "Densification of the sparse regions"): P itself (the input, the selected points and the rim
+/// extension's) is up-sampled to the target spacing, and the new points farther than
+/// consolidation_densification_radius_over_spacing spacings from P, projected onto the APSS of P,
+/// are added. It fills the areas the scan samples sparsely (grazing views), which the particles,
+/// a twentieth of the points, are too few to span. Measured on the end-to-end scans (grid 160,
+/// default seed): recovered area cow 79.2 -> 81.0%, bear 85.2 -> 90.4%, triceratops 78.8 -> 80.0%,
+/// homer 55.9 -> 57.8%, elk 61.9 -> 65.1%, knot1 40.1 -> 44.0%, far points at most 0.155%; no
+/// held-out scan (seeds 2 and 3, grid 220, diplodocus and fandisk too) lost recovered area.
+constexpr bool consolidation_default_densify_sparse_regions = true;
+/// A point of P is a centre of the densification only when its
+/// consolidation_densification_centre_neighbors-th nearest neighbour is at least
+/// consolidation_densification_centre_radius_over_spacing target spacings away (the refinement's
+/// own rule, a nearest neighbour at least one spacing away, still applies; the new points are
+/// centres by that rule alone). On a dense scan whose depth noise exceeds the spacing most points
+/// have a nearest neighbour beyond the spacing, in the noise's small gaps, and densifying those
+/// costs time and adds points where nothing is missing. Measured (consolidation.md): on the 200k
+/// bench scan the refinement's rule alone added 25 742 points in 1.06 s, 10 neighbours within 3
+/// spacings 3 788 in 0.22 s; recovered area on the six end-to-end scans 70.1% against 69.7% on
+/// average.
+constexpr std::size_t consolidation_densification_centre_neighbors = 10;
+constexpr double consolidation_densification_centre_radius_over_spacing = 3.0;
+/// A densified point is kept when no point of P is closer than this many target spacings (the
+/// loop's selection takes 1.5; here 1.25 lost 0.4 points of recovered area on average, 0.75 gained
+/// 0.3 with more points).
+constexpr double consolidation_densification_radius_over_spacing = 1.0;
+/// A densified point is kept when at most consolidation_densification_max_extrapolated of its
+/// consolidation_densification_support_neighbors nearest points of P are the rim extension's
+/// (extrapolated beyond the scan): its far points came from densifying the driver's added points
+/// (on knot1 51 of 1 947 densified points were farther than 1% of the diagonal, all with six or
+/// more added points among their 8 nearest); counting only the rim extension's keeps the areas the
+/// loop's selected points fill (bear 87.5% with all added points counted, 90.4% with these).
+constexpr std::size_t consolidation_densification_support_neighbors = 8;
+constexpr std::size_t consolidation_densification_max_extrapolated = 5;
 
 /// Cap on the points one up-sampling may insert, as a multiple of |P0| (memory guard only).
 constexpr std::size_t consolidation_max_growth = 64;
@@ -315,8 +355,9 @@ struct Consolidation_settings {
   unsigned rim_extension_steps = consolidation_default_rim_extension_steps;  ///< 0: no rim extension
   /// Reach of the rim extension's interpolation across holes; < 0: the last iteration's h; 0: none.
   double rim_interpolation_reach = -1.0;
-  bool fill_pockets = consolidation_default_fill_pockets;  ///< the rim extension's pockets
-  double noise_threshold = 0.0;                            ///< sample-noise removal distance; 0: 3h/8 of iteration 0
+  bool fill_pockets = consolidation_default_fill_pockets;                      ///< the rim extension's pockets
+  bool densify_sparse_regions = consolidation_default_densify_sparse_regions;  ///< the last stage
+  double noise_threshold = 0.0;  ///< sample-noise removal distance; 0: 3h/8 of iteration 0
   double max_elevation_sine = consolidation_max_elevation_sine;                  ///< >= 1: no elevation guard
   double min_component_fraction = consolidation_default_min_component_fraction;  ///< 0: no component removal
   std::uint64_t seed = 0;
@@ -434,6 +475,87 @@ void unflag_near_tangent_plane(const Vec3_array& points, const Vec3_array& norma
   });
   for (std::size_t k = 0; k < points.size(); ++k)
     if (keep[k]) flag[k] = 0;
+}
+
+/// Densification of the sparse regions (see consolidation_default_densify_sparse_regions). The
+/// points of P with `may_be_centre` set whose consolidation_densification_centre_neighbors-th
+/// nearest neighbour is at least consolidation_densification_centre_radius_over_spacing spacings
+/// away are the centres of a refinement of P to `spacing` (refinement_engine.h; the other points
+/// are neighbours only). A new point is kept when no point of P lies within
+/// consolidation_densification_radius_over_spacing spacings and its nearest point of P is not
+/// `blocked` (select_far_from_input), when the APSS of P (support `support`) is defined there (it
+/// is projected onto it and takes its normal), and when, after the projection, none of its
+/// consolidation_densification_support_neighbors nearest points of P is `blocked` and at most
+/// consolidation_densification_max_extrapolated of them are `extrapolated`. Appends the kept
+/// points to `out_points` / `out_normals`; false when the progress cancels. Deterministic: the
+/// refinement is, and every test writes its own per-point slot.
+template <typename ConcurrencyTag>
+bool densify_sparse_regions(const Vec3_array& P, const Vec3_array& PN, const std::vector<std::uint8_t>& may_be_centre,
+                            const std::vector<std::uint8_t>& blocked, const std::vector<std::uint8_t>& extrapolated,
+                            double spacing, double support, Vec3_array& out_points, Vec3_array& out_normals,
+                            Progress& progress) {
+  if (P.size() < 3 || !(spacing > 0.0) || !(support > 0.0)) return true;
+  Kd_tree tree;
+  tree.build<ConcurrencyTag>(P.data(), P.size());
+  Refinement_state st;
+  st.points = P;
+  st.normals = PN;
+  st.original_count = P.size();
+  st.can_be_centre.assign(P.size(), 0);
+  const double radius = consolidation_densification_centre_radius_over_spacing * spacing;
+  {
+    constexpr std::size_t kc = consolidation_densification_centre_neighbors;
+    Per_thread<Knn_buffer> bufs;
+    for_each_index<ConcurrencyTag>(P.size(), [&](std::size_t k) {
+      if (!may_be_centre[k]) return;
+      Knn_buffer& b = bufs.local();
+      tree.knn(P[k], kc + 1, b);  // the point itself (or a duplicate of it) and its kc nearest
+      if (b.size() == kc + 1 && b[kc].squared_distance >= radius * radius) st.can_be_centre[k] = 1;
+    });
+  }
+  Refinement_settings rf;
+  rf.target_spacing = spacing;
+  rf.max_new_points = consolidation_max_growth * P.size();
+  const Refinement_report rr = refine_points<ConcurrencyTag>(st, rf, progress);
+  if (rr.cancelled) return false;
+  const Vec3_array up(st.points.begin() + std::ptrdiff_t(st.original_count), st.points.end());
+  std::vector<std::uint8_t> keep;
+  select_far_from_input<ConcurrencyTag>(up, tree, blocked, consolidation_densification_radius_over_spacing * spacing,
+                                        keep);
+  Vec3_array selected;
+  for (std::size_t k = 0; k < up.size(); ++k)
+    if (keep[k]) selected.push_back(up[k]);
+  if (selected.empty()) return true;
+  Apss_surface surface;
+  surface.build<ConcurrencyTag>(P, PN, support);
+  Vec3_array projected, projected_normals;
+  std::vector<std::uint8_t> defined;
+  apss_project_all<ConcurrencyTag>(surface, selected, Apss_projection_settings{}, projected, projected_normals, defined,
+                                   [](double) { return true; });
+  {
+    Per_thread<Knn_buffer> bufs;
+    for_each_index<ConcurrencyTag>(selected.size(), [&](std::size_t k) {
+      if (!defined[k] || !projected[k].allFinite() || !(projected_normals[k].squaredNorm() > 0.0)) {
+        defined[k] = 0;
+        return;
+      }
+      Knn_buffer& b = bufs.local();
+      tree.knn(projected[k], consolidation_densification_support_neighbors, b);
+      std::size_t count = 0;
+      bool near_blocked = false;  // the projection moved it: no blocked point among its nearest either
+      for (std::size_t j = 0; j < b.size(); ++j) {
+        count += extrapolated[b[j].index] ? 1 : 0;
+        near_blocked = near_blocked || blocked[b[j].index];
+      }
+      if (count > consolidation_densification_max_extrapolated || near_blocked) defined[k] = 0;
+    });
+  }
+  for (std::size_t k = 0; k < selected.size(); ++k)
+    if (defined[k]) {
+      out_points.push_back(projected[k]);
+      out_normals.push_back(projected_normals[k]);
+    }
+  return progress.report(1.0);
 }
 
 /// Runs the loop; false when the progress cancels (then `d`'s outputs are to be discarded).
@@ -762,6 +884,15 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
     src.resize(w);
   }
 
+  // After the loop, added points join P without the loop's flags (PA, PX cover the points before).
+  auto append_added = [&](const Vec3_array& points, const Vec3_array& normals) {
+    for (std::size_t k = 0; k < points.size(); ++k) {
+      P.push_back(points[k]);
+      PN.push_back(normals[k]);
+      src.push_back(npos);
+    }
+  };
+
   // ---- after the loop: rim extension (the input's rim points, not anchors or context points,
   // each add one point across their gap, on the APSS of P; nothing next to a blocked point)
   if (s.rim_extension_steps > 0 && P.size() >= 3) {
@@ -788,14 +919,37 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
               P, PN, centre, PX, support_over_l_avg * l_avg_p, rs, rim_points, rim_normals,
               [&] { return progress.report(1.0); }, &rep.rim_interpolated_points, &rep.rim_pocket_points))
         return false;
-      for (std::size_t k = 0; k < rim_points.size(); ++k) {
-        P.push_back(rim_points[k]);
-        PN.push_back(rim_normals[k]);
-        src.push_back(npos);
-      }
+      append_added(rim_points, rim_normals);
       rep.rim_extension_points = rim_points.size();
     }
     rep.time_rim_extension = seconds_between(t_rim, Clock::now());
+  }
+
+  // ---- last: densification of the sparse regions (P itself up-sampled where its points are
+  // farther apart than the spacing; centres are the points that are not context points, nothing
+  // next to an anchor or context point, nothing mostly supported by the rim extension's points)
+  if (s.densify_sparse_regions && P.size() >= 3) {
+    const auto t_dense = Clock::now();
+    const double l_avg_p =
+        last_l_avg_p > 0.0 ? last_l_avg_p : order_independent_mean_knn_spacing<ConcurrencyTag>(P, l_avg_neighbors);
+    // PX covers the points of P before the rim extension's (which are neither anchors nor context).
+    std::vector<std::uint8_t> centre(P.size(), 1), blocked(P.size(), 0), extrapolated(P.size(), 0);
+    for (std::size_t k = 0; k < P.size(); ++k) {
+      if (k < PX.size()) {
+        blocked[k] = PX[k];
+        centre[k] = d.context.empty() || src[k] == npos || !d.context[src[k]] ? 1 : 0;
+      } else {
+        extrapolated[k] = 1;
+      }
+    }
+    Vec3_array dense_points, dense_normals;
+    Progress sub(progress, 1.0, 1.0);
+    if (!densify_sparse_regions<ConcurrencyTag>(P, PN, centre, blocked, extrapolated, spacing,
+                                                support_over_l_avg * l_avg_p, dense_points, dense_normals, sub))
+      return false;
+    append_added(dense_points, dense_normals);
+    rep.densified_points = dense_points.size();
+    rep.time_densification = seconds_between(t_dense, Clock::now());
   }
 
   // ---- hand back

@@ -65,3 +65,6 @@ ICON_add_named_parameter(repulsion_weight_t, repulsion_weight, repulsion_weight)
                                             ICON_add_named_parameter(rim_interpolation_reach_t, rim_interpolation_reach,
                                                                      rim_interpolation_reach)
                                                 ICON_add_named_parameter(fill_pockets_t, fill_pockets, fill_pockets)
+                                                    ICON_add_named_parameter(densify_sparse_regions_t,
+                                                                             densify_sparse_regions,
+                                                                             densify_sparse_regions)
