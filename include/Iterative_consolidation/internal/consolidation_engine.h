@@ -926,8 +926,8 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
   }
 
   // ---- last: densification of the sparse regions (P itself up-sampled where its points are
-  // farther apart than the spacing; centres are the points that are not context points, nothing
-  // next to an anchor or context point, nothing mostly supported by the rim extension's points)
+  // sparse at the scale of several spacings; centres are the points that are not context points,
+  // nothing next to an anchor or context point, nothing mostly supported by the rim extension's points)
   if (s.densify_sparse_regions && P.size() >= 3) {
     const auto t_dense = Clock::now();
     const double l_avg_p =
