@@ -67,11 +67,13 @@ grep -q '"fill_pockets": false' "$dir/nopocket.json" || fail "--no-pockets not i
 grep -q '"rim_pocket_points": 0,' "$dir/nopocket.json" || fail "--no-pockets filled pockets"
 grep -q '"densify_sparse_regions": true' "$dir/report.json" || fail "the default densification not in the JSON settings"
 grep -q '"densified_points": ' "$dir/report.json" || fail "no densified_points in the JSON report"
+grep -q '"densified_rim_points": ' "$dir/report.json" || fail "no densified_rim_points in the JSON report"
 grep -q '"time_densification": ' "$dir/report.json" || fail "no time_densification in the JSON report"
 expect 0 "no densification" "$dir/nodense.xyz" -- "$dir/sphere.xyz" "$dir/nodense.xyz" --no-densify \
   --report "$dir/nodense.json" --quiet
 grep -q '"densify_sparse_regions": false' "$dir/nodense.json" || fail "--no-densify not in the JSON settings"
 grep -q '"densified_points": 0,' "$dir/nodense.json" || fail "--no-densify densified"
+grep -q '"densified_rim_points": 0,' "$dir/nodense.json" || fail "--no-densify extended the densified regions' rims"
 grep -q '"normal_neighbors": 18,' "$dir/report.json" || fail "the exact sphere's chosen normal neighbourhood is not 18"
 expect 0 "normal neighbours" "$dir/k27.xyz" -- "$dir/sphere.xyz" "$dir/k27.xyz" --normal-neighbors 27 \
   --report "$dir/k27.json" --quiet

@@ -76,7 +76,8 @@ const char* usage_text =
     "                           are added where the scan surrounds them; default: filled)\n"
     "  --no-densify             skip the last stage, the densification of the regions the scan\n"
     "                           samples sparsely (the points themselves up-sampled to the spacing,\n"
-    "                           new points on the scan's APSS surface; default: densified)\n"
+    "                           new points on the scan's APSS surface, then the rims those regions\n"
+    "                           show extended once more; default: densified)\n"
     "  --spacing S              target spacing of the up-sampling (default the input's spacing)\n"
     "  --radius R               WLOP ball radius, h = 2R (default L_avg of the particles)\n"
     "  --drop-ratio F           stop when new points drop by less than F per iteration (default 0.4)\n"
@@ -295,7 +296,7 @@ std::string json_report(const Options& o, const ICon::Consolidation_report& r) {
     << ", \"rim_extension_points\": " << r.rim_extension_points
     << ", \"rim_interpolated_points\": " << r.rim_interpolated_points
     << ", \"rim_pocket_points\": " << r.rim_pocket_points << ", \"densified_points\": " << r.densified_points
-    << ", \"output_points\": " << r.output_points
+    << ", \"densified_rim_points\": " << r.densified_rim_points << ", \"output_points\": " << r.output_points
     << ",\n  \"input_normals_used\": " << (r.input_normals_used ? "true" : "false") << ", \"termination\": \""
     << termination_name(r.termination) << "\", \"time_normals\": " << r.time_normals
     << ", \"time_rim_extension\": " << r.time_rim_extension << ", \"time_densification\": " << r.time_densification

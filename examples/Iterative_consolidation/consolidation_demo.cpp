@@ -198,8 +198,10 @@ int main(int argc, char** argv) {
       "    after the loop: %zu points added by the rim extension (%zu interpolated across holes, %zu in pockets), "
       "%.2f s\n",
       report.rim_extension_points, report.rim_interpolated_points, report.rim_pocket_points, report.time_rim_extension);
-  std::printf("    last: %zu points added by the densification of the sparse regions, %.2f s\n",
-              report.densified_points, report.time_densification);
+  std::printf(
+      "    last: %zu points added by the densification of the sparse regions, %zu by the extension of their rims, "
+      "%.2f s\n",
+      report.densified_points, report.densified_rim_points, report.time_densification);
   std::printf("  wrote %s\n", out.c_str());
   // One line the test suite checks (examples/Iterative_consolidation/CMakeLists.txt).
   std::printf("\n  consolidation check: completeness %s, outliers %s\n",

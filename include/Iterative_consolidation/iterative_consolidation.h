@@ -85,7 +85,7 @@ std::size_t estimate_consolidation_normals(const Vec3_array& points, const Kd_tr
 /// particles become static. Termination: ALGORITHMS.md 6.3. After the loop, the points of small
 /// connected components are removed (`min_component_fraction`), the rim extension fills the
 /// strips along the scan's rims (`number_of_rim_extension_steps`), and the sparse regions are
-/// densified (`densify_sparse_regions`).
+/// densified and the rims they show extended (`densify_sparse_regions`).
 ///
 /// \tparam ConcurrencyTag `CGAL::Sequential_tag`, `CGAL::Parallel_tag` or
 ///         `CGAL::Parallel_if_available_tag`; the result is bit-identical for all of them and for
@@ -179,7 +179,14 @@ std::size_t estimate_consolidation_normals(const Vec3_array& points, const Kd_tr
 ///    defined there (it is projected onto it and takes its normal), and, projected, none of its 8
 ///    nearest points is an anchor or context point and at most 5 of them are the rim extension's.
 ///    It fills the areas the scan samples sparsely (grazing views), which the particles are too
-///    few to span (counted in `Consolidation_report::densified_points`).
+///    few to span (counted in `Consolidation_report::densified_points`). Then the rims that the
+///    densified regions show are extended once more (the rim extension with the same settings,
+///    when `number_of_rim_extension_steps` > 0): its centres are the input points and the densified
+///    points that their projection moved by at most 0.1 target spacings and that have at most 5 rim
+///    points among their 16 nearest, and only those among the 16 nearest points of a rim point or of
+///    such a densified point (counted in
+///    `Consolidation_report::densified_rim_points`; consolidation.md, "The rims of the densified
+///    regions"). `false` switches both off.
 ///  - `target_spacing` (default: the input's mean positive nearest-neighbour distance): spacing of
 ///    the up-sampling; fixed from outside for a tiled run.
 ///  - `neighbor_radius` (default: L_avg of the particles, recomputed each iteration): WLOP ball

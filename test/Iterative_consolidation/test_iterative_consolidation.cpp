@@ -309,6 +309,7 @@ TEST_CASE("iterative_consolidation: a selected point with no surface of the scan
   std::printf("band: %zu selected points added, %zu unsupported dropped, %zu added off the sphere (max %.3g)\n",
               selected, unsupported, off_sphere, worst);
   CHECK(unsupported > 0);                                      // the case is exercised
+  CHECK(rep.densified_rim_points == 0);                        // no rim extension, so none after the densification
   CHECK(rep.added_points == selected + rep.densified_points);  // the densification's are projected too
   CHECK(selected > 0);
   CHECK(off_sphere == 0);
@@ -708,6 +709,28 @@ TEST_CASE("iterative_consolidation: the densification fills a sparsely sampled c
   // The cap's largest gap shrinks by half (measured: from 3.2 to 1.5 spacings).
   CHECK(before_gap > 2.5 * spacing);
   CHECK(after_gap < 2.0 * spacing);
+  // The flags of the centres of the densified regions' rim extension: the same points, each firmly
+  // on the exact sphere (moved by far less than a tenth of a spacing, no extrapolated neighbours).
+  Vec3_array fout, fout_n;
+  std::vector<std::uint8_t> firm;
+  REQUIRE(densify_sparse_regions<CGAL::Sequential_tag>(P, N, all, none, none, spacing, support, fout, fout_n, progress,
+                                                       &firm));
+  CHECK(fout == out);
+  REQUIRE(firm.size() == out.size());
+  CHECK(std::count(firm.begin(), firm.end(), std::uint8_t(1)) == std::ptrdiff_t(out.size()));
+  // Extrapolated points around the cap's border (the band 0.5 <= z < 0.6 flagged): some densified
+  // points are still kept (at most 5 of their 8 nearest flagged) but are not firm (more than 5 of 16).
+  std::vector<std::uint8_t> border(P.size(), 0);
+  for (std::size_t k = 0; k < P.size(); ++k) border[k] = P[k].z() >= 0.5 && P[k].z() < 0.6 ? 1 : 0;
+  Vec3_array eout, eout_n;
+  std::vector<std::uint8_t> efirm;
+  REQUIRE(densify_sparse_regions<CGAL::Sequential_tag>(P, N, all, none, border, spacing, support, eout, eout_n,
+                                                       progress, &efirm));
+  REQUIRE(efirm.size() == eout.size());
+  const std::ptrdiff_t efirm_count = std::count(efirm.begin(), efirm.end(), std::uint8_t(1));
+  std::printf("with the cap's border flagged extrapolated: %zu densified points, %td firm\n", eout.size(), efirm_count);
+  CHECK(efirm_count > 0);
+  CHECK(efirm_count < std::ptrdiff_t(eout.size()));
 
   // Nothing on the evenly sampled part alone, nothing next to blocked points, nothing where most
   // neighbours are extrapolated; the same result for any concurrency tag.
@@ -733,17 +756,22 @@ TEST_CASE("iterative_consolidation: the densification fills a sparsely sampled c
   CHECK(par_n == out_n);
 
   // The driver: the densification is its last stage (densify_sparse_regions(false) gives the same
-  // points without the densified ones) and adds points on a scan with sparse grazing regions.
+  // points without the densified ones and those of their rims' extension) and adds points on a scan
+  // with sparse grazing regions.
   Scanned s = make_scan("bear", 0.0025, 0.0, 160);
   std::vector<Point_with_normal> with = s.points, without = s.points;
   const auto r1 = ICon::iterative_consolidation(with, maps());
   const auto r0 = ICon::iterative_consolidation(without, maps().densify_sparse_regions(false));
-  std::printf("bear scan: %zu densified points (%zu added in all; without the densification %zu)\n",
-              r1.densified_points, r1.added_points, r0.added_points);
+  std::printf(
+      "bear scan: %zu densified points, %zu by the rim extension of the densified regions (%zu added in "
+      "all; without the densification %zu)\n",
+      r1.densified_points, r1.densified_rim_points, r1.added_points, r0.added_points);
   CHECK(r0.densified_points == 0);
+  CHECK(r0.densified_rim_points == 0);
   CHECK(r1.densified_points > 100);
-  CHECK(r1.added_points == r0.added_points + r1.densified_points);
-  REQUIRE(with.size() == without.size() + r1.densified_points);
+  CHECK(r1.densified_rim_points > 0);
+  CHECK(r1.added_points == r0.added_points + r1.densified_points + r1.densified_rim_points);
+  REQUIRE(with.size() == without.size() + r1.densified_points + r1.densified_rim_points);
   CHECK(std::equal(without.begin(), without.end(), with.begin()));
 }
 

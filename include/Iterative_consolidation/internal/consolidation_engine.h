@@ -119,6 +119,7 @@ struct Consolidation_report {
   std::size_t rim_interpolated_points = 0;   ///< of those, placed by its interpolation across the hole
   std::size_t rim_pocket_points = 0;         ///< of those, centres of pockets (empty circles, no rim)
   std::size_t densified_points = 0;          ///< of them, added by the densification of the sparse regions
+  std::size_t densified_rim_points = 0;      ///< of them, added by the rim extension of the densified regions
   std::size_t output_points = 0;             ///< the container's size afterwards
   double noise_threshold = 0.0;              ///< distance of the sample-noise removal
   double spacing = 0.0;                      ///< target spacing of the up-sampling (P0's mean NN distance)
@@ -129,7 +130,7 @@ struct Consolidation_report {
   Consolidation_termination termination = Consolidation_termination::MAXIMUM_ITERATIONS;
   double time_normals = 0.0;        ///< normal estimation and orientation (0 when given)
   double time_rim_extension = 0.0;  ///< the rim extension after the loop
-  double time_densification = 0.0;  ///< the densification of the sparse regions, the last stage
+  double time_densification = 0.0;  ///< the densification of the sparse regions and its rim extension, the last stage
   double time_total = 0.0;
 };
 
@@ -333,6 +334,25 @@ constexpr double consolidation_densification_radius_over_spacing = 1.0;
 /// loop's selected points fill (bear 87.5% with all added points counted, 90.4% with these).
 constexpr std::size_t consolidation_densification_support_neighbors = 8;
 constexpr std::size_t consolidation_densification_max_extrapolated = 5;
+/// After the densification, the rims that it makes visible are extended again (the rim extension
+/// with the loop's settings; ours, consolidation.md "Densification of the sparse regions"): a
+/// densified region has the target spacing and a sharp rim where the scan's sparse samples had
+/// none. The centres are the input points and the densified points that are firmly on the surface,
+/// and only those among the consolidation_densified_rim_neighbors nearest points of a rim point or
+/// a firm densified point (the points that a front may start from or next to; elsewhere nothing
+/// has changed since the first rim extension). A densified point is firm when its projection onto
+/// the APSS of P moved it by at most consolidation_densified_rim_max_move_over_spacing target
+/// spacings and at most consolidation_densified_rim_max_extrapolated of its
+/// consolidation_densified_rim_neighbors nearest points of P are the rim extension's. Measured on the end-to-end scans (dumps of the
+/// densified points with their distance to the mesh): those 0.5% of the diagonal or more from the
+/// mesh had a median move of 0.11-0.21 spacings against 0.03-0.04 for those within 0.25%, and 5-7
+/// rim points among their 16 nearest against 1-4; extended from, they gave knot1 0.298% of far
+/// points, gated 0.190%. On the 1M bench scan only 412 of 148 397 densified points are firm (its
+/// depth noise exceeds its spacing): the centres, near rim points and firm densified points only,
+/// are a few tens of thousands there.
+constexpr std::size_t consolidation_densified_rim_neighbors = 16;
+constexpr double consolidation_densified_rim_max_move_over_spacing = 0.1;
+constexpr std::size_t consolidation_densified_rim_max_extrapolated = 5;
 
 /// Cap on the points one up-sampling may insert, as a multiple of |P0| (memory guard only).
 constexpr std::size_t consolidation_max_growth = 64;
@@ -487,13 +507,15 @@ void unflag_near_tangent_plane(const Vec3_array& points, const Vec3_array& norma
 /// is projected onto it and takes its normal), and when, after the projection, none of its
 /// consolidation_densification_support_neighbors nearest points of P is `blocked` and at most
 /// consolidation_densification_max_extrapolated of them are `extrapolated`. Appends the kept
-/// points to `out_points` / `out_normals`; false when the progress cancels. Deterministic: the
+/// points to `out_points` / `out_normals` and, when `rim_centre` is given, one flag per kept point:
+/// whether it may be a centre of the rim extension of the densified regions (see
+/// consolidation_densified_rim_neighbors). False when the progress cancels. Deterministic: the
 /// refinement is, and every test writes its own per-point slot.
 template <typename ConcurrencyTag>
 bool densify_sparse_regions(const Vec3_array& P, const Vec3_array& PN, const std::vector<std::uint8_t>& may_be_centre,
                             const std::vector<std::uint8_t>& blocked, const std::vector<std::uint8_t>& extrapolated,
                             double spacing, double support, Vec3_array& out_points, Vec3_array& out_normals,
-                            Progress& progress) {
+                            Progress& progress, std::vector<std::uint8_t>* rim_centre = nullptr) {
   if (P.size() < 3 || !(spacing > 0.0) || !(support > 0.0)) return true;
   Kd_tree tree;
   tree.build<ConcurrencyTag>(P.data(), P.size());
@@ -532,6 +554,7 @@ bool densify_sparse_regions(const Vec3_array& P, const Vec3_array& PN, const std
   std::vector<std::uint8_t> defined;
   apss_project_all<ConcurrencyTag>(surface, selected, Apss_projection_settings{}, projected, projected_normals, defined,
                                    [](double) { return true; });
+  std::vector<std::uint8_t> firm(selected.size(), 0);
   {
     Per_thread<Knn_buffer> bufs;
     for_each_index<ConcurrencyTag>(selected.size(), [&](std::size_t k) {
@@ -547,13 +570,24 @@ bool densify_sparse_regions(const Vec3_array& P, const Vec3_array& PN, const std
         count += extrapolated[b[j].index] ? 1 : 0;
         near_blocked = near_blocked || blocked[b[j].index];
       }
-      if (count > consolidation_densification_max_extrapolated || near_blocked) defined[k] = 0;
+      if (count > consolidation_densification_max_extrapolated || near_blocked) {
+        defined[k] = 0;
+        return;
+      }
+      if (!rim_centre ||
+          !((projected[k] - selected[k]).norm() <= consolidation_densified_rim_max_move_over_spacing * spacing))
+        return;
+      tree.knn(projected[k], consolidation_densified_rim_neighbors, b);
+      count = 0;
+      for (std::size_t j = 0; j < b.size(); ++j) count += extrapolated[b[j].index] ? 1 : 0;
+      firm[k] = count <= consolidation_densified_rim_max_extrapolated ? 1 : 0;
     });
   }
   for (std::size_t k = 0; k < selected.size(); ++k)
     if (defined[k]) {
       out_points.push_back(projected[k]);
       out_normals.push_back(projected_normals[k]);
+      if (rim_centre) rim_centre->push_back(firm[k]);
     }
   return progress.report(1.0);
 }
@@ -893,62 +927,104 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
     }
   };
 
+  // The rim extension's settings, as the loop left them (L_avg of P as the last projection measured
+  // it: P has changed by that selection and by the small components since, a mean over 20
+  // neighbours that they barely move; measured afresh when no projection ran).
+  const double rim_l_avg_p =
+      s.rim_extension_steps > 0 && P.size() >= 3
+          ? (last_l_avg_p > 0.0 ? last_l_avg_p : order_independent_mean_knn_spacing<ConcurrencyTag>(P, l_avg_neighbors))
+          : 0.0;
+  Rim_extension_settings rs;
+  rs.step = selection_radius;
+  rs.min_separation = spacing;
+  rs.steps = s.rim_extension_steps;
+  rs.pocket_radius = s.fill_pockets ? selection_radius : 0.0;
+  rs.interpolation_reach = s.rim_interpolation_reach >= 0.0 ? s.rim_interpolation_reach
+                           : rep.iterations.empty()         ? 0.0
+                                                            : rep.iterations.back().h;
+  // PX covers the points of P before the rim extension (the points after it are neither anchors nor
+  // context points).
+  auto blocked_points = [&] {
+    std::vector<std::uint8_t> blocked(P.size(), 0);
+    std::copy(PX.begin(), PX.end(), blocked.begin());
+    return blocked;
+  };
+
   // ---- after the loop: rim extension (the input's rim points, not anchors or context points,
   // each add one point across their gap, on the APSS of P; nothing next to a blocked point)
-  if (s.rim_extension_steps > 0 && P.size() >= 3) {
+  const std::size_t first_rim = P.size();
+  if (rim_l_avg_p > 0.0) {
     const auto t_rim = Clock::now();
-    // L_avg of P as the last projection measured it (P has changed by that selection and by the
-    // small components since: a mean over 20 neighbours, which they barely move); measured afresh
-    // when no projection ran.
-    const double l_avg_p =
-        last_l_avg_p > 0.0 ? last_l_avg_p : order_independent_mean_knn_spacing<ConcurrencyTag>(P, l_avg_neighbors);
-    if (l_avg_p > 0.0) {
-      std::vector<std::uint8_t> centre(P.size());
-      for (std::size_t k = 0; k < P.size(); ++k) centre[k] = src[k] != npos && !PX[k] ? 1 : 0;
-      Rim_extension_settings rs;
-      rs.step = selection_radius;
-      rs.min_separation = spacing;
-      rs.steps = s.rim_extension_steps;
-      rs.pocket_radius = s.fill_pockets ? selection_radius : 0.0;
-      rs.interpolation_reach = s.rim_interpolation_reach >= 0.0 ? s.rim_interpolation_reach
-                               : rep.iterations.empty()         ? 0.0
-                                                                : rep.iterations.back().h;
-      rep.rim_interpolation_reach = rs.interpolation_reach;
-      Vec3_array rim_points, rim_normals;
-      if (!extend_rims<ConcurrencyTag>(
-              P, PN, centre, PX, support_over_l_avg * l_avg_p, rs, rim_points, rim_normals,
-              [&] { return progress.report(1.0); }, &rep.rim_interpolated_points, &rep.rim_pocket_points))
-        return false;
-      append_added(rim_points, rim_normals);
-      rep.rim_extension_points = rim_points.size();
-    }
+    std::vector<std::uint8_t> centre(P.size());
+    for (std::size_t k = 0; k < P.size(); ++k) centre[k] = src[k] != npos && !PX[k] ? 1 : 0;
+    rep.rim_interpolation_reach = rs.interpolation_reach;
+    Vec3_array rim_points, rim_normals;
+    if (!extend_rims<ConcurrencyTag>(
+            P, PN, centre, PX, support_over_l_avg * rim_l_avg_p, rs, rim_points, rim_normals,
+            [&] { return progress.report(1.0); }, &rep.rim_interpolated_points, &rep.rim_pocket_points))
+      return false;
+    append_added(rim_points, rim_normals);
+    rep.rim_extension_points = rim_points.size();
     rep.time_rim_extension = seconds_between(t_rim, Clock::now());
   }
 
   // ---- last: densification of the sparse regions (P itself up-sampled where its points are
   // sparse at the scale of several spacings; centres are the points that are not context points,
-  // nothing next to an anchor or context point, nothing mostly supported by the rim extension's points)
+  // nothing next to an anchor or context point, nothing mostly supported by the rim extension's
+  // points), then the rim extension of the densified regions
   if (s.densify_sparse_regions && P.size() >= 3) {
     const auto t_dense = Clock::now();
     const double l_avg_p =
         last_l_avg_p > 0.0 ? last_l_avg_p : order_independent_mean_knn_spacing<ConcurrencyTag>(P, l_avg_neighbors);
-    // PX covers the points of P before the rim extension's (which are neither anchors nor context).
-    std::vector<std::uint8_t> centre(P.size(), 1), blocked(P.size(), 0), extrapolated(P.size(), 0);
+    std::vector<std::uint8_t> centre(P.size(), 1), extrapolated(P.size(), 0);
+    const std::vector<std::uint8_t> blocked = blocked_points();
     for (std::size_t k = 0; k < P.size(); ++k) {
-      if (k < PX.size()) {
-        blocked[k] = PX[k];
+      if (k < first_rim) {
         centre[k] = d.context.empty() || src[k] == npos || !d.context[src[k]] ? 1 : 0;
       } else {
         extrapolated[k] = 1;
       }
     }
     Vec3_array dense_points, dense_normals;
+    std::vector<std::uint8_t> firm;
     Progress sub(progress, 1.0, 1.0);
     if (!densify_sparse_regions<ConcurrencyTag>(P, PN, centre, blocked, extrapolated, spacing,
-                                                support_over_l_avg * l_avg_p, dense_points, dense_normals, sub))
+                                                support_over_l_avg * l_avg_p, dense_points, dense_normals, sub, &firm))
       return false;
+    const std::size_t first_dense = P.size();
     append_added(dense_points, dense_normals);
     rep.densified_points = dense_points.size();
+
+    // The rims the densification made visible: centres the input points and the firm densified
+    // points, near a rim point or a firm densified point.
+    if (rim_l_avg_p > 0.0 && !dense_points.empty()) {
+      Kd_tree dense_tree;
+      dense_tree.build<ConcurrencyTag>(P.data(), P.size());
+      // Each rim point and firm densified point marks its nearest points (several threads may store
+      // 1 into one flag: the same result in any order).
+      std::vector<std::atomic<std::uint8_t>> near_new(P.size());
+      for (auto& f : near_new) f.store(0, std::memory_order_relaxed);
+      Per_thread<Knn_buffer> bufs;
+      for_each_index<ConcurrencyTag>(P.size() - first_rim, [&](std::size_t i) {
+        const std::size_t k = first_rim + i;
+        if (k >= first_dense && !firm[k - first_dense]) return;
+        Knn_buffer& b = bufs.local();
+        dense_tree.knn(P[k], consolidation_densified_rim_neighbors, b);
+        for (std::size_t j = 0; j < b.size(); ++j) near_new[b[j].index].store(1, std::memory_order_relaxed);
+      });
+      const std::vector<std::uint8_t> rim_blocked = blocked_points();
+      std::vector<std::uint8_t> rim_centre(P.size(), 0);
+      for (std::size_t k = 0; k < P.size(); ++k) {
+        const bool eligible = k < first_rim ? src[k] != npos : k >= first_dense && firm[k - first_dense];
+        rim_centre[k] = eligible && !rim_blocked[k] && near_new[k].load(std::memory_order_relaxed) ? 1 : 0;
+      }
+      Vec3_array rim_points, rim_normals;
+      if (!extend_rims<ConcurrencyTag>(P, PN, rim_centre, rim_blocked, support_over_l_avg * rim_l_avg_p, rs, rim_points,
+                                       rim_normals, [&] { return progress.report(1.0); }))
+        return false;
+      append_added(rim_points, rim_normals);
+      rep.densified_rim_points = rim_points.size();
+    }
     rep.time_densification = seconds_between(t_dense, Clock::now());
   }
 
