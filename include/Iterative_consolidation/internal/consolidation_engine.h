@@ -942,13 +942,6 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
   rs.interpolation_reach = s.rim_interpolation_reach >= 0.0 ? s.rim_interpolation_reach
                            : rep.iterations.empty()         ? 0.0
                                                             : rep.iterations.back().h;
-  // PX covers the points of P before the rim extension (the points after it are neither anchors nor
-  // context points).
-  auto blocked_points = [&] {
-    std::vector<std::uint8_t> blocked(P.size(), 0);
-    std::copy(PX.begin(), PX.end(), blocked.begin());
-    return blocked;
-  };
 
   // ---- after the loop: rim extension (the input's rim points, not anchors or context points,
   // each add one point across their gap, on the APSS of P; nothing next to a blocked point)
@@ -976,8 +969,10 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
     const auto t_dense = Clock::now();
     const double l_avg_p =
         last_l_avg_p > 0.0 ? last_l_avg_p : order_independent_mean_knn_spacing<ConcurrencyTag>(P, l_avg_neighbors);
-    std::vector<std::uint8_t> centre(P.size(), 1), extrapolated(P.size(), 0);
-    const std::vector<std::uint8_t> blocked = blocked_points();
+    // PX covers the points of P before the rim extension (the points after it are neither anchors
+    // nor context points).
+    std::vector<std::uint8_t> centre(P.size(), 1), extrapolated(P.size(), 0), blocked = PX;
+    blocked.resize(P.size(), 0);
     for (std::size_t k = 0; k < P.size(); ++k) {
       if (k < first_rim) {
         centre[k] = d.context.empty() || src[k] == npos || !d.context[src[k]] ? 1 : 0;
@@ -1012,14 +1007,14 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
         dense_tree.knn(P[k], consolidation_densified_rim_neighbors, b);
         for (std::size_t j = 0; j < b.size(); ++j) near_new[b[j].index].store(1, std::memory_order_relaxed);
       });
-      const std::vector<std::uint8_t> rim_blocked = blocked_points();
+      blocked.resize(P.size(), 0);
       std::vector<std::uint8_t> rim_centre(P.size(), 0);
       for (std::size_t k = 0; k < P.size(); ++k) {
         const bool eligible = k < first_rim ? src[k] != npos : k >= first_dense && firm[k - first_dense];
-        rim_centre[k] = eligible && !rim_blocked[k] && near_new[k].load(std::memory_order_relaxed) ? 1 : 0;
+        rim_centre[k] = eligible && !blocked[k] && near_new[k].load(std::memory_order_relaxed) ? 1 : 0;
       }
       Vec3_array rim_points, rim_normals;
-      if (!extend_rims<ConcurrencyTag>(P, PN, rim_centre, rim_blocked, support_over_l_avg * rim_l_avg_p, rs, rim_points,
+      if (!extend_rims<ConcurrencyTag>(P, PN, rim_centre, blocked, support_over_l_avg * rim_l_avg_p, rs, rim_points,
                                        rim_normals, [&] { return progress.report(1.0); }))
         return false;
       append_added(rim_points, rim_normals);
