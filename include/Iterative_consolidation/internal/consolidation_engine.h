@@ -335,7 +335,7 @@ constexpr double consolidation_densification_radius_over_spacing = 1.0;
 constexpr std::size_t consolidation_densification_support_neighbors = 8;
 constexpr std::size_t consolidation_densification_max_extrapolated = 5;
 /// After the densification, the rims that it makes visible are extended again (the rim extension
-/// with the loop's settings; ours, consolidation.md "Densification of the sparse regions"): a
+/// with the loop's settings; ours, consolidation.md "The rims of the densified regions"): a
 /// densified region has the target spacing and a sharp rim where the scan's sparse samples had
 /// none. The centres are the input points and the densified points that are firmly on the surface,
 /// and only those among the consolidation_densified_rim_neighbors nearest points of a rim point or
@@ -343,11 +343,11 @@ constexpr std::size_t consolidation_densification_max_extrapolated = 5;
 /// has changed since the first rim extension). A densified point is firm when its projection onto
 /// the APSS of P moved it by at most consolidation_densified_rim_max_move_over_spacing target
 /// spacings and at most consolidation_densified_rim_max_extrapolated of its
-/// consolidation_densified_rim_neighbors nearest points of P are the rim extension's. Measured on the end-to-end scans (dumps of the
-/// densified points with their distance to the mesh): those 0.5% of the diagonal or more from the
-/// mesh had a median move of 0.11-0.21 spacings against 0.03-0.04 for those within 0.25%, and 5-7
-/// rim points among their 16 nearest against 1-4; extended from, they gave knot1 0.298% of far
-/// points, gated 0.190%. On the 1M bench scan only 412 of 148 397 densified points are firm (its
+/// consolidation_densified_rim_neighbors nearest points of P are the rim extension's. Measured on
+/// the end-to-end scans (dumps of the densified points with their distance to the mesh): those
+/// 0.5% of the diagonal or more from the mesh had a median move of 0.11-0.21 spacings against
+/// 0.03-0.04 for those within 0.25%, and 5-7 rim points among their 16 nearest against 1-4;
+/// extended from, they gave knot1 0.298% of far points, gated 0.190%. On the 1M bench scan only 412 of 148 397 densified points are firm (its
 /// depth noise exceeds its spacing): the centres, near rim points and firm densified points only,
 /// are a few tens of thousands there.
 constexpr std::size_t consolidation_densified_rim_neighbors = 16;
