@@ -158,7 +158,10 @@ std::size_t estimate_consolidation_normals(const Vec3_array& points, const Kd_tr
 ///    points of P around the candidate (those within the smallest radius at which they surround it,
 ///    leaving no angular gap wider than 135 degrees in its tangent plane, with 1.5 times that
 ///    radius as support), and kept only when that sphere explains their normals (weighted mean
-///    1 - cos of the misfit at most 0.05) and moves the candidate by at most one selection radius.
+///    1 - cos of the misfit at most 0.05) or, where it does not (a tube, a saddle), a quadratic
+///    height field over the rim point's tangent plane fitted to the same points does (misfit at
+///    most 0.025; consolidation.md, "Tubes and saddles: the quadratic fallback"), and the fit
+///    moves the candidate by at most one selection radius.
 ///    An open border, with nothing on its far side, never surrounds a candidate. 0: no
 ///    interpolation (the rim extension as before: one step per front).
 ///  - `fill_pockets` (default `true`): the rim extension also fills pockets (ours; consolidation.md,

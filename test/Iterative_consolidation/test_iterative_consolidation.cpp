@@ -125,6 +125,17 @@ std::vector<Point_3> cgal_points(const ICon::internal::Vec3_array& v) {
   return r;
 }
 
+/// Fraction of `samples` with a point of P or `added` within `radius` (a hole's coverage).
+double covered_fraction(const ICon::internal::Vec3_array& P, const ICon::internal::Vec3_array& added,
+                        const std::vector<Point_3>& samples, double radius) {
+  std::vector<Point_3> q = cgal_points(P);
+  for (const ICon::internal::Vec3& p : added) q.emplace_back(p.x(), p.y(), p.z());
+  const std::vector<double> d = nearest_within(q, samples, radius);
+  std::size_t c = 0;
+  for (double x : d) c += std::isfinite(x) ? 1 : 0;
+  return double(c) / double(samples.size());
+}
+
 }  // namespace
 
 TEST_CASE("iterative_consolidation against ground truth and CGAL's WLOP consolidation on scans of cow and bear",
@@ -474,14 +485,7 @@ TEST_CASE("iterative_consolidation: the rim extension interpolates across a hole
   fibonacci_unit_sphere(
       400000, [&](double z) { return z > cap; }, cap_v, cap_n);
   const std::vector<Point_3> cap_points = cgal_points(cap_v);
-  auto covered = [&](const Vec3_array& added) {
-    std::vector<Point_3> q = cgal_points(P);
-    for (const Vec3& p : added) q.emplace_back(p.x(), p.y(), p.z());
-    const std::vector<double> d = nearest_within(q, cap_points, 2.0 * spacing);
-    std::size_t c = 0;
-    for (double x : d) c += std::isfinite(x) ? 1 : 0;
-    return double(c) / double(cap_points.size());
-  };
+  auto covered = [&](const Vec3_array& added) { return covered_fraction(P, added, cap_points, 2.0 * spacing); };
   const double c0 = covered(Vec3_array()), c_plain = covered(plain), c1 = covered(out);
   std::printf(
       "cap hole on a sphere: plain rim extension %zu points, with the interpolation %zu (%zu interpolated, %zu in the "
@@ -498,6 +502,106 @@ TEST_CASE("iterative_consolidation: the rim extension interpolates across a hole
   // Measured: 24.6% -> 24.6% (plain: no point) -> 99.9%.
   CHECK(c1 >= 0.95);
   CHECK(c1 >= c_plain + 0.5);
+  // The same points, bit for bit, in parallel.
+  Vec3_array par, par_n;
+  std::size_t par_interpolated = 0;
+  REQUIRE(extend_rims<CGAL::Parallel_if_available_tag>(
+      P, N, all, none, support, rs, par, par_n, [] { return true; }, &par_interpolated));
+  CHECK(par == out);
+  CHECK(par_n == out_n);
+  CHECK(par_interpolated == interpolated);
+}
+
+TEST_CASE("iterative_consolidation: the interpolation across a saddle's hole falls back on a quadratic height field",
+          "[consolidation]") {
+  using namespace ICon::internal;
+  // The saddle z = k (x^2 - y^2), k = 1.2, sampled on a staggered (x, y) grid of step 0.02 over
+  // [-1, 1]^2 with exact normals, and a round hole of radius 0.3 (in x, y) centred at (0.45, 0).
+  // No sphere has a saddle's normals (they turn in opposite senses along x and y), so the
+  // interpolating sphere misfits; a quadratic height field over a tangent plane is exact in the
+  // saddle's own frame and close to it in a tilted one.
+  const double k = 1.2, hole = 0.3, cx = 0.45, grid = 0.02;
+  auto on_saddle = [&](double x, double y) { return Vec3(x, y, k * (x * x - y * y)); };
+  auto saddle_normal = [&](double x, double y) { return Vec3(-2.0 * k * x, 2.0 * k * y, 1.0).normalized(); };
+  auto in_hole = [&](const Vec3& p) { return (p.x() - cx) * (p.x() - cx) + p.y() * p.y() < hole * hole; };
+  auto height_error = [&](const Vec3& p) { return std::abs(p.z() - k * (p.x() * p.x() - p.y() * p.y())); };
+  Vec3_array P, N;
+  for (int j = 0; j * grid - 1.0 <= 1.0; ++j)
+    for (int i = 0; i * grid - 1.0 <= 1.0; ++i) {
+      const double x = -1.0 + (i + 0.5 * (j & 1)) * grid, y = -1.0 + j * grid;
+      if (in_hole(Vec3(x, y, 0.0))) continue;
+      P.push_back(on_saddle(x, y));
+      N.push_back(saddle_normal(x, y));
+    }
+  Rim_extension_settings rs;
+  rs.interpolation_reach = 0.45;
+
+  // The fit alone: candidates in the hole, half a grid step above the surface along the normal of
+  // the rim point (0.15, 0) (tilted by 20 degrees from the saddle's axis).
+  Uniform_grid grid_of_p;
+  grid_of_p.build(P.data(), P.size(), rs.interpolation_reach);
+  rim_detail::Interpolation_buffers buffers;
+  const Vec3 nc = saddle_normal(cx - hole, 0.0);
+  double worst_error = 0.0, worst_cosine = 1.0;
+  for (double dx : {0.0, 0.1, 0.2}) {
+    const Vec3 q = on_saddle(cx - dx, 0.0) + 0.5 * grid * nc;
+    Vec3 p, n;
+    rs.interpolation_jet_max_normal_misfit = 0.0;
+    CHECK_FALSE(rim_detail::interpolate_across(P, N, grid_of_p, q, nc, 0.0, rs, buffers, p, n));
+    rs.interpolation_jet_max_normal_misfit = rim_extension_interpolation_jet_max_normal_misfit;
+    REQUIRE(rim_detail::interpolate_across(P, N, grid_of_p, q, nc, 0.0, rs, buffers, p, n));
+    worst_error = std::max(worst_error, height_error(p));
+    worst_cosine = std::min(worst_cosine, n.dot(saddle_normal(p.x(), p.y())));
+  }
+  // Measured: 0.19 grid steps, cosine 0.99837.
+  std::printf(
+      "saddle hole, the height field alone: worst height error %.3g (%.3f grid steps), worst normal cosine %.6f\n",
+      worst_error, worst_error / grid, worst_cosine);
+  CHECK(worst_error <= 0.25 * grid);
+  CHECK(worst_cosine >= std::cos(5.0 * 3.14159265358979323846 / 180.0));
+
+  // The rim extension with and without it.
+  Kd_tree tree(P.data(), P.size());
+  const double spacing = nearest_neighbor_stats<CGAL::Sequential_tag>(P, tree).mean;
+  const double support =
+      support_over_l_avg * order_independent_mean_knn_spacing<CGAL::Sequential_tag>(P, l_avg_neighbors);
+  rs.step = consolidation_default_selection_radius_over_spacing * spacing;
+  rs.min_separation = spacing;
+  const std::vector<std::uint8_t> all(P.size(), 1), none;
+  auto run = [&](double jet_misfit, Vec3_array& out, Vec3_array& out_n, std::size_t& interpolated) {
+    rs.interpolation_jet_max_normal_misfit = jet_misfit;
+    interpolated = 0;
+    REQUIRE(extend_rims<CGAL::Sequential_tag>(
+        P, N, all, none, support, rs, out, out_n, [] { return true; }, &interpolated));
+  };
+  Vec3_array sphere_only, sphere_only_n, out, out_n;
+  std::size_t sphere_interpolated = 0, interpolated = 0;
+  run(0.0, sphere_only, sphere_only_n, sphere_interpolated);
+  run(rim_extension_interpolation_jet_max_normal_misfit, out, out_n, interpolated);
+  std::size_t in_holes = 0;
+  for (const Vec3& p : out) in_holes += in_hole(p) ? 1 : 0;
+  // Coverage of the hole: fine samples of it with a point within two spacings.
+  std::vector<Point_3> hole_samples;
+  for (int j = -100; j <= 100; ++j)
+    for (int i = -100; i <= 100; ++i) {
+      const double x = cx + hole * i / 100.0, y = hole * j / 100.0;
+      if (in_hole(Vec3(x, y, 0.0))) {
+        const Vec3 p = on_saddle(x, y);
+        hole_samples.emplace_back(p.x(), p.y(), p.z());
+      }
+    }
+  auto covered = [&](const Vec3_array& added) { return covered_fraction(P, added, hole_samples, 2.0 * spacing); };
+  const double c0 = covered(Vec3_array()), c_sphere = covered(sphere_only), c1 = covered(out);
+  std::printf(
+      "saddle hole: sphere only %zu points (%zu interpolated), with the height field %zu (%zu interpolated, %zu in the "
+      "hole); hole covered within two spacings %.1f%% -> %.1f%% (sphere only) -> %.1f%%\n",
+      sphere_only.size(), sphere_interpolated, out.size(), interpolated, in_holes, 100.0 * c0, 100.0 * c_sphere,
+      100.0 * c1);
+  // Measured: 138 -> 194 points, 23.8% -> 79.5% (sphere only) -> 98.6% covered.
+  CHECK(interpolated > sphere_interpolated);
+  CHECK(in_holes == out.size());
+  CHECK(c1 >= 0.95);
+  CHECK(c1 >= c_sphere + 0.15);
   // The same points, bit for bit, in parallel.
   Vec3_array par, par_n;
   std::size_t par_interpolated = 0;
@@ -571,13 +675,9 @@ TEST_CASE("iterative_consolidation: the rim extension fills pockets too narrow f
       2000000, [](double) { return true; }, fine, fine_n);
   for (const Vec3& p : fine)
     if (in_hole(p)) hole_samples.push_back(p);
+  const std::vector<Point_3> hole_points = cgal_points(hole_samples);
   auto covered = [&](const Vec3_array& added, double radius) {
-    std::vector<Point_3> q = cgal_points(P);
-    for (const Vec3& p : added) q.emplace_back(p.x(), p.y(), p.z());
-    const std::vector<double> d = nearest_within(q, cgal_points(hole_samples), radius);
-    std::size_t c = 0;
-    for (double x : d) c += std::isfinite(x) ? 1 : 0;
-    return double(c) / double(hole_samples.size());
+    return covered_fraction(P, added, hole_points, radius);
   };
   const double c_plain = covered(plain, rs.step), c1 = covered(out, rs.step);
   const double f_plain = covered(plain, spacing), f1 = covered(out, spacing);

@@ -35,7 +35,11 @@
 // `interpolation_max_gap`); one algebraic sphere fitted with support rho R* (rho =
 // `interpolation_support_ratio`) and the candidate projected onto it. The fit is trusted only when
 // that one sphere explains the oriented points around the hole: their weighted mean normal
-// misfit 1 - cos(angle(grad s(p), n_p)) at most `interpolation_max_normal_misfit`. Surrounded
+// misfit 1 - cos(angle(grad s(p), n_p)) at most `interpolation_max_normal_misfit`. Where it does
+// not (a tube, a saddle: no sphere is both), a quadratic height field over c's tangent plane
+// (rim_detail::fit_height_jet) is fitted to the same points with the same weights and trusted
+// under the stricter `interpolation_jet_max_normal_misfit`; the candidate is lifted onto it along
+// n_c. Surrounded
 // candidates skip the far-side test (the surround test is a stricter one: an open border has
 // nothing on its far side); ray candidate k may move by at most min(ray_max_move_ratio,
 // max_move_ratio k) steps; the other tests are as above. Measured in consolidation.md
@@ -67,6 +71,8 @@
 #include <Iterative_consolidation/internal/spatial_order.h>
 #include <Iterative_consolidation/internal/thread_buffers.h>
 #include <Iterative_consolidation/internal/types.h>
+
+#include <Eigen/Cholesky>
 
 #include <algorithm>
 #include <cmath>
@@ -108,6 +114,13 @@ constexpr double rim_extension_interpolation_support_ratio = 1.5;
 /// hole"): of 1 900 interpolated candidates, 217 farther than 1% of the diagonal from the mesh;
 /// this gate kept 871 of the others and 38 of those.
 constexpr double rim_extension_interpolation_max_normal_misfit = 0.05;
+/// Largest weighted mean normal misfit of the quadratic height field tried where the sphere
+/// misfits (0: none). Six coefficients against the sphere's five fit more shapes, noise included,
+/// hence a stricter gate. Measured on the end-to-end scans (consolidation.md, "Tubes and saddles:
+/// the quadratic fallback"): 0.025 lifts knot1 from 48.9% to 59.1% of its missed area recovered
+/// with its far points 0.190% -> 0.186%, and loses no other scan any; 0.03 / 0.035 recover more on
+/// knot1 (60.0 / 62.4%) with 0.193% / 0.228% of far points.
+constexpr double rim_extension_interpolation_jet_max_normal_misfit = 0.025;
 /// An interpolated candidate k steps along its ray moves by at most min(this, max_move_ratio k)
 /// steps (measured with the gate: the far candidates are those that move most).
 constexpr double rim_extension_ray_max_move_ratio = 1.0;
@@ -147,6 +160,7 @@ struct Rim_extension_settings {
   double interpolation_max_gap = rim_extension_interpolation_max_gap_degrees * 3.14159265358979323846 / 180.0;
   double interpolation_support_ratio = rim_extension_interpolation_support_ratio;
   double interpolation_max_normal_misfit = rim_extension_interpolation_max_normal_misfit;
+  double interpolation_jet_max_normal_misfit = rim_extension_interpolation_jet_max_normal_misfit;
   double ray_max_move_ratio = rim_extension_ray_max_move_ratio;
   /// Radius of the empty circles around a non-rim centre that make a pocket (a length; 0: none).
   double pocket_radius = 0.0;
@@ -295,6 +309,53 @@ inline void points_near(const Vec3_array& P, const Vec3_array& PN, const Uniform
     }
 }
 
+/// The quadratic height field over the plane (q; e1, e2, n) fitted to `points` by weighted least
+/// squares, w_i = apss_weight(|p_i - q|^2, inv_h2): with (u, v, z) the offsets of p_i in that frame
+/// over the support h (so that the system's conditioning does not depend on the units),
+///   z = a0 + a1 u + a2 v + a3 u^2 + a4 u v + a5 v^2
+/// (a degree-2 jet, as CGAL's jet fitting, here about the candidate rather than a data point). Its
+/// normal at (u, v) is n - z_u e1 - z_v e2, normalised. It is trusted when its weighted mean normal
+/// misfit over the points, sum w_i (1 - n_jet(u_i, v_i) . n_i) / sum w_i, is at most max_misfit;
+/// then `out_p` = q + h a0 n (q lifted onto it along n) and `out_n` its normal there. False when the
+/// system is (nearly) singular, its reciprocal condition number at most jet_min_rcond (fewer than
+/// six points in general position), or the fit is not trusted.
+constexpr double jet_min_rcond = 1e-12;
+inline bool fit_height_jet(const Vec3_array& points, const Vec3_array& normals, const Vec3& q, const Vec3& n,
+                           const Vec3& e1, const Vec3& e2, double inv_h2, double max_misfit, Vec3& out_p, Vec3& out_n) {
+  using Mat6 = Eigen::Matrix<double, 6, 6>;
+  using Vec6 = Eigen::Matrix<double, 6, 1>;
+  const double inv_h = std::sqrt(inv_h2);
+  Mat6 A = Mat6::Zero();
+  Vec6 r = Vec6::Zero();
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Vec3 d = points[i] - q;
+    const double w = apss_weight(d.squaredNorm(), inv_h2);
+    const double u = d.dot(e1) * inv_h, v = d.dot(e2) * inv_h;
+    Vec6 m;
+    m << 1.0, u, v, u * u, u * v, v * v;
+    A.noalias() += w * m * m.transpose();
+    r.noalias() += (w * d.dot(n) * inv_h) * m;
+  }
+  const Eigen::LDLT<Mat6> ldlt(A);
+  if (ldlt.info() != Eigen::Success || !(ldlt.rcond() > jet_min_rcond)) return false;
+  const Vec6 a = ldlt.solve(r);
+  if (!a.allFinite()) return false;
+  double weight = 0.0, misfit = 0.0;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Vec3 d = points[i] - q;
+    const double w = apss_weight(d.squaredNorm(), inv_h2);
+    const double u = d.dot(e1) * inv_h, v = d.dot(e2) * inv_h;
+    const Vec3 nj =
+        (n - (a[1] + 2.0 * a[3] * u + a[4] * v) * e1 - (a[2] + a[4] * u + 2.0 * a[5] * v) * e2).normalized();
+    weight += w;
+    misfit += w * (1.0 - nj.dot(normals[i]));
+  }
+  if (!(weight > 0.0) || !(misfit <= max_misfit * weight)) return false;
+  out_p = q + (a[0] / inv_h) * n;
+  out_n = (n - a[1] * e1 - a[2] * e2).normalized();
+  return out_p.allFinite() && out_n.allFinite();
+}
+
 /// Buffers of interpolate_across (one per thread).
 struct Interpolation_buffers {
   std::vector<std::pair<double, Index>> near;  ///< (squared distance, index), sorted
@@ -370,7 +431,11 @@ inline bool interpolate_across(const Vec3_array& P, const Vec3_array& PN, const 
     weight += w;
     misfit += w * (1.0 - f.normal(b.points[i]).dot(b.normals[i]));
   }
-  if (!(weight > 0.0) || !(misfit <= s.interpolation_max_normal_misfit * weight)) return false;
+  if (!(weight > 0.0)) return false;
+  if (!(misfit <= s.interpolation_max_normal_misfit * weight))
+    return s.interpolation_jet_max_normal_misfit > 0.0 &&
+           fit_height_jet(b.points, b.normals, q, nc, e1, e2, inv_h2, s.interpolation_jet_max_normal_misfit, out_p,
+                          out_n);
   out_p = x;
   out_n = f.normal(x);
   return x.allFinite() && out_n.squaredNorm() > 0.0;
