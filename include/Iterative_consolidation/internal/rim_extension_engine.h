@@ -121,6 +121,10 @@ constexpr double rim_extension_interpolation_max_normal_misfit = 0.05;
 /// with its far points 0.190% -> 0.186%, and loses no other scan any; 0.03 / 0.035 recover more on
 /// knot1 (60.0 / 62.4%) with 0.193% / 0.228% of far points.
 constexpr double rim_extension_interpolation_jet_max_normal_misfit = 0.025;
+/// Smallest reciprocal condition number of the height field's 6x6 system (coordinates over the
+/// support, so a property of the points' layout, not of the units) below which it is not solved:
+/// a numerical guard only (the surrounded points of a real hole are far from it).
+constexpr double rim_extension_jet_min_rcond = 1e-12;
 /// An interpolated candidate k steps along its ray moves by at most min(this, max_move_ratio k)
 /// steps (measured with the gate: the far candidates are those that move most).
 constexpr double rim_extension_ray_max_move_ratio = 1.0;
@@ -317,9 +321,9 @@ inline void points_near(const Vec3_array& P, const Vec3_array& PN, const Uniform
 /// normal at (u, v) is n - z_u e1 - z_v e2, normalised. It is trusted when its weighted mean normal
 /// misfit over the points, sum w_i (1 - n_jet(u_i, v_i) . n_i) / sum w_i, is at most max_misfit;
 /// then `out_p` = q + h a0 n (q lifted onto it along n) and `out_n` its normal there. False when the
-/// system is (nearly) singular, its reciprocal condition number at most jet_min_rcond (fewer than
-/// six points in general position), or the fit is not trusted.
-constexpr double jet_min_rcond = 1e-12;
+/// system is (nearly) singular, its reciprocal condition number at most
+/// rim_extension_jet_min_rcond (fewer than six points in general position), or the fit is not
+/// trusted.
 inline bool fit_height_jet(const Vec3_array& points, const Vec3_array& normals, const Vec3& q, const Vec3& n,
                            const Vec3& e1, const Vec3& e2, double inv_h2, double max_misfit, Vec3& out_p, Vec3& out_n) {
   using Mat6 = Eigen::Matrix<double, 6, 6>;
@@ -337,7 +341,7 @@ inline bool fit_height_jet(const Vec3_array& points, const Vec3_array& normals, 
     r.noalias() += (w * d.dot(n) * inv_h) * m;
   }
   const Eigen::LDLT<Mat6> ldlt(A);
-  if (ldlt.info() != Eigen::Success || !(ldlt.rcond() > jet_min_rcond)) return false;
+  if (ldlt.info() != Eigen::Success || !(ldlt.rcond() > rim_extension_jet_min_rcond)) return false;
   const Vec6 a = ldlt.solve(r);
   if (!a.allFinite()) return false;
   double weight = 0.0, misfit = 0.0;
