@@ -573,6 +573,24 @@ TEST_CASE("apss_project: queries off a clean sphere land on it, order of the poi
   ICon::apss_project(const_reversed, queries, std::back_inserter(out2), pwn_np());
   CHECK(same_bits(out, out2));
 
+  // The same with a second sphere 300 radii away: the surface's grid is then hashed (its cells
+  // are numbered in the order of their first point, not by position), a path of its own.
+  {
+    auto two = pts;
+    for (const auto& p : pts) two.emplace_back(p.first + Vector_3(300.0, 0.0, 0.0), p.second);
+    auto two_reversed = two;
+    std::reverse(two_reversed.begin(), two_reversed.end());
+    std::vector<Point_with_normal> o1, o2;
+    ICon::apss_project(two, queries, std::back_inserter(o1), pwn_np());
+    ICon::apss_project(two_reversed, queries, std::back_inserter(o2), pwn_np());
+    CHECK(same_bits(o1, o2));
+    REQUIRE(o1.size() == out.size());
+    double apart = 0.0;  // the far sphere is outside every query's support (h from all spacings)
+    for (std::size_t i = 0; i < out.size(); ++i)
+      apart = std::max(apart, std::sqrt(CGAL::squared_distance(o1[i].first, out[i].first)));
+    CHECK(apart < 1e-9);
+  }
+
   // In place: permuting the input permutes the output, bit for bit.
   auto a = pts;
   add_gaussian_noise(a, 0.01, 9);

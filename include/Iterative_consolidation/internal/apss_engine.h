@@ -272,7 +272,7 @@ using Apss_knn_buffers = Per_thread<Knn_buffer>;
 class Apss_surface {
  public:
   /// Copies `points` and `normals` (same size, finite, non-zero normals) and builds the grid of
-  /// cells (1 + margin) h; h > 0. The canonical sort runs in parallel with a parallel tag (same result).
+  /// cells (1 + margin) h; h > 0. Sorts and copies in parallel with a parallel tag (same result).
   /// `margin`: the gather margin (apss_gather_margin; 0 gathers at every fit), for measurements.
   template <typename ConcurrencyTag = CGAL::Sequential_tag>
   void build(const Vec3_array& points, const Vec3_array& normals, double h, double margin = apss_gather_margin) {
@@ -280,10 +280,8 @@ class Apss_surface {
     margin_ = margin;
     inv_h2_ = 1.0 / (h * h);
     const std::size_t n = points.size();
-    std::vector<Index> order(n);
-    std::iota(order.begin(), order.end(), Index(0));
     // A total order (position, normal, then index: only identical oriented points, interchangeable
-    // in every sum, are ordered by index), so a parallel sort gives the sequential sort's result.
+    // in every sum, are ordered by index), so any sort gives the same result.
     auto less = [&](Index a, Index b) {
       const double* pa = points[a].data();
       const double* pb = points[b].data();
@@ -295,33 +293,57 @@ class Apss_surface {
         if (na[k] != nb[k]) return na[k] < nb[k];
       return a < b;
     };
-#ifdef CGAL_LINKED_WITH_TBB
-    if constexpr (is_parallel<ConcurrencyTag>())
-      tbb::parallel_sort(order.begin(), order.end(), less);
-    else
-      std::sort(order.begin(), order.end(), less);
-#else
-    std::sort(order.begin(), order.end(), less);
-#endif
-    // Canonical order -> grid cell order (the grid's stable sort keeps the canonical order within
-    // a cell); the arrays are stored in cell order so that a fit reads memory row by row.
-    Vec3_array canonical(n);
-    for (std::size_t k = 0; k < n; ++k) canonical[k] = points[order[k]];
+    // Stored order: grid cell order, canonical (`less`) within a cell, so that a fit reads memory
+    // row by row and its sums do not depend on the caller's order. A dense grid numbers its cells
+    // by position, whatever the points' order: its cells of the caller's points, each sorted by
+    // `less`, are that order. (A global sort followed by a gather, as a hashed grid needs, took
+    // 0.35 s per build on the 1M bench scan, 20x its 200k time: random reads out of cache; this
+    // way 0.18 s.)
     gather_radius_ = (1.0 + margin_) * h;
-    grid_.build(canonical.data(), n, gather_radius_);
-    const auto& cells = grid_.indices_in_cell_order();
-    original_.resize(n);
-    for (std::size_t k = 0; k < n; ++k) original_[k] = order[cells[k]];
+    grid_.build(points.data(), n, gather_radius_);
+    if (!grid_.is_hashed()) {
+      original_ = grid_.indices_in_cell_order();
+      const std::vector<Index>& offsets = grid_.cell_offsets();
+      for_each_index<ConcurrencyTag>(
+          grid_.cell_count(),
+          [&](std::size_t c) {
+            if (offsets[c + 1] - offsets[c] > 1)
+              std::sort(original_.begin() + offsets[c], original_.begin() + offsets[c + 1], less);
+          },
+          4096);
+    } else {
+      // Hashed cells are numbered in the order of their first point: sort globally first, so that
+      // the cells' numbering (the order of a scan of all non-empty cells) is canonical too.
+      std::vector<Index> order(n);
+      std::iota(order.begin(), order.end(), Index(0));
+#ifdef CGAL_LINKED_WITH_TBB
+      if constexpr (is_parallel<ConcurrencyTag>())
+        tbb::parallel_sort(order.begin(), order.end(), less);
+      else
+        std::sort(order.begin(), order.end(), less);
+#else
+      std::sort(order.begin(), order.end(), less);
+#endif
+      Vec3_array canonical(n);
+      for (std::size_t k = 0; k < n; ++k) canonical[k] = points[order[k]];
+      grid_.build(canonical.data(), n, gather_radius_);
+      const auto& cells = grid_.indices_in_cell_order();
+      original_.resize(n);
+      for (std::size_t k = 0; k < n; ++k) original_[k] = order[cells[k]];
+    }
     stored_.resize(n);
-    for (std::size_t k = 0; k < n; ++k) stored_[original_[k]] = Index(k);
     points_.resize(n);
     normals_.resize(n);
-    for (std::size_t k = 0; k < n; ++k) {
-      points_[k] = points[original_[k]];
-      const Vec3& nn = normals[original_[k]];
-      const double l = nn.norm();
-      normals_[k] = l > 0.0 ? Vec3(nn / l) : Vec3::Zero();
-    }
+    for_each_index<ConcurrencyTag>(
+        n,
+        [&](std::size_t k) {  // a permutation: each slot written once
+          stored_[original_[k]] = Index(k);
+          points_[k] = points[original_[k]];
+          const Vec3& nn = normals[original_[k]];
+          const double l = nn.norm();
+          normals_[k] = l > 0.0 ? Vec3(nn / l) : Vec3::Zero();
+        },
+        4096);
     grid_.build(points_.data(), n, gather_radius_);  // grid index == stored index now
   }
 

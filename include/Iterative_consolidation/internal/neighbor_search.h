@@ -95,8 +95,9 @@ class Ball_buffer {
 /// `build()` reuses every buffer: rebuilding for particles that moved costs no allocation unless the
 /// point count or the grid grows.
 ///
-/// Query: visits the cells overlapping the cube [q - r, q + r]^3 (dense index: the rows of cells along
-/// x, each clipped to the ball, see `visit_rows`) and tests each of their points,
+/// Query: visits the cells overlapping the cube [q - r, q + r]^3 (the rows of cells along x, each
+/// clipped to the ball, see `visit_rows`; a dense row is one run of points, a hashed one a run per
+/// non-empty cell) and tests each of their points,
 /// O(cells visited + points in them); when the cube covers more cells than are non-empty (huge
 /// radius) the non-empty cells are scanned instead, so a query never costs more than O(n + cells).
 /// No allocation.
@@ -104,10 +105,12 @@ class Ball_buffer {
 /// Thread-safety: `build()` is not; const members may be called concurrently once built.
 class Uniform_grid {
  public:
-  /// Dense cells allowed per point before switching to the hashed cell index. 8 covers a 1M-point
-  /// noisy sphere at 30-60 neighbours per ball (about 4 cells per point) while capping the offsets
-  /// array at 32 bytes per point.
-  static constexpr double dense_cells_per_point = 8.0;
+  /// Dense cells allowed per point before switching to the hashed cell index (a hashed query looks
+  /// up each cell of its rows). 16 keeps the grid of WLOP's particles dense on the 1M bench scan
+  /// (49 740 particles in 509 000 cells: hashed at 8, their gathers took 0.8 s more of the run's
+  /// 5.6 s of WLOP; benchmarks.md, session 17), while capping the offsets array at 64 bytes per
+  /// point; a 1M-point scan's own grids need 1-5 cells per point.
+  static constexpr double dense_cells_per_point = 16.0;
   /// Small sets may always use a dense grid of this many cells (256 KiB of offsets).
   static constexpr std::size_t min_dense_cells = std::size_t(1) << 16;
   /// Cells per axis are capped at 2^21 so that a cell key packs into 63 bits; a requested cell size
@@ -243,16 +246,17 @@ class Uniform_grid {
   /// `no_index` to keep all) with `min_squared_distance <= squared_distance(points[i], q) <= radius^2`,
   /// in the order of `for_each_in_ball()`; returns how many points i != self lie in the ball, those
   /// closer than min_squared_distance included (CGAL's "ball hits"). Same exactness and
-  /// complexity as `for_each_in_ball()`; the dense path is branch-free per point (the in-ball test
-  /// of a surface sampling fails for about 2/3 of the visited points, unpredictably), which is why
-  /// it is faster than the callback form when the caller then evaluates a kernel over the buffer.
+  /// complexity as `for_each_in_ball()`; it is branch-free per point (the in-ball test of a surface
+  /// sampling fails for about 2/3 of the visited points, unpredictably), which is why it is faster
+  /// than the callback form when the caller then evaluates a kernel over the buffer (in a hashed
+  /// grid, per cell rather than per row).
   /// Thread-safe (const); no allocation once `out` has grown to the largest ball.
   std::size_t gather_in_ball(const Vec3& q, double radius, Index self, double min_squared_distance,
                              Ball_buffer& out) const {
     out.n_ = 0;
     std::size_t hits = 0;
     const double r2 = radius * radius, lo2 = min_squared_distance;
-    if (!hashed_) {
+    {
       const double qx = q.x(), qy = q.y(), qz = q.z();
       visit_rows(q, radius, [&, qx, qy, qz, r2, lo2, self](Index begin, Index end) {
         // Two passes over the row, locals only (stores through the buffer could alias captured
@@ -287,16 +291,6 @@ class Uniform_grid {
         out.n_ = n;
         hits += row_hits;
       });
-    } else {
-      visit_ball(q, radius, [&](Index i, double d2) {
-        if (i == self) return;
-        ++hits;
-        if (d2 < lo2) return;
-        out.reserve_more(1);
-        out.ids_[out.n_] = i;
-        out.d2_[out.n_] = d2;
-        ++out.n_;
-      });
     }
     return hits;
   }
@@ -315,6 +309,10 @@ class Uniform_grid {
   /// Original indices in cell order. Looping queries in this order (writing results into per-point
   /// arrays) gives neighbouring queries neighbouring memory, which is faster on unordered scans.
   const std::vector<Index>& indices_in_cell_order() const { return sorted_ids_; }
+  /// Cell ranges of `indices_in_cell_order()`: cell c holds positions [offsets[c], offsets[c+1]),
+  /// c < cell_count(). Dense cells are numbered by their (z, y, x) coordinates, which depend on the
+  /// points' positions only; hashed cells in the order of their first point in the array.
+  const std::vector<Index>& cell_offsets() const { return offsets_; }
 
  private:
   static constexpr std::uint64_t empty_key = ~std::uint64_t(0);
@@ -408,8 +406,11 @@ class Uniform_grid {
     return true;
   }
 
-  // Dense grid only: calls row(begin, end) for the sorted-array runs that can hold points of the
-  // ball, in increasing (z, y, x) cell order. A row of cells along x is one contiguous run; within
+  // Calls row(begin, end) for the sorted-array runs that can hold points of the ball, in
+  // increasing (z, y, x) cell order. In a dense grid a row of cells along x is one contiguous run;
+  // in a hashed one each non-empty cell of the row's clipped range is a run of its own (unless the
+  // cube holds more cells than the grid has non-empty ones: then every non-empty cell meeting the
+  // cube, in the order of its first point, as `visit_ball()` documents). Within
   // the cube, a row whose (y, z) slab lies farther than r from q is skipped, and the others are
   // clipped to the cells meeting the chord [q.x - w, q.x + w], w = sqrt(r^2 - d_yz^2) (the ball's
   // x-extent at that slab distance). For cubic cells of side r this scans ~0.76x the cube's 27
@@ -422,6 +423,22 @@ class Uniform_grid {
     if (n_ == 0 || !(radius >= 0.0)) return;
     std::int64_t lo[3], hi[3];
     if (!cube_cells(q, radius, lo, hi)) return;
+    if (hashed_) {
+      double range_cells = 1.0;
+      for (int d = 0; d < 3; ++d) range_cells *= double(hi[d] - lo[d] + 1);
+      if (range_cells > double(cell_count_)) {
+        // Huge cube: cheaper to walk the non-empty cells than the cube.
+        const std::uint64_t m21 = (std::uint64_t(1) << 21) - 1;
+        for (std::size_t cidx = 0; cidx < cell_count_; ++cidx) {
+          const std::uint64_t key = cell_keys_[cidx];
+          const std::int64_t x = std::int64_t(key & m21), y = std::int64_t((key >> 21) & m21),
+                             z = std::int64_t(key >> 42);
+          if (x < lo[0] || x > hi[0] || y < lo[1] || y > hi[1] || z < lo[2] || z > hi[2]) continue;
+          if (offsets_[cidx] < offsets_[cidx + 1]) row(offsets_[cidx], offsets_[cidx + 1]);
+        }
+        return;
+      }
+    }
     double u[3], umax = 0.0;
     for (int d = 0; d < 3; ++d) {
       u[d] = (q[d] - origin_[d]) * inv_cell_[d];
@@ -448,6 +465,16 @@ class Uniform_grid {
         const std::int64_t x0 = a <= double(lo[0]) ? lo[0] : std::int64_t(a);
         const std::int64_t x1 = b >= double(hi[0]) ? hi[0] : std::int64_t(b);
         if (x0 > x1) continue;
+        if (hashed_) {
+          for (std::int64_t x = x0; x <= x1; ++x) {
+            const std::int64_t c3[3] = {x, y, z};
+            const std::int64_t id = find_key(pack(c3));
+            if (id < 0) continue;
+            const Index begin = offsets_[std::size_t(id)], end = offsets_[std::size_t(id) + 1];
+            if (begin < end) row(begin, end);
+          }
+          continue;
+        }
         const std::int64_t r0 = dims_[0] * (y + dims_[1] * z);
         const Index begin = offsets_[std::size_t(r0 + x0)], end = offsets_[std::size_t(r0 + x1 + 1)];
         if (begin < end) row(begin, end);
@@ -459,33 +486,7 @@ class Uniform_grid {
   void visit_ball(const Vec3& q, double radius, G&& g) const {
     if (n_ == 0 || !(radius >= 0.0)) return;
     const double r2 = radius * radius;
-    if (!hashed_) {
-      visit_rows(q, radius, [&](Index begin, Index end) { scan(begin, end, q, r2, g); });
-      return;
-    }
-    std::int64_t lo[3], hi[3];
-    if (!cube_cells(q, radius, lo, hi)) return;
-    double range_cells = 1.0;
-    for (int d = 0; d < 3; ++d) range_cells *= double(hi[d] - lo[d] + 1);
-    if (range_cells > double(cell_count_)) {
-      // Huge cube: cheaper to walk the non-empty cells than the cube.
-      const std::uint64_t m21 = (std::uint64_t(1) << 21) - 1;
-      for (std::size_t cidx = 0; cidx < cell_count_; ++cidx) {
-        const std::uint64_t key = cell_keys_[cidx];
-        const std::int64_t x = std::int64_t(key & m21), y = std::int64_t((key >> 21) & m21),
-                           z = std::int64_t(key >> 42);
-        if (x < lo[0] || x > hi[0] || y < lo[1] || y > hi[1] || z < lo[2] || z > hi[2]) continue;
-        scan(offsets_[cidx], offsets_[cidx + 1], q, r2, g);
-      }
-    } else {
-      for (std::int64_t z = lo[2]; z <= hi[2]; ++z)
-        for (std::int64_t y = lo[1]; y <= hi[1]; ++y)
-          for (std::int64_t x = lo[0]; x <= hi[0]; ++x) {
-            const std::int64_t c3[3] = {x, y, z};
-            const std::int64_t id = find_key(pack(c3));
-            if (id >= 0) scan(offsets_[std::size_t(id)], offsets_[std::size_t(id) + 1], q, r2, g);
-          }
-    }
+    visit_rows(q, radius, [&](Index begin, Index end) { scan(begin, end, q, r2, g); });
   }
 
   std::size_t n_ = 0;

@@ -75,6 +75,7 @@
 #include <Eigen/Cholesky>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -301,13 +302,23 @@ inline bool has_far_side(const Vec3_array& S, const Vec3_array& SN, Index c, con
   return false;
 }
 
-/// The points of P (with their normals) within `reach` of some query, in P's order.
-inline void points_near(const Vec3_array& P, const Vec3_array& PN, const Uniform_grid& grid_of_p,
-                        const Vec3_array& queries, double reach, Vec3_array& SP, Vec3_array& SPN) {
-  std::vector<std::uint8_t> near(P.size(), 0);
-  for (const Vec3& q : queries) grid_of_p.for_each_in_ball(q, reach, [&](Index k, double) { near[k] = 1; });
+/// The points of P (with their normals) within `reach` of some query, in P's order. The queries
+/// run in parallel (at 1M points, 155 000 queries took 0.9 s on one thread); several may mark one
+/// point, all with the same value, so the result does not depend on their order.
+template <typename ConcurrencyTag>
+void points_near(const Vec3_array& P, const Vec3_array& PN, const Uniform_grid& grid_of_p, const Vec3_array& queries,
+                 double reach, Vec3_array& SP, Vec3_array& SPN) {
+  std::vector<std::atomic<std::uint8_t>> near(P.size());
+  for (auto& f : near) f.store(0, std::memory_order_relaxed);
+  for_each_index<ConcurrencyTag>(
+      queries.size(),
+      [&](std::size_t q) {
+        grid_of_p.for_each_in_ball(queries[q], reach,
+                                   [&](Index k, double) { near[k].store(1, std::memory_order_relaxed); });
+      },
+      64);
   for (std::size_t k = 0; k < P.size(); ++k)
-    if (near[k]) {
+    if (near[k].load(std::memory_order_relaxed)) {
       SP.push_back(P[k]);
       SPN.push_back(PN[k]);
     }
@@ -565,7 +576,7 @@ bool extend_rims(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
       const double reach = support * (1.0 + apss_gather_margin) + (1.0 + s.max_move_ratio) * double(s.steps) * s.step;
       grid_of_p.build(P.data(), P.size(), reach);
       Vec3_array SP, SPN;
-      rim_detail::points_near(P, PN, grid_of_p, queries, reach, SP, SPN);
+      rim_detail::points_near<ConcurrencyTag>(P, PN, grid_of_p, queries, reach, SP, SPN);
       surface.build<ConcurrencyTag>(SP, SPN, support);
     }
     Vec3_array projected, projected_normals;
@@ -587,7 +598,7 @@ bool extend_rims(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
         const double wide_support = s.wide_support_factor * support;
         const double reach = wide_support * (1.0 + apss_gather_margin) + s.step;
         Vec3_array SP, SPN;
-        rim_detail::points_near(P, PN, grid_of_p, wide_queries, reach, SP, SPN);
+        rim_detail::points_near<ConcurrencyTag>(P, PN, grid_of_p, wide_queries, reach, SP, SPN);
         wide_surface.build<ConcurrencyTag>(SP, SPN, wide_support);
         apss_project_all<ConcurrencyTag>(wide_surface, wide_queries, Apss_projection_settings{}, wide_points,
                                          wide_normals, wide_defined, [](double) { return true; });
