@@ -405,6 +405,9 @@ ICon::Consolidation_report run(std::vector<Point_with_normal>& points, const Opt
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Opt-in (index.md, "Memory"): this program owns its process. Measured on the bench's scans: 2%
+  // faster at 200k points, 7% at 1M (benchmarks.md, session 17).
+  ICon::set_huge_page_arrays(true);
   Options o;
   try {
     bool help = false;

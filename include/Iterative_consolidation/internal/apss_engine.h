@@ -265,9 +265,10 @@ using Apss_knn_buffers = Per_thread<Knn_buffer>;
 
 /// \brief The oriented point set that defines an APSS, indexed for fits of support h.
 ///
-/// Points are stored in a canonical order (lexicographic in position, then normal) before the
-/// grid is built, so that the order of every fit's sums, hence every result bit, is independent of
-/// the order the caller gave the points in; `stored_index(i)` maps a caller index to its slot.
+/// Points are stored in grid cell order, and within a cell in a canonical order (lexicographic in
+/// position, then normal), so that the order of every fit's sums, hence every result bit, is
+/// independent of the order the caller gave the points in; `stored_index(i)` maps a caller index
+/// to its slot.
 /// Normals are normalised on build (the callers refuse zero normals). Thread-safe once built.
 class Apss_surface {
  public:

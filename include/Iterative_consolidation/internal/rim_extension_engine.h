@@ -473,8 +473,8 @@ inline std::uint64_t cell_hash(std::int64_t ix, std::int64_t iy, std::int64_t iz
 ///
 /// The APSS surface is built over the points of P near the first front's candidates only (within
 /// the support, its gather margin and the fronts' reach): a fit reads only the points within the
-/// support, so the surface over that subset is P's surface there, and its build (a canonical sort
-/// and a grid) costs the rims, not the whole scan.
+/// support, so the surface over that subset is P's surface there, and its build (grids and a
+/// canonical sort per cell) costs the rims, not the whole scan.
 template <typename ConcurrencyTag, typename KeepGoing>
 bool extend_rims(const Vec3_array& P, const Vec3_array& PN, const std::vector<std::uint8_t>& is_centre,
                  const std::vector<std::uint8_t>& blocked, double support, const Rim_extension_settings& s,
