@@ -125,6 +125,23 @@ std::vector<Point_3> cgal_points(const ICon::internal::Vec3_array& v) {
   return r;
 }
 
+/// The rim extension with the parallel tag gives the sequential run's points and normals bit for
+/// bit, and its counts of interpolated points and pocket centres where the caller has them.
+void check_rims_same_in_parallel(const ICon::internal::Vec3_array& P, const ICon::internal::Vec3_array& N,
+                                 const std::vector<std::uint8_t>& centres, const std::vector<std::uint8_t>& blocked,
+                                 double support, const ICon::internal::Rim_extension_settings& rs,
+                                 const ICon::internal::Vec3_array& out, const ICon::internal::Vec3_array& out_n,
+                                 std::optional<std::size_t> interpolated, std::optional<std::size_t> pockets) {
+  ICon::internal::Vec3_array par, par_n;
+  std::size_t par_interpolated = 0, par_pockets = 0;
+  REQUIRE(ICon::internal::extend_rims<CGAL::Parallel_if_available_tag>(
+      P, N, centres, blocked, support, rs, par, par_n, [] { return true; }, &par_interpolated, &par_pockets));
+  CHECK(par == out);
+  CHECK(par_n == out_n);
+  if (interpolated) CHECK(par_interpolated == *interpolated);
+  if (pockets) CHECK(par_pockets == *pockets);
+}
+
 /// Fraction of `samples` with a point of P or `added` within `radius` (a hole's coverage).
 double covered_fraction(const ICon::internal::Vec3_array& P, const ICon::internal::Vec3_array& added,
                         const std::vector<Point_3>& samples, double radius) {
@@ -503,13 +520,7 @@ TEST_CASE("iterative_consolidation: the rim extension interpolates across a hole
   CHECK(c1 >= 0.95);
   CHECK(c1 >= c_plain + 0.5);
   // The same points, bit for bit, in parallel.
-  Vec3_array par, par_n;
-  std::size_t par_interpolated = 0;
-  REQUIRE(extend_rims<CGAL::Parallel_if_available_tag>(
-      P, N, all, none, support, rs, par, par_n, [] { return true; }, &par_interpolated));
-  CHECK(par == out);
-  CHECK(par_n == out_n);
-  CHECK(par_interpolated == interpolated);
+  check_rims_same_in_parallel(P, N, all, none, support, rs, out, out_n, interpolated, std::nullopt);
 }
 
 TEST_CASE("iterative_consolidation: the interpolation across a saddle's hole falls back on a quadratic height field",
@@ -603,13 +614,7 @@ TEST_CASE("iterative_consolidation: the interpolation across a saddle's hole fal
   CHECK(c1 >= 0.95);
   CHECK(c1 >= c_sphere + 0.15);
   // The same points, bit for bit, in parallel.
-  Vec3_array par, par_n;
-  std::size_t par_interpolated = 0;
-  REQUIRE(extend_rims<CGAL::Parallel_if_available_tag>(
-      P, N, all, none, support, rs, par, par_n, [] { return true; }, &par_interpolated));
-  CHECK(par == out);
-  CHECK(par_n == out_n);
-  CHECK(par_interpolated == interpolated);
+  check_rims_same_in_parallel(P, N, all, none, support, rs, out, out_n, interpolated, std::nullopt);
 }
 
 TEST_CASE("iterative_consolidation: the rim extension fills pockets too narrow for its rim rule", "[consolidation]") {
@@ -699,13 +704,7 @@ TEST_CASE("iterative_consolidation: the rim extension fills pockets too narrow f
   CHECK(c1 >= c_plain + 0.05);
   CHECK(f1 >= f_plain + 0.2);
   // The same points, bit for bit, in parallel.
-  Vec3_array par, par_n;
-  std::size_t par_pockets = 0;
-  REQUIRE(extend_rims<CGAL::Parallel_if_available_tag>(
-      P, N, all, none, support, rs, par, par_n, [] { return true; }, nullptr, &par_pockets));
-  CHECK(par == out);
-  CHECK(par_n == out_n);
-  CHECK(par_pockets == pockets);
+  check_rims_same_in_parallel(P, N, all, none, support, rs, out, out_n, std::nullopt, pockets);
 
   // No pocket in the jittered sampling itself, nor past an open border (a hemisphere), nor next to
   // blocked points.

@@ -314,7 +314,8 @@ class Apss_surface {
           4096);
     } else {
       // Hashed cells are numbered in the order of their first point: sort globally first, so that
-      // the cells' numbering (the order of a scan of all non-empty cells) is canonical too.
+      // the cells' numbering (the order of a scan of all non-empty cells) is canonical too, and
+      // rebuild (the grid of the caller's order, built above, only told which case this is).
       std::vector<Index> order(n);
       std::iota(order.begin(), order.end(), Index(0));
 #ifdef CGAL_LINKED_WITH_TBB
