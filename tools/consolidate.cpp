@@ -15,6 +15,7 @@
 #include <tbb/global_control.h>
 #endif
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -74,10 +75,15 @@ const char* usage_text =
     "  --no-pockets             the rim extension does not fill pockets (empty circles of one to\n"
     "                           four selection radii, too narrow for its rim rule: their centres\n"
     "                           are added where the scan surrounds them; default: filled)\n"
-    "  --no-densify             skip the last stage, the densification of the regions the scan\n"
-    "                           samples sparsely (the points themselves up-sampled to the spacing,\n"
-    "                           new points on the scan's APSS surface, then the rims those regions\n"
-    "                           show extended once more; default: densified)\n"
+    "  --no-densify             skip the densification of the regions the scan samples sparsely\n"
+    "                           (the points themselves up-sampled to the spacing, new points on the\n"
+    "                           scan's APSS surface, then the rims those regions show extended once\n"
+    "                           more; default: densified)\n"
+    "  --no-close-holes         skip the last stage, the closure of the holes that remain (by the\n"
+    "                           zero set of a watertight Poisson implicit of the points, where it\n"
+    "                           is a disk in front of the points around it; default: closed)\n"
+    "  --hole-closure-points N  points of that implicit at most (default 10000; more resolves\n"
+    "                           narrower holes, at about 30 microseconds per point)\n"
     "  --spacing S              target spacing of the up-sampling (default the input's spacing)\n"
     "  --radius R               WLOP ball radius, h = 2R (default L_avg of the particles)\n"
     "  --drop-ratio F           stop when new points drop by less than F per iteration (default 0.4)\n"
@@ -105,10 +111,11 @@ struct Options {
   ICon::Orientation_policy policy = ICon::Orientation_policy::PRIORITY_PROPAGATION;
   std::optional<double> mean_shift_factor, particles, noise_distance, selection_radius, rim_reach, spacing, radius,
       drop_ratio, min_new_fraction, min_component_fraction;
-  std::optional<long long> iterations, wlop_iterations, repulsion_passes, rim_steps, normal_neighbors, threads;
+  std::optional<long long> iterations, wlop_iterations, repulsion_passes, rim_steps, normal_neighbors, threads,
+      hole_closure_points;
   std::optional<unsigned long long> seed;
   bool plain_wlop = false, no_particle_outliers = false, no_noise_removal = false, no_projection = false,
-       no_pockets = false, no_densify = false, quiet = false, ascii = false;
+       no_pockets = false, no_densify = false, no_close_holes = false, quiet = false, ascii = false;
 };
 
 double parse_real(const std::string& opt, const std::string& v) {
@@ -158,6 +165,10 @@ Options parse(int argc, char** argv, bool& help) {
       o.no_pockets = true;
     else if (a == "--no-densify")
       o.no_densify = true;
+    else if (a == "--no-close-holes")
+      o.no_close_holes = true;
+    else if (a == "--hole-closure-points")
+      o.hole_closure_points = parse_integer(a, value());
     else if (a == "--noise-distance")
       o.noise_distance = parse_real(a, value());
     else if (a == "--normal-neighbors")
@@ -277,7 +288,10 @@ std::string json_report(const Options& o, const ICon::Consolidation_report& r) {
     << o.rim_steps.value_or(static_cast<long long>(ICon::internal::consolidation_default_rim_extension_steps))
     << ", \"rim_interpolation_reach\": " << r.rim_interpolation_reach
     << ", \"fill_pockets\": " << (o.no_pockets ? "false" : "true")
-    << ", \"densify_sparse_regions\": " << (o.no_densify ? "false" : "true") << ", \"spacing\": " << r.spacing
+    << ", \"densify_sparse_regions\": " << (o.no_densify ? "false" : "true")
+    << ", \"close_holes\": " << (o.no_close_holes ? "false" : "true") << ", \"hole_closure_max_points\": "
+    << o.hole_closure_points.value_or(static_cast<long long>(ICon::internal::hole_closure_default_max_implicit_points))
+    << ", \"spacing\": " << r.spacing
     << ", \"drop_ratio\": " << o.drop_ratio.value_or(ICon::internal::consolidation_default_drop_ratio)
     << ", \"min_new_fraction\": " << o.min_new_fraction.value_or(ICon::internal::consolidation_default_min_new_fraction)
     << ", \"min_component_fraction\": "
@@ -296,11 +310,13 @@ std::string json_report(const Options& o, const ICon::Consolidation_report& r) {
     << ", \"rim_extension_points\": " << r.rim_extension_points
     << ", \"rim_interpolated_points\": " << r.rim_interpolated_points
     << ", \"rim_pocket_points\": " << r.rim_pocket_points << ", \"densified_points\": " << r.densified_points
-    << ", \"densified_rim_points\": " << r.densified_rim_points << ", \"output_points\": " << r.output_points
+    << ", \"densified_rim_points\": " << r.densified_rim_points << ", \"closed_hole_points\": " << r.closed_hole_points
+    << ", \"closed_holes\": " << r.closed_holes << ", \"output_points\": " << r.output_points
     << ",\n  \"input_normals_used\": " << (r.input_normals_used ? "true" : "false") << ", \"termination\": \""
     << termination_name(r.termination) << "\", \"time_normals\": " << r.time_normals
     << ", \"time_rim_extension\": " << r.time_rim_extension << ", \"time_densification\": " << r.time_densification
-    << ", \"time_total\": " << r.time_total << ",\n  \"iterations\": [";
+    << ", \"time_hole_closure\": " << r.time_hole_closure << ", \"time_total\": " << r.time_total
+    << ",\n  \"iterations\": [";
   for (std::size_t i = 0; i < r.iterations.size(); ++i) {
     const auto& it = r.iterations[i];
     s << (i ? ",\n" : "\n") << "    {\"alive_particles\": " << it.alive_particles
@@ -363,6 +379,10 @@ ICon::Consolidation_report run(std::vector<Point_with_normal>& points, const Opt
                 .project_added_points(!o.no_projection)
                 .fill_pockets(!o.no_pockets)
                 .densify_sparse_regions(!o.no_densify)
+                .close_holes(!o.no_close_holes)
+                .hole_closure_max_points(std::size_t(std::max(  // a negative count: refused as 0
+                    0LL, o.hole_closure_points.value_or(
+                             static_cast<long long>(ICon::internal::hole_closure_default_max_implicit_points)))))
                 .number_of_rim_extension_steps(o.rim_steps.value_or(
                     static_cast<long long>(ICon::internal::consolidation_default_rim_extension_steps)))
                 .number_of_repulsion_passes(

@@ -290,6 +290,7 @@ Pipeline_result run_ours(const std::vector<Point_3>& scan) {
   r.stages.push_back({"selection", selection});
   r.stages.push_back({"rim extension", rep.time_rim_extension});
   r.stages.push_back({"densification", rep.time_densification});
+  r.stages.push_back({"hole closure", rep.time_hole_closure});
   return r;
 }
 

@@ -199,9 +199,11 @@ int main(int argc, char** argv) {
       "%.2f s\n",
       report.rim_extension_points, report.rim_interpolated_points, report.rim_pocket_points, report.time_rim_extension);
   std::printf(
-      "    last: %zu points added by the densification of the sparse regions, %zu by the extension of their rims, "
+      "    then: %zu points added by the densification of the sparse regions, %zu by the extension of their rims, "
       "%.2f s\n",
       report.densified_points, report.densified_rim_points, report.time_densification);
+  std::printf("    last: %zu points added by the closure of %zu remaining holes, %.2f s\n", report.closed_hole_points,
+              report.closed_holes, report.time_hole_closure);
   std::printf("  wrote %s\n", out.c_str());
   // One line the test suite checks (examples/Iterative_consolidation/CMakeLists.txt).
   std::printf("\n  consolidation check: completeness %s, outliers %s\n",

@@ -84,8 +84,9 @@ std::size_t estimate_consolidation_normals(const Vec3_array& points, const Kd_tr
 /// draws `m_i = 2 m |P^i| / |P^0|` alive particles from the points just added; the earlier
 /// particles become static. Termination: ALGORITHMS.md 6.3. After the loop, the points of small
 /// connected components are removed (`min_component_fraction`), the rim extension fills the
-/// strips along the scan's rims (`number_of_rim_extension_steps`), and the sparse regions are
-/// densified and the rims they show extended (`densify_sparse_regions`).
+/// strips along the scan's rims (`number_of_rim_extension_steps`), the sparse regions are
+/// densified and the rims they show extended (`densify_sparse_regions`), and the holes that remain
+/// are closed by a watertight implicit where it is safe to (`close_holes`).
 ///
 /// \tparam ConcurrencyTag `CGAL::Sequential_tag`, `CGAL::Parallel_tag` or
 ///         `CGAL::Parallel_if_available_tag`; the result is bit-identical for all of them and for
@@ -190,6 +191,23 @@ std::size_t estimate_consolidation_normals(const Vec3_array& points, const Kd_tr
 ///    such a densified point (counted in
 ///    `Consolidation_report::densified_rim_points`; consolidation.md, "The rims of the densified
 ///    regions"). `false` switches both off.
+///  - `close_holes` (default `true`): the last stage (ours; consolidation.md, "Closing the
+///    remaining holes"): the points (thinned on a grid to at most `hole_closure_max_points`) define
+///    CGAL's Poisson implicit function (`CGAL::Poisson_reconstruction_function`, solved once); its
+///    zero set, walked on a grid of the thinning's cell size within the reach (the last iteration's
+///    h) of the points, is cut where no point lies within 1.5 target spacings: the holes' surfaces.
+///    One is kept when it is a disk (a bridge between two close sheets, or the closure of an open
+///    border wider than twice the reach, is an annulus), lies on average neither far behind nor far
+///    in front of the tangent planes of its 8 nearest points (mean elevation between -0.5 and 0.5:
+///    a sheet across a crevice's mouth, a bulge over a gap) and has no anchor or context point among
+///    them; its samples, moved onto the zero set, with the implicit's gradient as normal, are added
+///    at least one target spacing apart and 1.5 from the points, unless one lies in front of the
+///    tangent planes of more than 60% of the points within 4 target spacings (counted in
+///    `Consolidation_report::closed_hole_points`, the holes in `closed_holes`). The implicit costs
+///    about 30 microseconds per point of its input (about 0.3 s at the default), whatever the
+///    input's size; the whole stage took 0.37 s on a 200k-point scan and 0.84 s on a 1M one.
+///  - `hole_closure_max_points` (default 10 000, at least 100): the size of the implicit's input;
+///    more resolves narrower holes and costs proportionally more.
 ///  - `target_spacing` (default: the input's mean positive nearest-neighbour distance): spacing of
 ///    the up-sampling; fixed from outside for a tiled run.
 ///  - `neighbor_radius` (default: L_avg of the particles, recomputed each iteration): WLOP ball
@@ -278,6 +296,10 @@ Consolidation_report iterative_consolidation(PointRange& points,
   s.fill_pockets = value_option(np, ICon::internal_np::fill_pockets, consolidation_default_fill_pockets);
   s.densify_sparse_regions =
       value_option(np, ICon::internal_np::densify_sparse_regions, consolidation_default_densify_sparse_regions);
+  s.close_holes = value_option(np, ICon::internal_np::close_holes, consolidation_default_close_holes);
+  s.hole_closure_max_implicit_points =
+      count_option(fn, "hole_closure_max_points", np, ICon::internal_np::hole_closure_max_points,
+                   hole_closure_default_max_implicit_points, hole_closure_min_points, std::size_t(1) << 26);
   s.spacing = real_option(fn, "target_spacing", np, ICon::internal_np::target_spacing, 0.0, positive_reals());
   s.radius = real_option(fn, "neighbor_radius", np, CGAL::internal_np::neighbor_radius, 0.0, positive_reals());
   s.noise_threshold =

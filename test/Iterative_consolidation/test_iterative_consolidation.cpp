@@ -285,8 +285,9 @@ TEST_CASE("iterative_consolidation: the added points are projected onto the scan
     return e;
   };
   std::vector<Point_with_normal> projected = holed, unprojected = holed;
-  const auto rp = ICon::iterative_consolidation(projected, maps());
-  const auto ru = ICon::iterative_consolidation(unprojected, maps().project_added_points(false));
+  // (the hole closure off in both: it would close the cap on a Poisson implicit, not on the APSS)
+  const auto rp = ICon::iterative_consolidation(projected, maps().close_holes(false));
+  const auto ru = ICon::iterative_consolidation(unprojected, maps().project_added_points(false).close_holes(false));
   const std::size_t kept_p = projected.size() - rp.added_points, kept_u = unprojected.size() - ru.added_points;
   REQUIRE(rp.removed_input_points == 0);
   REQUIRE(ru.removed_input_points == 0);
@@ -321,7 +322,9 @@ TEST_CASE("iterative_consolidation: a selected point with no surface of the scan
   // they were not (mean |r - 1| of the unprojected points: see the test above).
   const std::vector<Point_with_normal> holed = random_unit_sphere(8000, 5, [](double z) { return std::abs(z) < 0.12; });
   std::vector<Point_with_normal> out = holed;
-  const auto rep = ICon::iterative_consolidation(out, maps().number_of_rim_extension_steps(0));
+  // (the hole closure off: its points lie on a Poisson implicit, not on the APSS; the band is an
+  // annulus, which it leaves open anyway)
+  const auto rep = ICon::iterative_consolidation(out, maps().number_of_rim_extension_steps(0).close_holes(false));
   std::size_t unsupported = 0, selected = 0;
   for (const auto& it : rep.iterations) {
     unsupported += it.unsupported_points;
@@ -452,10 +455,10 @@ TEST_CASE("iterative_consolidation: the rim extension fills a narrow strip and s
   CHECK(rh.rim_extension_points == 0);
   Scanned s = make_scan("bear", 0.0025, 0.0, 160);
   std::vector<Point_with_normal> with_rim = s.points, without_rim = s.points;
-  // (the densification, the last stage, off in both: its points depend on the rim points)
-  const auto r1 = ICon::iterative_consolidation(with_rim, maps().densify_sparse_regions(false));
-  const auto r0 =
-      ICon::iterative_consolidation(without_rim, maps().number_of_rim_extension_steps(0).densify_sparse_regions(false));
+  // (the densification and the hole closure off in both: their points depend on the rim points)
+  const auto r1 = ICon::iterative_consolidation(with_rim, maps().densify_sparse_regions(false).close_holes(false));
+  const auto r0 = ICon::iterative_consolidation(
+      without_rim, maps().number_of_rim_extension_steps(0).densify_sparse_regions(false).close_holes(false));
   std::printf("bear scan: %zu rim points, %zu added by the loop, %.4f s\n", r1.rim_extension_points, r0.added_points,
               r1.time_rim_extension);
   CHECK(r0.rim_extension_points == 0);
@@ -854,13 +857,13 @@ TEST_CASE("iterative_consolidation: the densification fills a sparsely sampled c
   CHECK(par == out);
   CHECK(par_n == out_n);
 
-  // The driver: the densification is its last stage (densify_sparse_regions(false) gives the same
-  // points without the densified ones and those of their rims' extension) and adds points on a scan
-  // with sparse grazing regions.
+  // The driver: the densification comes after the rim extension (densify_sparse_regions(false) gives
+  // the same points without the densified ones and those of their rims' extension; the hole
+  // closure, after it, off in both) and adds points on a scan with sparse grazing regions.
   Scanned s = make_scan("bear", 0.0025, 0.0, 160);
   std::vector<Point_with_normal> with = s.points, without = s.points;
-  const auto r1 = ICon::iterative_consolidation(with, maps());
-  const auto r0 = ICon::iterative_consolidation(without, maps().densify_sparse_regions(false));
+  const auto r1 = ICon::iterative_consolidation(with, maps().close_holes(false));
+  const auto r0 = ICon::iterative_consolidation(without, maps().densify_sparse_regions(false).close_holes(false));
   std::printf(
       "bear scan: %zu densified points, %zu by the rim extension of the densified regions (%zu added in "
       "all; without the densification %zu)\n",
@@ -871,6 +874,153 @@ TEST_CASE("iterative_consolidation: the densification fills a sparsely sampled c
   CHECK(r1.densified_rim_points > 0);
   CHECK(r1.added_points == r0.added_points + r1.densified_points + r1.densified_rim_points);
   REQUIRE(with.size() == without.size() + r1.densified_points + r1.densified_rim_points);
+  CHECK(std::equal(without.begin(), without.end(), with.begin()));
+}
+
+TEST_CASE("iterative_consolidation: the hole closure closes a cap hole and leaves open borders and bridges open",
+          "[consolidation]") {
+  using namespace ICon::internal;
+  // A cap of angular radius 0.5 removed from an even sampling of the unit sphere (exact normals): a
+  // round hole about 20 spacings in radius. The closing surface is the implicit's zero set: close
+  // to the sphere, not on it (flatter: the implicit is smooth across the hole, whose sagitta is
+  // 5 spacings).
+  const double cap = std::cos(0.5);
+  Vec3_array P, N;
+  fibonacci_unit_sphere(
+      20000, [&](double z) { return z <= cap; }, P, N);
+  Kd_tree tree(P.data(), P.size());
+  const double spacing = nearest_neighbor_stats<CGAL::Sequential_tag>(P, tree).mean;
+  Hole_closure_settings hs;
+  hs.spacing = spacing;
+  hs.reach = 0.6;  // the cap's middle is 0.48 from its rim
+  const std::vector<std::uint8_t> none;
+  Vec3_array out, out_n;
+  Hole_closure_stats st;
+  REQUIRE(close_holes<CGAL::Sequential_tag>(P, N, none, hs, out, out_n, st, [] { return true; }));
+  double worst_radius = 0.0, mean_radius = 0.0, worst_normal = 1.0, mean_normal = 0.0, closest_pair = 1e300,
+         closest_to_p = 1e300;
+  std::size_t in_cap = 0;
+  Knn_buffer b;
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    worst_radius = std::max(worst_radius, std::abs(out[i].norm() - 1.0));
+    mean_radius += std::abs(out[i].norm() - 1.0) / double(out.size());
+    const double cosine = out_n[i].dot(out[i]) / (out_n[i].norm() * out[i].norm());
+    worst_normal = std::min(worst_normal, cosine);
+    mean_normal += cosine / double(out.size());
+    in_cap += out[i].z() / out[i].norm() > cap ? 1 : 0;
+    for (std::size_t j = 0; j < i; ++j) closest_pair = std::min(closest_pair, (out[i] - out[j]).norm());
+    tree.knn(out[i], 1, b);
+    closest_to_p = std::min(closest_to_p, std::sqrt(b[0].squared_distance));
+  }
+  Vec3_array cap_v, cap_n;
+  fibonacci_unit_sphere(
+      400000, [&](double z) { return z > cap; }, cap_v, cap_n);
+  const std::vector<Point_3> cap_points = cgal_points(cap_v);
+  const double c0 = covered_fraction(P, Vec3_array(), cap_points, 2.0 * spacing);
+  const double c1 = covered_fraction(P, out, cap_points, 2.0 * spacing);
+  std::printf(
+      "hole closure, cap hole on a sphere: implicit of %zu points (cell %.2f spacings), %zu surface cells, %zu "
+      "components (%zu closed), %zu points added (%zu in the cap), ||p| - 1| mean %.2f and max %.2f spacings, normal "
+      "cosine mean %.4f and min %.4f, closest pair %.3f and to P %.3f spacings; cap covered within two spacings %.1f%% "
+      "-> %.1f%%\n",
+      st.implicit_points, st.cell / spacing, st.surface_cells, st.hole_components, st.closed_components, out.size(),
+      in_cap, mean_radius / spacing, worst_radius / spacing, mean_normal, worst_normal, closest_pair / spacing,
+      closest_to_p / spacing, 100.0 * c0, 100.0 * c1);
+  CHECK(st.implicit_points <= hole_closure_default_max_implicit_points);
+  CHECK(st.closed_components == 1);
+  CHECK(out.size() > 200);
+  CHECK(in_cap == out.size());
+  // Measured: |r - 1| mean 0.96, max 2.33 spacings; normal cosine mean 0.967, min 0.69 (at the
+  // fill's border).
+  CHECK(mean_radius <= 1.5 * spacing);
+  CHECK(worst_radius <= 3.0 * spacing);
+  CHECK(mean_normal >= 0.95);
+  CHECK(worst_normal >= 0.6);
+  CHECK(closest_pair >= spacing * (1.0 - 1e-12));
+  CHECK(closest_to_p > hole_closure_uncovered_ratio * spacing);
+  // Measured: 15.0% -> 92.5%.
+  CHECK(c1 >= 0.9);
+  CHECK(c1 >= c0 + 0.5);
+  // The same points, bit for bit, in parallel; and a second run gives them again.
+  Vec3_array par, par_n;
+  REQUIRE(close_holes<CGAL::Parallel_if_available_tag>(P, N, none, hs, par, par_n, st, [] { return true; }));
+  CHECK(par == out);
+  CHECK(par_n == out_n);
+
+  // A reach shorter than the hole's radius: the walk stops before the middle, the closing surface
+  // is an annulus, nothing is added. Every point blocked: nothing. A cancel: false.
+  Vec3_array short_out, short_n;
+  Hole_closure_settings short_reach = hs;
+  short_reach.reach = 0.25;
+  REQUIRE(close_holes<CGAL::Sequential_tag>(P, N, none, short_reach, short_out, short_n, st, [] { return true; }));
+  CHECK(short_out.empty());
+  CHECK(st.hole_components >= 1);
+  CHECK(st.closed_components == 0);
+  const std::vector<std::uint8_t> blocked_all(P.size(), 1);
+  REQUIRE(close_holes<CGAL::Sequential_tag>(P, N, blocked_all, hs, short_out, short_n, st, [] { return true; }));
+  CHECK(short_out.empty());
+  CHECK_FALSE(close_holes<CGAL::Sequential_tag>(P, N, none, hs, short_out, short_n, st, [] { return false; }));
+
+  // An open hemisphere: its closure (a disk of radius 1) reaches farther than 0.6 from it; at most
+  // a few points where the implicit meets the border (measured: 1, one spacing below it).
+  Vec3_array H, HN, hout, hout_n;
+  fibonacci_unit_sphere(
+      20000, [&](double z) { return z >= 0.0; }, H, HN);
+  REQUIRE(close_holes<CGAL::Sequential_tag>(H, HN, none, hs, hout, hout_n, st, [] { return true; }));
+  double lowest = 0.0, off_hemisphere = 0.0;
+  for (const Vec3& p : hout) {
+    lowest = std::min(lowest, p.z());
+    off_hemisphere = std::max(off_hemisphere, std::abs(p.norm() - 1.0));
+  }
+  std::printf(
+      "hole closure, open hemisphere: %zu components, %zu closed, %zu points added, lowest z %.2f spacings, farthest "
+      "%.2f spacings off the sphere\n",
+      st.hole_components, st.closed_components, hout.size(), lowest / spacing, off_hemisphere / spacing);
+  CHECK(hout.size() <= 10);
+  CHECK(lowest >= -2.0 * spacing);
+  CHECK(off_hemisphere <= spacing);
+
+  // Two spheres 0.3 apart, each with the cap facing the other removed: whatever the implicit does
+  // between them, no point is added off both spheres (a bridge would be).
+  Vec3_array T, TN;
+  for (const double side : {-1.0, 1.0}) {
+    Vec3_array S, SN;
+    fibonacci_unit_sphere(
+        10000, [&](double z) { return z <= cap; }, S, SN);
+    for (std::size_t i = 0; i < S.size(); ++i) {
+      // the cap (around +z) turned to face the other sphere, the sphere moved to x = side * 1.15
+      const Vec3 p(-side * S[i].z(), S[i].y(), side * S[i].x()), n(-side * SN[i].z(), SN[i].y(), side * SN[i].x());
+      T.push_back(p + Vec3(side * 1.15, 0.0, 0.0));
+      TN.push_back(n);
+    }
+  }
+  Kd_tree ttree(T.data(), T.size());
+  Hole_closure_settings ts = hs;
+  ts.spacing = nearest_neighbor_stats<CGAL::Sequential_tag>(T, ttree).mean;
+  Vec3_array tout, tout_n;
+  REQUIRE(close_holes<CGAL::Sequential_tag>(T, TN, none, ts, tout, tout_n, st, [] { return true; }));
+  double worst_off = 0.0;
+  for (const Vec3& p : tout)
+    worst_off = std::max(worst_off, std::min(std::abs((p - Vec3(-1.15, 0, 0)).norm() - 1.0),
+                                             std::abs((p - Vec3(1.15, 0, 0)).norm() - 1.0)));
+  std::printf(
+      "hole closure, two spheres with facing holes: %zu components, %zu closed, %zu points added, farthest %.3f "
+      "spacings off both spheres\n",
+      st.hole_components, st.closed_components, tout.size(), worst_off / ts.spacing);
+  CHECK(worst_off <= ts.spacing);
+
+  // The driver: the closure is the last stage (close_holes(false) gives the same points without
+  // the closing ones).
+  Scanned s = make_scan("triceratops", 0.0025, 0.0, 160);
+  std::vector<Point_with_normal> with = s.points, without = s.points;
+  const auto r1 = ICon::iterative_consolidation(with, maps());
+  const auto r0 = ICon::iterative_consolidation(without, maps().close_holes(false));
+  std::printf("triceratops scan: %zu points close %zu holes, %.3f s (%zu added in all; without the closure %zu)\n",
+              r1.closed_hole_points, r1.closed_holes, r1.time_hole_closure, r1.added_points, r0.added_points);
+  CHECK(r0.closed_hole_points == 0);
+  CHECK(r1.closed_hole_points > 0);
+  CHECK(r1.added_points == r0.added_points + r1.closed_hole_points);
+  REQUIRE(with.size() == without.size() + r1.closed_hole_points);
   CHECK(std::equal(without.begin(), without.end(), with.begin()));
 }
 

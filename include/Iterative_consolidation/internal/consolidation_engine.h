@@ -14,8 +14,9 @@
 //   small_component_flags, unflag_near_tangent_plane (this file)  small-component removal, after the loop
 //   extend_rims                          (rim_extension_engine.h)   rim extension, after the loop
 //   densify_sparse_regions               (this file: refine_points,  densification of the sparse
-//                                         select_far_from_input,     regions, last
+//                                         select_far_from_input,     regions
 //                                         apss_project_all)
+//   close_holes                          (hole_closure_engine.h)    closure of the remaining holes, last
 //
 // Loop (ALGORITHMS.md 6.1):
 //   m = floor(rho |P0|); X = seeded random subset of P (alive, with P's normals); i = 0
@@ -60,6 +61,7 @@
 #include <Iterative_consolidation/internal/apss_repulsion_engine.h>
 #include <Iterative_consolidation/internal/callback.h>
 #include <Iterative_consolidation/internal/far_point_engine.h>
+#include <Iterative_consolidation/internal/hole_closure_engine.h>
 #include <Iterative_consolidation/internal/mean_shift_engine.h>
 #include <Iterative_consolidation/internal/neighbor_search.h>
 #include <Iterative_consolidation/internal/normal_estimation.h>
@@ -120,6 +122,8 @@ struct Consolidation_report {
   std::size_t rim_pocket_points = 0;         ///< of those, centres of pockets (empty circles, no rim)
   std::size_t densified_points = 0;          ///< of them, added by the densification of the sparse regions
   std::size_t densified_rim_points = 0;      ///< of them, added by the rim extension of the densified regions
+  std::size_t closed_hole_points = 0;        ///< of them, added by the closure of the remaining holes
+  std::size_t closed_holes = 0;              ///< holes closed (components of the implicit's surface kept)
   std::size_t output_points = 0;             ///< the container's size afterwards
   double noise_threshold = 0.0;              ///< distance of the sample-noise removal
   double spacing = 0.0;                      ///< target spacing of the up-sampling (P0's mean NN distance)
@@ -130,7 +134,8 @@ struct Consolidation_report {
   Consolidation_termination termination = Consolidation_termination::MAXIMUM_ITERATIONS;
   double time_normals = 0.0;        ///< normal estimation and orientation (0 when given)
   double time_rim_extension = 0.0;  ///< the rim extension after the loop
-  double time_densification = 0.0;  ///< the densification of the sparse regions and its rim extension, the last stage
+  double time_densification = 0.0;  ///< the densification of the sparse regions and its rim extension
+  double time_hole_closure = 0.0;   ///< the closure of the remaining holes, the last stage
   double time_total = 0.0;
 };
 
@@ -310,6 +315,11 @@ constexpr bool consolidation_default_fill_pockets = true;
 /// homer 55.9 -> 57.8%, elk 61.9 -> 65.1%, knot1 40.1 -> 44.0%, far points at most 0.155%; no
 /// held-out scan (seeds 2 and 3, grid 220, diplodocus and fandisk too) lost recovered area.
 constexpr bool consolidation_default_densify_sparse_regions = true;
+/// The last stage (ours; consolidation.md "Closing the remaining holes"): the holes that the local
+/// stages leave are closed by the zero set of CGAL's Poisson implicit of P (thinned to
+/// hole_closure_default_max_implicit_points), where that surface is a disk within the reach (the
+/// last iteration's h) in front of the points around it (hole_closure_engine.h).
+constexpr bool consolidation_default_close_holes = true;
 /// A point of P is a centre of the densification only when its
 /// consolidation_densification_centre_neighbors-th nearest neighbour is at least
 /// consolidation_densification_centre_radius_over_spacing target spacings away (the refinement's
@@ -375,8 +385,10 @@ struct Consolidation_settings {
   unsigned rim_extension_steps = consolidation_default_rim_extension_steps;  ///< 0: no rim extension
   /// Reach of the rim extension's interpolation across holes; < 0: the last iteration's h; 0: none.
   double rim_interpolation_reach = -1.0;
-  bool fill_pockets = consolidation_default_fill_pockets;                      ///< the rim extension's pockets
-  bool densify_sparse_regions = consolidation_default_densify_sparse_regions;  ///< the last stage
+  bool fill_pockets = consolidation_default_fill_pockets;  ///< the rim extension's pockets
+  bool densify_sparse_regions = consolidation_default_densify_sparse_regions;
+  bool close_holes = consolidation_default_close_holes;  ///< the last stage
+  std::size_t hole_closure_max_implicit_points = hole_closure_default_max_implicit_points;
   double noise_threshold = 0.0;  ///< sample-noise removal distance; 0: 3h/8 of iteration 0
   double max_elevation_sine = consolidation_max_elevation_sine;                  ///< >= 1: no elevation guard
   double min_component_fraction = consolidation_default_min_component_fraction;  ///< 0: no component removal
@@ -1021,6 +1033,29 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
       rep.densified_rim_points = rim_points.size();
     }
     rep.time_densification = seconds_between(t_dense, Clock::now());
+  }
+
+  // ---- last: closure of the remaining holes (the zero set of a watertight implicit of P, where it
+  // is a disk in front of the points around it; nothing near an anchor or a context point)
+  // Its reach is the last iteration's WLOP support h (the interpolation's default reach too).
+  const double closure_reach = rep.iterations.empty() ? 0.0 : rep.iterations.back().h;
+  if (s.close_holes && closure_reach > 0.0 && P.size() >= hole_closure_min_points) {
+    const auto t_close = Clock::now();
+    std::vector<std::uint8_t> blocked = PX;
+    blocked.resize(P.size(), 0);
+    Hole_closure_settings hs;
+    hs.spacing = spacing;
+    hs.reach = closure_reach;
+    hs.max_implicit_points = s.hole_closure_max_implicit_points;
+    Hole_closure_stats stats;
+    Vec3_array closing_points, closing_normals;
+    if (!close_holes<ConcurrencyTag>(P, PN, blocked, hs, closing_points, closing_normals, stats,
+                                     [&] { return progress.report(1.0); }))
+      return false;
+    append_added(closing_points, closing_normals);
+    rep.closed_hole_points = closing_points.size();
+    rep.closed_holes = stats.closed_components;
+    rep.time_hole_closure = seconds_between(t_close, Clock::now());
   }
 
   // ---- hand back

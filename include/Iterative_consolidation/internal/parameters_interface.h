@@ -46,25 +46,28 @@ ICON_add_named_parameter(repulsion_weight_t, repulsion_weight, repulsion_weight)
 
     // The iterative consolidation driver (section 6): iterative_consolidation
     ICON_add_named_parameter(remove_particle_outliers_t, remove_particle_outliers, remove_particle_outliers)
-        ICON_add_named_parameter(remove_sample_noise_t, remove_sample_noise, remove_sample_noise)
-            ICON_add_named_parameter(number_of_repulsion_passes_t, number_of_repulsion_passes,
-                                     number_of_repulsion_passes)
-                ICON_add_named_parameter(maximum_number_of_iterations_t, maximum_number_of_iterations,
-                                         maximum_number_of_iterations)
-                    ICON_add_named_parameter(termination_drop_ratio_t, termination_drop_ratio, termination_drop_ratio)
-                        ICON_add_named_parameter(termination_min_new_fraction_t, termination_min_new_fraction,
-                                                 termination_min_new_fraction)
-                            ICON_add_named_parameter(point_is_context_map_t, point_is_context_map, point_is_context_map)
-                                ICON_add_named_parameter(min_component_fraction_t, min_component_fraction,
-                                                         min_component_fraction)
-                                    ICON_add_named_parameter(project_added_points_t, project_added_points,
-                                                             project_added_points)
-                                        ICON_add_named_parameter(number_of_rim_extension_steps_t,
-                                                                 number_of_rim_extension_steps,
-                                                                 number_of_rim_extension_steps)
-                                            ICON_add_named_parameter(rim_interpolation_reach_t, rim_interpolation_reach,
-                                                                     rim_interpolation_reach)
-                                                ICON_add_named_parameter(fill_pockets_t, fill_pockets, fill_pockets)
-                                                    ICON_add_named_parameter(densify_sparse_regions_t,
-                                                                             densify_sparse_regions,
-                                                                             densify_sparse_regions)
+        ICON_add_named_parameter(remove_sample_noise_t, remove_sample_noise,
+                                 remove_sample_noise) ICON_add_named_parameter(number_of_repulsion_passes_t,
+                                                                               number_of_repulsion_passes,
+                                                                               number_of_repulsion_passes)
+            ICON_add_named_parameter(maximum_number_of_iterations_t, maximum_number_of_iterations,
+                                     maximum_number_of_iterations) ICON_add_named_parameter(termination_drop_ratio_t,
+                                                                                            termination_drop_ratio,
+                                                                                            termination_drop_ratio)
+                ICON_add_named_parameter(termination_min_new_fraction_t, termination_min_new_fraction,
+                                         termination_min_new_fraction)
+                    ICON_add_named_parameter(point_is_context_map_t, point_is_context_map, point_is_context_map)
+                        ICON_add_named_parameter(min_component_fraction_t, min_component_fraction,
+                                                 min_component_fraction)
+                            ICON_add_named_parameter(project_added_points_t, project_added_points, project_added_points)
+                                ICON_add_named_parameter(number_of_rim_extension_steps_t, number_of_rim_extension_steps,
+                                                         number_of_rim_extension_steps)
+                                    ICON_add_named_parameter(rim_interpolation_reach_t, rim_interpolation_reach,
+                                                             rim_interpolation_reach)
+                                        ICON_add_named_parameter(fill_pockets_t, fill_pockets, fill_pockets)
+                                            ICON_add_named_parameter(densify_sparse_regions_t, densify_sparse_regions,
+                                                                     densify_sparse_regions)
+                                                ICON_add_named_parameter(close_holes_t, close_holes, close_holes)
+                                                    ICON_add_named_parameter(hole_closure_max_points_t,
+                                                                             hole_closure_max_points,
+                                                                             hole_closure_max_points)
