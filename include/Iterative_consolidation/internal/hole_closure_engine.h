@@ -95,6 +95,14 @@ constexpr std::size_t hole_closure_front_neighbors = 32;
 constexpr std::size_t hole_closure_min_points = 100;
 /// Newton steps of a sample onto f = 0; a sample that moves farther than a cell is dropped.
 constexpr unsigned hole_closure_newton_steps = 2;
+/// Step of f's finite-difference gradient, in cells (f is piecewise linear on tetrahedra of about a
+/// cell: a quarter cell averages over the few around the point).
+constexpr double hole_closure_gradient_step_ratio = 0.25;
+/// Spacing of the barycentric lattice of samples on a kept triangle, in target spacings (twice as
+/// dense as the merge keeps).
+constexpr double hole_closure_sample_step_ratio = 0.5;
+/// Points of S whose normals decide on which side of f = 0 the outside lies (at most).
+constexpr std::size_t hole_closure_orientation_samples = 256;
 
 struct Hole_closure_settings {
   double spacing = 0.0;  ///< target spacing: separation of the new points, unit of the coverage test (> 0)
@@ -241,7 +249,7 @@ bool close_holes(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
   // Which side is outside: f grows along P's (outward) normals or against them.
   double outward = 0.0;
   {
-    const std::size_t stride = std::max<std::size_t>(1, subset.size() / 256);
+    const std::size_t stride = std::max<std::size_t>(1, subset.size() / hole_closure_orientation_samples);
     for (std::size_t j = 0; j < subset.size(); j += stride) {
       const Index k = subset[j];
       outward += value(P[k] + 0.5 * cell * PN[k]) - value(P[k] - 0.5 * cell * PN[k]);
@@ -468,13 +476,13 @@ bool close_holes(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
   std::vector<Sample> samples;
   {
     Knn_buffer b;
-    const double h = 0.25 * cell;
+    const double h = hole_closure_gradient_step_ratio * cell;
     for (std::size_t j = 0; j < hole.size(); ++j) {
       if (!keep[component[j]]) continue;
       const auto& tr = triangles[hole[j]];
       const Vec3 &a = vertices[tr[0]], &bv = vertices[tr[1]], &c = vertices[tr[2]];
       const double longest = std::max({(bv - a).norm(), (c - bv).norm(), (a - c).norm()});
-      const int m = std::max(1, int(std::ceil(longest / (0.5 * s.spacing))));
+      const int m = std::max(1, int(std::ceil(longest / (hole_closure_sample_step_ratio * s.spacing))));
       for (int u = 0; u <= m; ++u)
         for (int v = 0; u + v <= m; ++v) {
           Vec3 x = a + (double(u) / m) * (bv - a) + (double(v) / m) * (c - a);
