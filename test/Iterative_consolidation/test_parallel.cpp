@@ -1,6 +1,6 @@
 // Tests of internal/parallel.h, internal/random.h and internal/callback.h: loops visit every index
-// once, reductions are bit-identical for any thread count, randomness is seeded and portable, and
-// the progress callback reports and cancels.
+// once, reductions are bit-identical for any thread count, sorts of unique keys give one order,
+// randomness is seeded and portable, and the progress callback reports and cancels.
 #include <Iterative_consolidation/internal/callback.h>
 #include <Iterative_consolidation/internal/parallel.h>
 #include <Iterative_consolidation/internal/random.h>
@@ -11,8 +11,11 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdint>
+#include <functional>
 #include <set>
 #include <vector>
 
@@ -49,6 +52,24 @@ TEST_CASE("parallel: deterministic_sum is bit-identical for any tag and thread c
   double naive = 0.0;
   for (std::size_t i = 0; i < n; ++i) naive += term(i);
   CHECK(seq == Approx(naive).epsilon(1e-9));
+}
+
+TEST_CASE("parallel: sort_range sorts unique keys into one order for any tag and thread count", "[parallel]") {
+  // Pairs (key, index): many equal keys, unique pairs, as the hole closure's edge lists.
+  std::vector<std::pair<std::uint64_t, std::size_t>> base(200003);
+  for (std::size_t i = 0; i < base.size(); ++i) base[i] = {(i * 2654435761u) % 1009, i};
+  auto expected = base;
+  std::sort(expected.begin(), expected.end());
+  for (int threads : {1, 2, 4}) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+    auto v = base;
+    sort_range<CGAL::Parallel_tag>(v.begin(), v.end(), std::less<>());
+    CHECK(v == expected);
+  }
+  auto v = base;
+  sort_range<CGAL::Sequential_tag>(v.begin(), v.end(), std::less<>());
+  CHECK(v == expected);
+  CHECK_FALSE(base == expected);  // the input was not sorted already
 }
 
 TEST_CASE("random: the same seed gives the same draws, different seeds differ", "[random]") {

@@ -40,9 +40,12 @@
 //      floats above the data around it), and merges the rest by decreasing distance from P, none
 //      closer than the spacing to another.
 //
-// Deterministic for any ConcurrencyTag and thread count: CGAL's solver and the walk run on one
-// thread in a fixed order (the implicit's values are the same bit for bit from run to run); the
-// coverage and elevation queries run in parallel, each writing its own slot.
+// Deterministic for any ConcurrencyTag and thread count given f: CGAL's solver and the walk's
+// evaluations of f run on one thread in a fixed order; the walk's reach tests, the coverage and
+// elevation queries run in parallel, each writing its own slot, and the sorts that find the
+// components sort unique keys. f itself is not always: on some inputs CGAL's refined
+// triangulation, hence f, differs from run to run (a known defect, not located; apparently an
+// ordering by memory address: consolidation.md, "Closing the remaining holes").
 #ifndef ICON_INTERNAL_HOLE_CLOSURE_ENGINE_H
 #define ICON_INTERNAL_HOLE_CLOSURE_ENGINE_H
 
@@ -60,6 +63,7 @@
 #include <cmath>
 #include <cstdint>
 #include <exception>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <numeric>
@@ -123,7 +127,8 @@ struct Hole_closure_stats {
   std::size_t closed_components = 0;  ///< of them, kept (disks, not behind, not blocked)
   bool implicit_failed = false;       ///< CGAL's solver failed or threw: nothing added
   /// Per component of the uncovered triangles: its triangles, Euler characteristic, mean
-  /// elevation, area, whether it was kept; per new point, its component.
+  /// elevation (measured on the disks only, else 0), area, whether it was kept; per new point, its
+  /// component.
   struct Component {
     std::size_t triangles = 0;
     std::int64_t euler = 0;
@@ -300,30 +305,43 @@ bool close_holes(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
       const auto c = cell_index(P[k]);
       if (inside_grid(c) && visited.insert(hd::corner_key(c[0], c[1], c[2])).second) queue.push_back(c);
     }
-    Knn_buffer b;
-    for (std::size_t head = 0; head < queue.size(); ++head) {
-      if ((head & 4095) == 0 && !keep_going()) return false;
-      const auto c = queue[head];
-      Cell cl;
-      cl.i = c;
-      bool neg = false, pos = false;
-      for (int q = 0; q < 8; ++q) {
-        cl.v[q] = corner_f(c[0] + (q & 1), c[1] + ((q >> 1) & 1), c[2] + ((q >> 2) & 1));
-        (cl.v[q] < 0.0 ? neg : pos) = true;
+    // Layer by layer (the cells first reached from the previous layer): the corners in queue
+    // order on this thread (CGAL's evaluation is not thread-safe), the reach test of the cells
+    // just reached in parallel; the queue is the same as a cell-by-cell walk's.
+    Per_thread<Knn_buffer> bufs;
+    std::vector<std::array<std::int64_t, 3>> reached;
+    std::vector<std::uint8_t> within_reach;
+    for (std::size_t head = 0; head < queue.size();) {
+      const std::size_t layer_end = queue.size();
+      reached.clear();
+      for (; head < layer_end; ++head) {
+        if ((head & 4095) == 0 && !keep_going()) return false;
+        const auto c = queue[head];
+        Cell cl;
+        cl.i = c;
+        bool neg = false, pos = false;
+        for (int q = 0; q < 8; ++q) {
+          cl.v[q] = corner_f(c[0] + (q & 1), c[1] + ((q >> 1) & 1), c[2] + ((q >> 2) & 1));
+          (cl.v[q] < 0.0 ? neg : pos) = true;
+        }
+        if (!(neg && pos)) continue;
+        surface.push_back(cl);
+        for (int fc = 0; fc < 6; ++fc) {
+          bool fneg = false, fpos = false;
+          for (int q = 0; q < 4; ++q) (cl.v[hd::cube_faces[fc][q]] < 0.0 ? fneg : fpos) = true;
+          if (!(fneg && fpos)) continue;
+          const std::array<std::int64_t, 3> nb{c[0] + hd::face_offsets[fc][0], c[1] + hd::face_offsets[fc][1],
+                                               c[2] + hd::face_offsets[fc][2]};
+          if (inside_grid(nb) && visited.insert(hd::corner_key(nb[0], nb[1], nb[2])).second) reached.push_back(nb);
+        }
       }
-      if (!(neg && pos)) continue;
-      surface.push_back(cl);
-      for (int fc = 0; fc < 6; ++fc) {
-        bool fneg = false, fpos = false;
-        for (int q = 0; q < 4; ++q) (cl.v[hd::cube_faces[fc][q]] < 0.0 ? fneg : fpos) = true;
-        if (!(fneg && fpos)) continue;
-        const std::array<std::int64_t, 3> nb{c[0] + hd::face_offsets[fc][0], c[1] + hd::face_offsets[fc][1],
-                                             c[2] + hd::face_offsets[fc][2]};
-        if (!inside_grid(nb) || !visited.insert(hd::corner_key(nb[0], nb[1], nb[2])).second) continue;
-        const Vec3 centre = corner_point(nb[0], nb[1], nb[2]) + Vec3::Constant(0.5 * cell);
-        if (nearest_distance(centre, b) > s.reach + cell) continue;
-        queue.push_back(nb);
-      }
+      within_reach.assign(reached.size(), 0);
+      for_each_index<ConcurrencyTag>(reached.size(), [&](std::size_t j) {
+        const Vec3 centre = corner_point(reached[j][0], reached[j][1], reached[j][2]) + Vec3::Constant(0.5 * cell);
+        within_reach[j] = !(nearest_distance(centre, bufs.local()) > s.reach + cell) ? 1 : 0;
+      });
+      for (std::size_t j = 0; j < reached.size(); ++j)
+        if (within_reach[j]) queue.push_back(reached[j]);
     }
   }
   stats.surface_cells = surface.size();
@@ -386,45 +404,55 @@ bool close_holes(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
   for (std::size_t t = 0; t < nt; ++t)
     if (centroid_distance[t] > uncovered && centroid_distance[t] <= s.reach) hole.push_back(t);
   if (hole.empty()) return true;
+  // Each triangle's three edges as (smaller vertex << 32 | larger vertex, triangle), sorted: the
+  // triangles on one edge are consecutive (sorting rather than hashing: the walk of an open scan's
+  // implicit gives a few hundred thousand uncovered triangles).
+  auto edge_key = [&](const std::array<Index, 3>& tr, int e) {
+    const Index a = std::min(tr[e], tr[(e + 1) % 3]), b = std::max(tr[e], tr[(e + 1) % 3]);
+    return (std::uint64_t(a) << 32) | std::uint64_t(b);
+  };
+  std::vector<std::pair<std::uint64_t, std::size_t>> edge_of(3 * hole.size());
+  for (std::size_t j = 0; j < hole.size(); ++j)
+    for (int e = 0; e < 3; ++e) edge_of[3 * j + e] = {edge_key(triangles[hole[j]], e), j};
+  sort_range<ConcurrencyTag>(edge_of.begin(), edge_of.end(), std::less<>());  // pairs unique: one order
   std::vector<std::size_t> parent(hole.size());
   std::iota(parent.begin(), parent.end(), std::size_t(0));
-  {
-    std::unordered_map<std::pair<std::uint64_t, std::uint64_t>, std::size_t, hd::Edge_key_hash> first_on_edge;
-    for (std::size_t j = 0; j < hole.size(); ++j) {
-      const auto& tr = triangles[hole[j]];
-      for (int e = 0; e < 3; ++e) {
-        const Index a = std::min(tr[e], tr[(e + 1) % 3]), b = std::max(tr[e], tr[(e + 1) % 3]);
-        auto [it, fresh] = first_on_edge.emplace(std::make_pair(std::uint64_t(a), std::uint64_t(b)), j);
-        if (!fresh) parent[hd::find_root(parent, j)] = hd::find_root(parent, it->second);
-      }
-    }
-  }
+  for (std::size_t t = 1; t < edge_of.size(); ++t)
+    if (edge_of[t].first == edge_of[t - 1].first)
+      parent[hd::find_root(parent, edge_of[t].second)] = hd::find_root(parent, edge_of[t - 1].second);
   // Components numbered by their first triangle.
   std::vector<std::size_t> component(hole.size());
-  std::unordered_map<std::size_t, std::size_t> number_of_root;
-  for (std::size_t j = 0; j < hole.size(); ++j) {
-    auto [it, fresh] = number_of_root.emplace(hd::find_root(parent, j), number_of_root.size());
-    component[j] = it->second;
-  }
-  const std::size_t nc = number_of_root.size();
-  stats.hole_components = nc;
-
-  // 5. Per component: Euler characteristic, mean elevation over the nearest points' tangent
-  // planes (by area), blocked neighbours.
-  std::vector<std::int64_t> faces(nc, 0), edges(nc, 0), verts(nc, 0);
+  std::size_t nc = 0;
   {
-    std::unordered_set<std::pair<std::uint64_t, std::uint64_t>, hd::Edge_key_hash> seen_edge, seen_vertex;
+    constexpr std::size_t unnumbered = std::numeric_limits<std::size_t>::max();
+    std::vector<std::size_t> number_of_root(hole.size(), unnumbered);
     for (std::size_t j = 0; j < hole.size(); ++j) {
-      const std::size_t c = component[j];
-      const auto& tr = triangles[hole[j]];
-      ++faces[c];
-      for (int e = 0; e < 3; ++e) {
-        const Index a = std::min(tr[e], tr[(e + 1) % 3]), b = std::max(tr[e], tr[(e + 1) % 3]);
-        if (seen_edge.insert({(std::uint64_t(a) << 32) | b, c}).second) ++edges[c];
-        if (seen_vertex.insert({tr[e], c}).second) ++verts[c];
-      }
+      std::size_t& number = number_of_root[hd::find_root(parent, j)];
+      if (number == unnumbered) number = nc++;
+      component[j] = number;
     }
   }
+  stats.hole_components = nc;
+
+  // 5. Per component: Euler characteristic (its distinct edges and vertices: two components may
+  // share a vertex, none an edge), then for the disks the mean elevation over the nearest points'
+  // tangent planes (by area) and the blocked neighbours.
+  std::vector<std::int64_t> faces(nc, 0), edges(nc, 0), verts(nc, 0);
+  for (std::size_t j = 0; j < hole.size(); ++j) ++faces[component[j]];
+  for (std::size_t t = 0; t < edge_of.size(); ++t)
+    if (t == 0 || edge_of[t].first != edge_of[t - 1].first) ++edges[component[edge_of[t].second]];
+  {
+    std::vector<std::pair<std::size_t, Index>> vertex_of(3 * hole.size());  // (component, vertex)
+    for (std::size_t j = 0; j < hole.size(); ++j)
+      for (int e = 0; e < 3; ++e) vertex_of[3 * j + e] = {component[j], triangles[hole[j]][e]};
+    sort_range<ConcurrencyTag>(vertex_of.begin(), vertex_of.end(), std::less<>());  // equal only in full
+    for (std::size_t t = 0; t < vertex_of.size(); ++t)
+      if (t == 0 || vertex_of[t] != vertex_of[t - 1]) ++verts[vertex_of[t].first];
+  }
+  edge_of.clear();
+  edge_of.shrink_to_fit();
+  std::vector<std::uint8_t> disk(nc, 0);
+  for (std::size_t c = 0; c < nc; ++c) disk[c] = verts[c] - edges[c] + faces[c] == 1 ? 1 : 0;
   std::vector<double> elevation_sum(hole.size(), 0.0), area(hole.size(), 0.0);
   std::vector<std::uint8_t> near_blocked(hole.size(), 0);
   {
@@ -432,8 +460,9 @@ bool close_holes(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
     for_each_index<ConcurrencyTag>(hole.size(), [&](std::size_t j) {
       const auto& tr = triangles[hole[j]];
       const Vec3 &a = vertices[tr[0]], &b = vertices[tr[1]], &c = vertices[tr[2]];
-      const Vec3 centre = (a + b + c) / 3.0;
       area[j] = 0.5 * (b - a).cross(c - a).norm();
+      if (!disk[component[j]]) return;
+      const Vec3 centre = (a + b + c) / 3.0;
       Knn_buffer& buf = bufs.local();
       tree.knn(centre, hole_closure_elevation_neighbors, buf);
       double e = 0.0;
@@ -456,10 +485,9 @@ bool close_holes(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
   }
   std::vector<std::uint8_t> keep(nc, 0);
   for (std::size_t c = 0; c < nc; ++c) {
-    const bool disk = verts[c] - edges[c] + faces[c] == 1;
     const bool in_front = comp_area[c] > 0.0 && comp_elevation[c] >= s.min_elevation * comp_area[c] &&
                           comp_elevation[c] <= s.max_elevation * comp_area[c];
-    keep[c] = disk && in_front && !comp_blocked[c] ? 1 : 0;
+    keep[c] = disk[c] && in_front && !comp_blocked[c] ? 1 : 0;
     stats.closed_components += keep[c];
     stats.components.push_back({std::size_t(faces[c]), verts[c] - edges[c] + faces[c],
                                 comp_area[c] > 0.0 ? comp_elevation[c] / comp_area[c] : 0.0, comp_area[c],

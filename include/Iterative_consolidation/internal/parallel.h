@@ -9,6 +9,7 @@
 
 #include <CGAL/tags.h>
 
+#include <algorithm>
 #include <cstddef>
 #include <type_traits>
 #include <vector>
@@ -16,6 +17,7 @@
 #ifdef CGAL_LINKED_WITH_TBB
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
 #endif
 
 namespace ICon {
@@ -57,6 +59,20 @@ void for_each_block(std::size_t n, std::size_t block, F&& f) {
   const std::size_t blocks = (n + block - 1) / block;
   for_each_index<ConcurrencyTag>(
       blocks, [&](std::size_t b) { f(b * block, std::min(n, (b + 1) * block)); }, 1);
+}
+
+/// Sorts [begin, end) by `less`, in parallel with a parallel `ConcurrencyTag`. The order is the same
+/// for any thread count only when no two elements are equivalent under `less` unless equal in
+/// full (e.g. keys made unique by an index): the caller's duty.
+template <typename ConcurrencyTag, typename It, typename Less>
+void sort_range(It begin, It end, Less less) {
+#ifdef CGAL_LINKED_WITH_TBB
+  if constexpr (is_parallel<ConcurrencyTag>()) {
+    tbb::parallel_sort(begin, end, less);
+    return;
+  }
+#endif
+  std::sort(begin, end, less);
 }
 
 /// Block size of the deterministic reductions: fixed, so results never depend on threads.

@@ -47,10 +47,6 @@
 #include <Iterative_consolidation/internal/thread_buffers.h>
 #include <Iterative_consolidation/internal/types.h>
 
-#ifdef CGAL_LINKED_WITH_TBB
-#include <tbb/parallel_sort.h>
-#endif
-
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -245,17 +241,6 @@ class Accept_grid {
   std::vector<std::int64_t> next_;
   std::vector<Vec3> pts_;
 };
-
-template <typename ConcurrencyTag, typename It, typename Less>
-void sort_range(It begin, It end, Less less) {
-#ifdef CGAL_LINKED_WITH_TBB
-  if constexpr (is_parallel<ConcurrencyTag>()) {
-    tbb::parallel_sort(begin, end, less);  // keys are distinct or equal in full: order is unique
-    return;
-  }
-#endif
-  std::sort(begin, end, less);
-}
 
 /// The fan of centre c from the neighbours in buf.knn: candidates (normal and height tests),
 /// one-ring pruning, angular sort; writes the canonical keys of its triangles into out[0..) and
