@@ -92,8 +92,8 @@ std::size_t estimate_consolidation_normals(const Vec3_array& points, const Kd_tr
 ///         `CGAL::Parallel_if_available_tag`; the result is bit-identical for all of them and for
 ///         any number of threads, but for one known defect: the points of the hole closure
 ///         (`close_holes`) can differ from run to run on some inputs, because CGAL's Poisson
-///         implicit under them does (its refined triangulation; apparently an ordering by memory
-///         address, not located: consolidation.md, "Closing the remaining holes").
+///         implicit under them does (its refinement orders cells of equal quality by address:
+///         consolidation.md, "Closing the remaining holes").
 ///         `close_holes(false)` is deterministic.
 /// \tparam PointRange a `CGAL::Point_set_3` (its own point and normal properties; a normal property
 ///         is added when missing), or a container with `erase(iterator, end())` and

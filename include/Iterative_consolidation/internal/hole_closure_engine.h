@@ -44,8 +44,9 @@
 // evaluations of f run on one thread in a fixed order; the walk's reach tests, the coverage and
 // elevation queries run in parallel, each writing its own slot, and the sorts that find the
 // components sort unique keys. f itself is not always: on some inputs CGAL's refined
-// triangulation, hence f, differs from run to run (a known defect, not located; apparently an
-// ordering by memory address: consolidation.md, "Closing the remaining holes").
+// triangulation, hence f, differs from run to run (a known defect: the refinement's queue, a Boost
+// bimap in CGAL's Double_map, orders cells of equal quality by address; consolidation.md,
+// "Closing the remaining holes").
 #ifndef ICON_INTERNAL_HOLE_CLOSURE_ENGINE_H
 #define ICON_INTERNAL_HOLE_CLOSURE_ENGINE_H
 
