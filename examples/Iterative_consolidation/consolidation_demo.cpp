@@ -20,6 +20,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <cstdlib>
 #include <iostream>
 #include <iterator>
@@ -105,9 +106,8 @@ void print_row(const char* name, double scan, double result, const char* fmt) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  ICon::set_huge_page_arrays(true);  // opt-in (index.md, "Memory"): this program owns its process
-  const Options opt = parse(argc, argv);
+static int run_demo(const Options& opt) {
+  std::filesystem::create_directories(opt.output_dir);
 
   // ---- ground truth and scan
   std::optional<ICon_test::Surface_mesh> mesh = ICon_test::load_development_mesh(opt.mesh);
@@ -210,4 +210,15 @@ int main(int argc, char** argv) {
               after.completeness.at_one_percent > before.completeness.at_one_percent ? "higher" : "NOT higher",
               after.outlier_fraction < before.outlier_fraction ? "fewer" : "NOT fewer");
   return 0;
+}
+
+int main(int argc, char** argv) {
+  ICon::set_huge_page_arrays(true);  // opt-in (index.md, "Memory"): this program owns its process
+  const Options opt = parse(argc, argv);
+  try {
+    return run_demo(opt);
+  } catch (const std::exception& e) {  // an unwritable output directory, a failed read
+    std::fprintf(stderr, "consolidation_demo: %s\n", e.what());
+    return 1;
+  }
 }

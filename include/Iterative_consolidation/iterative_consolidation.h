@@ -89,12 +89,8 @@ std::size_t estimate_consolidation_normals(const Vec3_array& points, const Kd_tr
 /// are closed by a watertight implicit where it is safe to (`close_holes`).
 ///
 /// \tparam ConcurrencyTag `CGAL::Sequential_tag`, `CGAL::Parallel_tag` or
-///         `CGAL::Parallel_if_available_tag`; the result is bit-identical for all of them and for
-///         any number of threads, but for one known defect: the points of the hole closure
-///         (`close_holes`) can differ from run to run on some inputs, because CGAL's Poisson
-///         implicit under them does (its refinement orders cells of equal quality by address:
-///         consolidation.md, "Closing the remaining holes").
-///         `close_holes(false)` is deterministic.
+///         `CGAL::Parallel_if_available_tag`; the result is bit-identical for all of them, for
+///         any number of threads and from run to run.
 /// \tparam PointRange a `CGAL::Point_set_3` (its own point and normal properties; a normal property
 ///         is added when missing), or a container with `erase(iterator, end())` and
 ///         `push_back(value)` (e.g. `std::vector`) whose value type is default-constructible and
@@ -197,7 +193,8 @@ std::size_t estimate_consolidation_normals(const Vec3_array& points, const Kd_tr
 ///    regions"). `false` switches both off.
 ///  - `close_holes` (default `true`): the last stage (ours; consolidation.md, "Closing the
 ///    remaining holes"): the points (thinned on a grid to at most `hole_closure_max_points`) define
-///    CGAL's Poisson implicit function (`CGAL::Poisson_reconstruction_function`, solved once); its
+///    a Poisson implicit function (solved once; discretised as `CGAL::Poisson_reconstruction_function`
+///    is, in our code so that it depends on the points only, not on addresses); its
 ///    zero set, walked on a grid of the thinning's cell size within the reach (the last iteration's
 ///    h) of the points, is cut where no point lies within 1.5 target spacings: the holes' surfaces.
 ///    One is kept when it is a disk (a bridge between two close sheets, or the closure of an open

@@ -77,9 +77,9 @@ void check_requirements(const End_to_end_evaluation& e, const Requirements& req)
   }
   CHECK(ours.recovered >= 0.15);
   // Issue 12 asks for at least the watertight reference's recovered area on average over the
-  // meshes (measured in session 18: 93.2% against 91.9% over the four test meshes); per mesh, a
-  // guard within 2 points of it (measured: cow 85.8 / 80.0%, bear 99.8 / 98.9%, triceratops 99.0 /
-  // 100%, homer 88.4 / 88.7%).
+  // meshes (measured in session 20: 93.4% against 91.9% over the four test meshes); per mesh, a
+  // guard within 2 points of it (measured: cow 85.2 / 80.0%, bear 99.7 / 98.9%, triceratops 99.1 /
+  // 100%, homer 89.7 / 88.7%).
   if (e.watertight_recovered >= 0.0) CHECK(ours.recovered >= e.watertight_recovered - 0.02);
   if (req.far_at_most_0_2_percent) CHECK(ours.far_fraction <= 0.002);
   CHECK(ours.outward >= req.min_outward);

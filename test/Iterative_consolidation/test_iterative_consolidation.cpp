@@ -8,6 +8,7 @@
 #include <Iterative_consolidation/iterative_consolidation.h>
 #include <Iterative_consolidation/internal/normal_estimation.h>
 #include <Iterative_consolidation/internal/orient_normals_engine.h>
+#include <Iterative_consolidation/internal/poisson_implicit.h>
 
 #include <support/metrics.h>
 #include <support/scanner.h>
@@ -28,6 +29,7 @@
 #include <random>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <string>
 #include <vector>
@@ -877,6 +879,87 @@ TEST_CASE("iterative_consolidation: the densification fills a sparsely sampled c
   CHECK(std::equal(without.begin(), without.end(), with.begin()));
 }
 
+TEST_CASE("iterative_consolidation: the hole closure's Poisson implicit of a sphere, one result for any run and tag",
+          "[consolidation]") {
+  using namespace ICon::internal;
+  // An even sampling of the unit sphere with exact normals: the zero set of f is the sphere, f < 0
+  // inside; the same values bit for bit from a second build in parallel after unrelated heap
+  // blocks (CGAL's own Poisson class orders its refinement by address: it fails this on some
+  // inputs); the same zero set for the points a thousand times larger and millions of units away.
+  Vec3_array sphere, sphere_n;
+  fibonacci_unit_sphere(
+      5000, [](double) { return true; }, sphere, sphere_n);
+  const std::vector<Vec3> P(sphere.begin(), sphere.end()), N(sphere_n.begin(), sphere_n.end());
+  auto go = [] { return true; };
+  Poisson_implicit f;
+  REQUIRE(f.build<CGAL::Sequential_tag>(P, N, Poisson_implicit_settings{}, go));
+  Vec3_array directions, unused;
+  fibonacci_unit_sphere(
+      200, [](double) { return true; }, directions, unused);
+  // The radius of the zero crossing along each direction (bisection on [0.5, 1.5]).
+  auto crossing = [&](Poisson_implicit::Evaluator& ev, const Vec3& d, double scale, const Vec3& offset) {
+    double a = 0.5, b = 1.5;
+    if (!(ev(scale * a * d + offset) < 0.0 && ev(scale * b * d + offset) > 0.0)) return -1.0;
+    for (int it = 0; it < 50; ++it) {
+      const double m = 0.5 * (a + b);
+      (ev(scale * m * d + offset) < 0.0 ? a : b) = m;
+    }
+    return a;
+  };
+  Poisson_implicit::Evaluator ev(f);
+  double worst = 0.0, mean = 0.0;
+  for (const Vec3& d : directions) {
+    const double r = crossing(ev, d, 1.0, Vec3::Zero());
+    worst = std::max(worst, std::abs(r - 1.0));
+    mean += std::abs(r - 1.0) / double(directions.size());
+  }
+  std::vector<void*> heap_blocks;
+  for (std::size_t i = 0; i < 100; ++i) heap_blocks.push_back(std::malloc(1 + (i * 7919) % 3000));
+  Poisson_implicit g;
+  REQUIRE(g.build<CGAL::Parallel_if_available_tag>(P, N, Poisson_implicit_settings{}, go));
+  for (void* b : heap_blocks) std::free(b);
+  Poisson_implicit::Evaluator eg(g);
+  std::size_t different = 0;
+  for (const Vec3& d : directions)
+    for (double r : {0.3, 0.9, 1.0, 1.1, 2.0}) different += ev(r * d) != eg(r * d) ? 1 : 0;
+  const Vec3 offset(1e6, -2e6, 3e6);
+  std::vector<Vec3> far_p;
+  for (const Vec3& p : P) far_p.push_back(1000.0 * p + offset);
+  Poisson_implicit h;
+  REQUIRE(h.build<CGAL::Sequential_tag>(far_p, N, Poisson_implicit_settings{}, go));
+  Poisson_implicit::Evaluator eh(h);
+  double worst_far = 0.0;
+  for (const Vec3& d : directions) worst_far = std::max(worst_far, std::abs(crossing(eh, d, 1000.0, offset) - 1.0));
+  std::printf(
+      "Poisson implicit of 5000 points on the unit sphere: %zu vertices, %zu cells, %zu solver iterations; zero "
+      "crossing |r - 1| mean %.4f, max %.4f; 1000 times larger and 3.7e6 away: max %.4f; %zu values differ between "
+      "two builds\n",
+      f.stats().vertices, f.stats().cells, f.stats().solver_iterations, mean, worst, worst_far, different);
+  // Measured: mean 0.0011, max 0.0055 (the spacing is 0.05); far: the same within rounding.
+  CHECK(f.stats().vertices > P.size());
+  CHECK(worst < 0.02);
+  CHECK(worst_far < 0.02);
+  CHECK(ev(Vec3::Zero()) < 0.0);
+  CHECK(ev(Vec3(3.0, 0.0, 0.0)) > 0.0);
+  CHECK(different == 0);
+
+  // Points in a plane, too few points, a NaN, a cancel: false.
+  std::vector<Vec3> flat, flat_n;
+  for (int i = 0; i < 100; ++i) {
+    flat.emplace_back(i % 10, i / 10, 0.0);
+    flat_n.emplace_back(0.0, 0.0, 1.0);
+  }
+  Poisson_implicit k;
+  CHECK_FALSE(k.build<CGAL::Sequential_tag>(flat, flat_n, Poisson_implicit_settings{}, go));
+  CHECK_FALSE(k.build<CGAL::Sequential_tag>(std::vector<Vec3>(P.begin(), P.begin() + 3),
+                                            std::vector<Vec3>(N.begin(), N.begin() + 3), Poisson_implicit_settings{},
+                                            go));
+  std::vector<Vec3> with_nan = P;
+  with_nan[7].x() = std::numeric_limits<double>::quiet_NaN();
+  CHECK_FALSE(k.build<CGAL::Sequential_tag>(with_nan, N, Poisson_implicit_settings{}, go));
+  CHECK_FALSE(k.build<CGAL::Sequential_tag>(P, N, Poisson_implicit_settings{}, [] { return false; }));
+}
+
 TEST_CASE("iterative_consolidation: the hole closure closes a cap hole and leaves open borders and bridges open",
           "[consolidation]") {
   using namespace ICon::internal;
@@ -930,15 +1013,15 @@ TEST_CASE("iterative_consolidation: the hole closure closes a cap hole and leave
   CHECK(st.closed_components == 1);
   CHECK(out.size() > 200);
   CHECK(in_cap == out.size());
-  // Measured: |r - 1| mean 0.96, max 2.33 spacings; normal cosine mean 0.967, min 0.69 (at the
-  // fill's border).
+  // Measured: |r - 1| mean 1.08, max 2.38 spacings; normal cosine mean 0.978, min 0.84 (at the
+  // fill's border; 0.967 and 0.69 with CGAL's implicit and a quarter-cell gradient step).
   CHECK(mean_radius <= 1.5 * spacing);
   CHECK(worst_radius <= 3.0 * spacing);
   CHECK(mean_normal >= 0.95);
   CHECK(worst_normal >= 0.6);
   CHECK(closest_pair >= spacing * (1.0 - 1e-12));
   CHECK(closest_to_p > hole_closure_uncovered_ratio * spacing);
-  // Measured: 15.0% -> 92.5%.
+  // Measured: 15.0% -> 92.1%.
   CHECK(c1 >= 0.9);
   CHECK(c1 >= c0 + 0.5);
   // The same points, bit for bit, in parallel; and a second run gives them again.

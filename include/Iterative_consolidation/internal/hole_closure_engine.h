@@ -12,8 +12,9 @@
 //   1. thins P on a grid to at most `max_implicit_points` points S (the first point of each cell,
 //      the cell grown from the spacing until S is small enough: the implicit's cost is per point,
 //      and its resolution need only match the holes', a few spacings);
-//   2. solves CGAL's Poisson implicit f of S (Kazhdan et al. 2006, on CGAL's refined Delaunay
-//      triangulation: piecewise linear, deterministic for a given S);
+//   2. solves a Poisson implicit f of S (Kazhdan et al. 2006, discretised as CGAL's is: piecewise
+//      linear on a refined Delaunay triangulation; poisson_implicit.h, ours so that f depends on S
+//      only);
 //   3. walks the zero set of f on a regular grid of S's cell size, from the cells of the points of
 //      S across the cell faces where f changes sign, never farther than `reach` from P; marching
 //      tetrahedra (six per cube, along its main diagonal: the faces' diagonals of neighbouring
@@ -34,30 +35,24 @@
 //      and no point of it is near a blocked point (an anchor or a context point);
 //   6. samples the kept triangles (a barycentric lattice of half a spacing), keeps the samples
 //      farther than uncovered_ratio spacings from P, moves each onto f = 0 by Newton steps along
-//      f's gradient (finite differences), gives it the gradient's direction as normal (oriented
-//      as P's normals are), drops it when it lies in front of the tangent planes of more than
-//      max_front_fraction of the points of P within hole_closure_front_radius_ratio spacings (it
-//      floats above the data around it), and merges the rest by decreasing distance from P, none
-//      closer than the spacing to another.
+//      f's gradient (finite differences), gives it the direction of f's gradient over a cell as
+//      normal (oriented as P's normals are), drops it when it lies in front of the tangent planes
+//      of more than max_front_fraction of the points of P within hole_closure_front_radius_ratio
+//      spacings (it floats above the data around it), and merges the rest by decreasing distance
+//      from P, none closer than the spacing to another.
 //
-// Deterministic for any ConcurrencyTag and thread count given f: CGAL's solver and the walk's
-// evaluations of f run on one thread in a fixed order; the walk's reach tests, the coverage and
-// elevation queries run in parallel, each writing its own slot, and the sorts that find the
-// components sort unique keys. f itself is not always: on some inputs CGAL's refined
-// triangulation, hence f, differs from run to run (a known defect: the refinement's queue, a Boost
-// bimap in CGAL's Double_map, orders cells of equal quality by address; consolidation.md,
-// "Closing the remaining holes").
+// Deterministic for any ConcurrencyTag and thread count: f's refinement and solver and the walk's
+// evaluations of f run on one thread in a fixed order; f's assembly, the walk's reach tests, the
+// coverage and elevation queries run in parallel, each writing its own slot, and the sorts that
+// find the components sort unique keys.
 #ifndef ICON_INTERNAL_HOLE_CLOSURE_ENGINE_H
 #define ICON_INTERNAL_HOLE_CLOSURE_ENGINE_H
 
 #include <Iterative_consolidation/internal/neighbor_search.h>
 #include <Iterative_consolidation/internal/parallel.h>
+#include <Iterative_consolidation/internal/poisson_implicit.h>
 #include <Iterative_consolidation/internal/thread_buffers.h>
 #include <Iterative_consolidation/internal/types.h>
-
-#include <CGAL/Eigen_solver_traits.h>
-#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
-#include <CGAL/Poisson_reconstruction_function.h>
 
 #include <algorithm>
 #include <array>
@@ -67,6 +62,7 @@
 #include <functional>
 #include <limits>
 #include <memory>
+#include <new>
 #include <numeric>
 #include <unordered_map>
 #include <unordered_set>
@@ -103,6 +99,11 @@ constexpr unsigned hole_closure_newton_steps = 2;
 /// Step of f's finite-difference gradient, in cells (f is piecewise linear on tetrahedra of about a
 /// cell: a quarter cell averages over the few around the point).
 constexpr double hole_closure_gradient_step_ratio = 0.25;
+/// Step of the gradient that gives a new point its normal, in cells: wider than the Newton steps
+/// (their values matter near the point; the direction is better averaged over the several
+/// tetrahedra of a cell: on the cap-hole test, min cosine to the sphere's normal 0.47 at a quarter
+/// cell, 0.84 at one cell).
+constexpr double hole_closure_normal_step_ratio = 1.0;
 /// Spacing of the barycentric lattice of samples on a kept triangle, in target spacings (twice as
 /// dense as the merge keeps).
 constexpr double hole_closure_sample_step_ratio = 0.5;
@@ -126,7 +127,7 @@ struct Hole_closure_stats {
   std::size_t surface_cells = 0;      ///< cells of the zero set walked
   std::size_t hole_components = 0;    ///< components of the uncovered triangles
   std::size_t closed_components = 0;  ///< of them, kept (disks, not behind, not blocked)
-  bool implicit_failed = false;       ///< CGAL's solver failed or threw: nothing added
+  bool implicit_failed = false;       ///< the implicit could not be built (no volume, solver): nothing added
   /// Per component of the uncovered triangles: its triangles, Euler characteristic, mean
   /// elevation (measured on the disks only, else 0), area, whether it was kept; per new point, its
   /// component.
@@ -142,11 +143,6 @@ struct Hole_closure_stats {
 };
 
 namespace hole_closure_detail {
-
-using Epick = CGAL::Exact_predicates_inexact_constructions_kernel;
-using Point = Epick::Point_3;
-using Vector = Epick::Vector_3;
-using Poisson = CGAL::Poisson_reconstruction_function<Epick>;
 
 /// Key of the integer grid point (ix, iy, iz), each in [0, 2^21).
 inline std::uint64_t corner_key(std::int64_t ix, std::int64_t iy, std::int64_t iz) {
@@ -221,28 +217,32 @@ bool close_holes(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
   stats.cell = cell;
   if (!keep_going()) return false;
 
-  // 2. The implicit (CGAL's Poisson; its solver and mesh refinement are sequential).
-  std::vector<std::pair<hd::Point, hd::Vector>> pwn;
-  pwn.reserve(subset.size());
-  for (Index k : subset)
-    pwn.emplace_back(hd::Point(P[k].x(), P[k].y(), P[k].z()), hd::Vector(PN[k].x(), PN[k].y(), PN[k].z()));
-  std::unique_ptr<hd::Poisson> f;
-  try {
-    f = std::make_unique<hd::Poisson>(pwn.begin(), pwn.end(),
-                                      CGAL::First_of_pair_property_map<std::pair<hd::Point, hd::Vector>>(),
-                                      CGAL::Second_of_pair_property_map<std::pair<hd::Point, hd::Vector>>());
-    using Solver =
-        CGAL::Eigen_solver_traits<Eigen::ConjugateGradient<CGAL::Eigen_sparse_symmetric_matrix<double>::EigenType>>;
-    if (!f->compute_implicit_function(Solver())) {
+  // 2. The implicit (its refinement and solver run on one thread; poisson_implicit.h).
+  Poisson_implicit f;
+  {
+    std::vector<Vec3> sp, sn;
+    sp.reserve(subset.size());
+    sn.reserve(subset.size());
+    for (Index k : subset) {
+      sp.push_back(P[k]);
+      sn.push_back(PN[k]);
+    }
+    bool built = false;
+    try {
+      built = f.build<ConcurrencyTag>(sp, sn, Poisson_implicit_settings{}, keep_going);
+    } catch (const std::bad_alloc&) {
+      throw;
+    } catch (const std::exception&) {
+      built = false;
+    }
+    if (!keep_going()) return false;
+    if (!built) {
       stats.implicit_failed = true;
       return true;
     }
-  } catch (const std::exception&) {
-    stats.implicit_failed = true;
-    return true;
   }
-  if (!keep_going()) return false;
-  auto value = [&](const Vec3& x) { return double((*f)(hd::Point(x.x(), x.y(), x.z()))); };
+  Poisson_implicit::Evaluator evaluate(f);
+  auto value = [&](const Vec3& x) { return evaluate(x); };
   auto gradient = [&](const Vec3& x, double h) {
     Vec3 g;
     for (int a = 0; a < 3; ++a) {
@@ -529,7 +529,7 @@ bool close_holes(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
             x -= (value(x) / g2) * g;
           }
           if (!ok || !x.allFinite() || !((x - start).norm() <= cell)) continue;
-          g = gradient(x, h);
+          g = gradient(x, hole_closure_normal_step_ratio * cell);
           if (!(g.squaredNorm() > 0.0) || !g.allFinite()) continue;
           const double clearance = nearest_distance(x, b);
           if (!(clearance > uncovered) || !(clearance <= s.reach)) continue;
