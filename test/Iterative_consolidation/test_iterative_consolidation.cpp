@@ -205,6 +205,15 @@ TEST_CASE("iterative_consolidation is deterministic across concurrency tags", "[
   CHECK(ra.iterations.size() == rb.iterations.size());
   CHECK(ra.added_points == rb.added_points);
   CHECK(same(a, b));
+  // Run after run too, with the heap in another state: the hole closure included (CGAL's Poisson
+  // class, used by the closure before session 20, ordered its refinement by address).
+  CHECK(ra.closed_hole_points > 0);
+  std::vector<void*> heap_blocks;
+  for (std::size_t i = 0; i < 64; ++i) heap_blocks.push_back(std::malloc(1 + (i * 7919) % 5000));
+  std::vector<Point_with_normal> again = s.points;
+  ICon::iterative_consolidation<CGAL::Parallel_tag>(again, maps().random_seed(7));
+  for (void* p : heap_blocks) std::free(p);
+  CHECK(same(a, again));
   // Another seed gives another (valid) result.
   std::vector<Point_with_normal> c = s.points;
   ICon::iterative_consolidation(c, maps().random_seed(8));

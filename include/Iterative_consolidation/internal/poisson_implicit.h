@@ -17,7 +17,11 @@
 //   - the right-hand side is CGAL's normalized divergence of the field of the cells' normals
 //     (each cell: the normalised sum of its input vertices' normals; the circumcentres carry none):
 //     at vertex x, 3 sum over its cells of (n_cell . n_face) area_face / (|a - x| + |b - x| + |c - x|),
-//     (a, b, c) the face opposite x, n_face its unit normal;
+//     (a, b, c) the face opposite x, n_face its unit normal. This is CGAL's CGAL_DIV_NORMALIZED
+//     variant; CGAL's default is its "non-normalized" divergence (the opposite face's area-weighted
+//     normal dotted with the sum of that face's vertex normals), which makes f scale with the
+//     coordinates and, tried here, closed a bridge between knot1's tubes on a test scan (1.27% of
+//     the points far from the mesh against 0.28%; consolidation.md, "Closing the remaining holes");
 //   - f is shifted so that its median over the input points is 0, and negated if more than half of
 //     the hull's vertices are negative (f < 0 inside).
 //
