@@ -61,7 +61,6 @@
 #include <exception>
 #include <functional>
 #include <limits>
-#include <memory>
 #include <new>
 #include <numeric>
 #include <unordered_map>

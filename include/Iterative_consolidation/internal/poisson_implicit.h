@@ -169,8 +169,10 @@ class Poisson_implicit {
       batch_end.insert(batch_end.begin(), std::size_t(m));
     }
 
+    // The cap, with room for the refinement of the bounding region on small inputs.
+    constexpr std::size_t small_input_allowance = 1000;
     const std::size_t max_vertices =
-        std::size_t(std::max(1.0, s.max_vertices_per_point) * double(n)) + std::size_t(1000);
+        std::size_t(std::max(1.0, s.max_vertices_per_point) * double(n)) + small_input_allowance;
     const double max_sq_radius = s.radius_bound_ratio * s.radius_bound_ratio;
     const double max_sq_ratio = s.radius_edge_ratio * s.radius_edge_ratio;
     const double sq_domain = s.enlarge_ratio * s.enlarge_ratio;
@@ -260,7 +262,10 @@ class Poisson_implicit {
     return solve<ConcurrencyTag>(s, keep_going);
   }
 
-  /// f at x (any thread; `hint` is the caller's walk start, updated).
+  const Poisson_implicit_stats& stats() const { return stats_; }
+
+ private:
+  /// f at x; `hint` is the walk's start, updated (through Evaluator: one per thread).
   double value(const Vec3& x, Cell_handle& hint) const {
     const Vec3 u = (x - center_) / radius_;
     const Point p(u.x(), u.y(), u.z());
@@ -280,9 +285,6 @@ class Poisson_implicit {
            (1.0 - w[0] - w[1] - w[2]) * hint->vertex(3)->info().f;
   }
 
-  const Poisson_implicit_stats& stats() const { return stats_; }
-
- private:
   struct Bad_cell {
     double size = 0.0, aspect = 0.0;
     std::uint64_t serial = 0;
