@@ -39,7 +39,7 @@ namespace internal {
 /// PCA over k neighbours, k = `requested` (clamped to n - 1) or, when 0, choose_normal_neighbors();
 /// oriented by `policy` (1 round). Up to 18 neighbours the priority propagation runs on the PCA's
 /// own kNN graph (one kNN pass for the PCA, the propagation and its OAPCA pass); above, on a thinned
-/// subset (orient_normals_priority_thinned). The MST policy orients over min(k, 18) neighbours.
+/// subset (pca_normals_priority_thinned). The MST policy orients over min(k, 18) neighbours.
 /// Returns k. Deterministic for any thread count.
 template <class ConcurrencyTag>
 std::size_t estimate_consolidation_normals(const Vec3_array& points, const Kd_tree& tree, Orientation_policy policy,
@@ -55,9 +55,8 @@ std::size_t estimate_consolidation_normals(const Vec3_array& points, const Kd_tr
     orient_normals_priority<ConcurrencyTag>(points, graph, variation, consolidation_orientation_rounds, normals);
   } else if (policy == Orientation_policy::PRIORITY_PROPAGATION) {
     std::vector<double> variation;
-    pca_normals<ConcurrencyTag>(points, tree, k, normals, &variation);
-    orient_normals_priority_thinned<ConcurrencyTag>(points, k, consolidation_normal_neighbors, variation,
-                                                    consolidation_orientation_rounds, normals);
+    pca_normals_priority_thinned<ConcurrencyTag>(points, tree, k, consolidation_normal_neighbors,
+                                                 consolidation_orientation_rounds, normals, variation);
   } else {
     pca_normals<ConcurrencyTag>(points, tree, k, normals);
     orient_normals_mst<ConcurrencyTag>(points, tree, std::min(k, consolidation_normal_neighbors), normals);

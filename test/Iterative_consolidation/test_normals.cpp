@@ -10,6 +10,7 @@
 #include <Iterative_consolidation/estimate_normal_neighbors.h>
 #include <Iterative_consolidation/estimate_pca_normals.h>
 #include <Iterative_consolidation/internal/normal_estimation.h>
+#include <Iterative_consolidation/internal/orient_normals_engine.h>
 #include <Iterative_consolidation/internal/orientation_signs.h>
 #include <Iterative_consolidation/orient_normals.h>
 #include <Iterative_consolidation/orient_normals_from_reference.h>
@@ -914,6 +915,47 @@ TEST_CASE("orient_normals: the thinned orientation (orientation_neighbors) of no
                                            .callback([](double f) { return f < 0.5; })),
                   ICon::Operation_cancelled);
   CHECK(same_data(bad, unoriented));
+}
+
+TEST_CASE("normals: the driver's one-pass PCA and thinned orientation equals its three passes bit for bit",
+          "[normals]") {
+  // The driver's normals over wide neighbourhoods (internal pca_normals_priority_thinned) read the
+  // subset's 18-NN graph and every point's nearest subset point from the PCA's own queries; the
+  // reference runs the three passes (PCA, the subset's own tree and graph, 1-NN signs). A noisy
+  // sphere with 300 points written twice (ties at distance 0 and between equal distances), at
+  // sizes whose lists hold from barely enough subset points (19, 20: the subset's tree answers
+  // many rows) to plenty (60, 90).
+  using namespace ICon::internal;
+  Sample s = make_sample(ICon_test::Sphere(), 6000, 0.0075);
+  Vec3_array points;
+  for (const PN& p : s.points) points.push_back(Vec3(p.first.x(), p.first.y(), p.first.z()));
+  for (std::size_t i = 0; i < 300; ++i) points.push_back(points[i * 7]);
+  Kd_tree tree;
+  tree.build<CGAL::Sequential_tag>(points.data(), points.size());
+  for (std::size_t k_wide : {19, 20, 60, 90}) {
+    INFO("k_wide " << k_wide);
+    Vec3_array reference;
+    std::vector<double> reference_variation;
+    pca_normals<CGAL::Parallel_tag>(points, tree, k_wide, reference, &reference_variation);
+    const Vec3_array unoriented = reference;
+    Thinned_subset t;
+    build_thinned_subset<CGAL::Parallel_tag>(points, reference, thinning_step(k_wide, 18), t);
+    orient_subset_by_priority<CGAL::Parallel_tag>(t, reference_variation, 18, 1, nullptr, nullptr);
+    take_nearest_subset_signs<CGAL::Parallel_tag>(points, t, reference);
+    Vec3_array fused, fused_sequential;
+    std::vector<double> variation, variation_sequential;
+    pca_normals_priority_thinned<CGAL::Parallel_tag>(points, tree, k_wide, 18, 1, fused, variation);
+    pca_normals_priority_thinned<CGAL::Sequential_tag>(points, tree, k_wide, 18, 1, fused_sequential,
+                                                       variation_sequential);
+    // Not a no-op: the orientation changed signs.
+    std::size_t flipped = 0;
+    for (std::size_t i = 0; i < points.size(); ++i) flipped += fused[i] == -unoriented[i];
+    CHECK(flipped > points.size() / 10);
+    CHECK(fused == reference);
+    CHECK(variation == reference_variation);
+    CHECK(fused_sequential == fused);
+    CHECK(variation_sequential == variation);
+  }
 }
 
 // ================================================================ estimate_normal_neighbors

@@ -432,7 +432,7 @@ void take_nearest_subset_signs(const Vec3_array& points, const Thinned_subset& t
 }
 
 /// Thinning factor of a subset whose k_graph-NN graph spans about sqrt(k_wide / k_graph) times the
-/// full set's k_graph-NN graph (see orient_normals_priority_thinned()).
+/// full set's k_graph-NN graph (see pca_normals_priority_thinned()).
 inline double thinning_step(std::size_t k_wide, std::size_t k_graph) {
   return std::sqrt(double(k_wide) / double(std::max<std::size_t>(k_graph, 1)));
 }
@@ -450,33 +450,169 @@ Orientation_report orient_subset_by_priority(Thinned_subset& t, const std::vecto
   return orient_normals_priority<ConcurrencyTag>(t.points, g, sub_variation, rounds, t.normals, progress, completed);
 }
 
-/// PRIORITY_PROPAGATION of normals estimated over `k_wide` neighbours (choose_normal_neighbors(): the
-/// depth noise is comparable to the spacing), on a subset thinned so that its `k_graph`-NN graph
-/// spans about sqrt(k_wide / k_graph) times the full set's: the orientation's edges must be long
-/// enough for the noise not to tilt them out of the tangent plane (on the full set's k_graph-NN
-/// graph the couplings were noise and the cow scan of choose_normal_neighbors() stayed 57% outward),
-/// and its graph small. The subset is every f-th point in spatial order, f = sqrt(k_wide / k_graph);
-/// it is oriented as orient_normals_priority() does (its normals re-estimated over its own graph),
-/// then each point takes the sign of its nearest subset point's oriented normal; the directions stay
-/// the `normals` given. Thinning by k_wide / k_graph (the same reach as the full set's k_wide-NN
-/// graph) lost the elk's thin parts (95.6% outward against 99.9%: normals.md, "Neighbourhood size").
-/// `variation`: the surface variation of every point (read at the subset's points only).
+/// pca_normals() over `k_wide` neighbours (choose_normal_neighbors(): the depth noise is comparable
+/// to the spacing), oriented by PRIORITY_PROPAGATION on a subset thinned so that its `k_graph`-NN
+/// graph spans about sqrt(k_wide / k_graph) times the full set's: the orientation's edges must be
+/// long enough for the noise not to tilt them out of the tangent plane (on the full set's
+/// k_graph-NN graph the couplings were noise and the cow scan of choose_normal_neighbors() stayed
+/// 57% outward), and its graph small. The subset is every f-th point in spatial order,
+/// f = sqrt(k_wide / k_graph); it is oriented as orient_normals_priority() does (its normals
+/// re-estimated over its own graph), then each point takes the sign of its nearest subset point's
+/// oriented normal; the directions stay the PCA's. Thinning by k_wide / k_graph (the same reach as
+/// the full set's k_wide-NN graph) lost the elk's thin parts (95.6% outward against 99.9%:
+/// normals.md, "Neighbourhood size").
+///
+/// One kNN pass serves the three: the PCA's k_wide + 1 nearest points of a point hold, in
+/// (distance, index) order, its nearest subset point and, for a subset point, its k_graph nearest
+/// other subset points, exactly when they lie strictly inside the query's last distance (every
+/// subset point nearer than that is in the list; ties are then ordered by subset index, as a
+/// query on the subset's own tree orders them). Where the list cannot tell (too few subset points
+/// in it), the subset's tree answers. The result is that of the three passes, bit for bit (the
+/// test "the driver's one-pass PCA ..."). The subset's points are visited first; the subset's
+/// orientation, mostly sequential, then runs beside the other points' PCA. Measured on the 200k
+/// bench scan, 2 threads (benchmarks.md, session 21): the normal stage 0.86 -> 0.76 s.
+/// `variation` receives every point's surface variation. Deterministic for any thread count; with
+/// a `progress`, the orientation runs before the other points' PCA, on the calling thread.
 template <class ConcurrencyTag>
-Orientation_report orient_normals_priority_thinned(const Vec3_array& points, std::size_t k_wide, std::size_t k_graph,
-                                                   const std::vector<double>& variation, std::size_t rounds,
-                                                   Vec3_array& normals, Progress* progress = nullptr,
-                                                   bool* completed = nullptr) {
+Orientation_report pca_normals_priority_thinned(const Vec3_array& points, const Kd_tree& tree, std::size_t k_wide,
+                                                std::size_t k_graph, std::size_t rounds, Vec3_array& normals,
+                                                std::vector<double>& variation, Progress* progress = nullptr,
+                                                bool* completed = nullptr) {
+  constexpr Index none = std::numeric_limits<Index>::max();
+  const std::size_t n = points.size();
+  normals.resize(n);
+  variation.resize(n);
   Thinned_subset t;
-  build_thinned_subset<ConcurrencyTag>(points, normals, thinning_step(k_wide, k_graph), t);
-  const Orientation_report rep =
-      orient_subset_by_priority<ConcurrencyTag>(t, variation, k_graph, rounds, progress, completed);
+  t.order = spatial_order<ConcurrencyTag>(points);
+  const double step = std::max(thinning_step(k_wide, k_graph), 1.0);
+  for (double x = 0.0; std::size_t(x) < n; x += step) t.subset.push_back(t.order[std::size_t(x)]);
+  const std::size_t s = t.subset.size();
+  std::vector<Index> member(n, none);  // subset index of each point, or none
+  t.points.resize(s);
+  for (std::size_t j = 0; j < s; ++j) {
+    member[t.subset[j]] = Index(j);
+    t.points[j] = points[t.subset[j]];
+  }
+  Knn_graph g;
+  g.n = s;
+  g.k = s > 0 ? std::min(k_graph, s - 1) : 0;
+  g.knn.resize(s * g.k);
+  g.knn_d2.resize(s * g.k);
+  std::vector<Index> nearest(n, none);  // each point's nearest subset point (none: ask the tree)
+  std::vector<unsigned char> row_done(s, 0);
+  const std::size_t query = std::min(k_wide + 1, n);
+  // Row `self` of the graph: the first g.k subset points of [first, last) other than self itself.
+  auto write_row = [&](Index self, auto first, auto last) {
+    std::size_t r = 0;
+    for (; first != last && r < g.k; ++first) {
+      if (first->index == self) continue;
+      g.knn[self * g.k + r] = first->index;
+      g.knn_d2[self * g.k + r] = first->squared_distance;
+      ++r;
+    }
+    return r;
+  };
+  // The PCA, nearest subset point and (subset points) graph row of the points which[0..count).
+  auto visit = [&](const Index* which, std::size_t count) {
+    for_each_block<ConcurrencyTag>(count, normal_block_size, [&](std::size_t b, std::size_t e) {
+      Knn_buffer buf;
+      buf.reserve(query);
+      Knn_chain chain;
+      std::vector<Neighbor> row;  // subset points of the list, as (subset index, distance)
+      row.reserve(query);
+      for (std::size_t j = b; j < e; ++j) {
+        const std::size_t i = which[j];
+        chain.knn(tree, points[i], query, buf);
+        const Plane_normal pn = pca_plane(
+            points, points[i], buf.size(), [&](std::size_t q) { return buf[q].index; },
+            [](std::size_t) { return true; });
+        normals[i] = pn.normal;
+        variation[i] = pn.surface_variation;
+        // Complete: the list holds every point nearer than its last one (all of them when it is all).
+        const double bound =
+            buf.size() == n ? std::numeric_limits<double>::infinity() : buf[buf.size() - 1].squared_distance;
+        row.clear();
+        for (std::size_t q = 0; q < buf.size(); ++q) {
+          const Index m = member[buf[q].index];
+          if (m == none) continue;
+          // Insertion by (distance, subset index): the list is sorted by distance already.
+          const Neighbor c{m, buf[q].squared_distance};
+          std::size_t r = row.size();
+          row.push_back(c);
+          for (; r > 0 && neighbor_less(c, row[r - 1]); --r) row[r] = row[r - 1];
+          row[r] = c;
+        }
+        if (!row.empty() && row[0].squared_distance < bound) nearest[i] = row[0].index;
+        const Index self = member[i];
+        if (self == none) continue;
+        const std::size_t r = write_row(self, row.begin(), row.end());
+        row_done[self] = r == g.k && (g.k == 0 || g.knn_d2[self * g.k + g.k - 1] < bound);
+      }
+    });
+  };
+  // Where a list could not tell (sparse spots of the subset), the subset's own tree answers.
+  auto ask_tree = [&](const Index* which, std::size_t count) {
+    bool any = false;
+    for (std::size_t j = 0; j < count && !any; ++j) {
+      const Index self = member[which[j]];
+      any = nearest[which[j]] == none || (self != none && !row_done[self]);
+    }
+    if (!any) return;
+    if (t.tree.size() != s) t.tree.build<ConcurrencyTag>(t.points.data(), s);
+    for_each_block<ConcurrencyTag>(count, normal_block_size, [&](std::size_t b, std::size_t e) {
+      Knn_buffer buf;
+      for (std::size_t j = b; j < e; ++j) {
+        const std::size_t i = which[j];
+        const Index self = member[i];
+        if (self != none && !row_done[self]) {
+          t.tree.knn(points[i], g.k + 1, buf);
+          write_row(self, buf.begin(), buf.end());
+        }
+        if (nearest[i] == none) {
+          t.tree.knn(points[i], 1, buf);
+          nearest[i] = buf[0].index;
+        }
+      }
+    });
+  };
+  // The subset first (its orientation needs its normals and graph only); then its orientation,
+  // whose steps are mostly sequential, beside the other points' PCA. A progress is reported from
+  // the orientation only, so with one they run one after the other (on the caller's thread).
+  std::vector<Index> others;
+  others.reserve(n - s);
+  for (std::size_t j = 0; j < n; ++j)
+    if (member[t.order[j]] == none) others.push_back(t.order[j]);
+  visit(t.subset.data(), s);
+  ask_tree(t.subset.data(), s);
+  build_knn_graph_edges<ConcurrencyTag>(g);
+  t.normals.resize(s);
+  std::vector<double> sub_variation(s);
+  for (std::size_t j = 0; j < s; ++j) {
+    t.normals[j] = normals[t.subset[j]];
+    sub_variation[j] = variation[t.subset[j]];
+  }
+  Orientation_report rep;
+  auto orient = [&] {
+    rep = orient_normals_priority<ConcurrencyTag>(t.points, g, sub_variation, rounds, t.normals, progress, completed);
+  };
+  auto rest = [&] { visit(others.data(), others.size()); };
+  if (progress) {
+    orient();
+    if (completed && !*completed) return rep;
+    rest();
+  } else {
+    invoke_both<ConcurrencyTag>(orient, rest);
+  }
   if (completed && !*completed) return rep;
-  take_nearest_subset_signs<ConcurrencyTag>(points, t, normals);
+  ask_tree(others.data(), others.size());
+  for_each_index<ConcurrencyTag>(n, [&](std::size_t i) {
+    if (normals[i].dot(t.normals[nearest[i]]) < 0.0) normals[i] = -normals[i];
+  });
   return rep;
 }
 
 /// The thinned orientation of the public orient_normals() (option `orientation_neighbors`): the
-/// subset of orient_normals_priority_thinned(), oriented by `policy` over its own k_graph-NN graph
+/// subset of pca_normals_priority_thinned(), oriented by `policy` over its own k_graph-NN graph
 /// (PRIORITY_PROPAGATION: with the surface variations of the subset's points over their k_wide
 /// nearest points of the full set, `tree`, as the PCA of that size measures them; MST: as
 /// orient_normals_mst()); then every point takes its nearest subset point's sign. Only signs change.

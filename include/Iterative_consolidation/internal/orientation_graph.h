@@ -46,33 +46,12 @@ struct Knn_graph {
   std::vector<Index> edge_a, edge_b;  // undirected edges, a produced it from its list
 };
 
+/// The undirected edges of a graph whose rows (g.knn, g.knn_d2: each point's g.k nearest other
+/// points, sorted by (distance, index)) are written: {i, j} once, from i's row when i < j or when i
+/// is not among the k nearest of j.
 template <class ConcurrencyTag>
-void build_knn_graph(const Vec3_array& points, const Kd_tree& tree, std::size_t k, Knn_graph& g) {
-  const std::size_t n = points.size();
-  k = std::min(k, n - 1);
-  g.n = n;
-  g.k = k;
-  g.knn.resize(n * k);
-  g.knn_d2.resize(n * k);
-  const std::vector<Index> order = spatial_order<ConcurrencyTag>(points);
-  // The k + 1 nearest points in Z-order through a Knn_chain (each query bounded by the previous
-  // one), i itself dropped: the k nearest other points, as Kd_tree::knn_excluding() gives them.
-  for_each_block<ConcurrencyTag>(n, normal_block_size, [&](std::size_t b, std::size_t e) {
-    Knn_buffer buf;
-    buf.reserve(k + 1);
-    Knn_chain chain;
-    for (std::size_t j = b; j < e; ++j) {
-      const std::size_t i = order[j];
-      chain.knn(tree, points[i], k + 1, buf);
-      std::size_t r = 0;
-      for (std::size_t q = 0; q < buf.size() && r < k; ++q) {
-        if (buf[q].index == Index(i)) continue;
-        g.knn[i * k + r] = buf[q].index;
-        g.knn_d2[i * k + r] = buf[q].squared_distance;
-        ++r;
-      }
-    }
-  });
+void build_knn_graph_edges(Knn_graph& g) {
+  const std::size_t n = g.n, k = g.k;
   // Is i among the k nearest of j? Exact test against j's k-th neighbour under the (distance, index)
   // order of the tree (squared_distance is symmetric bit for bit).
   auto in_knn_of = [&](Index i, Index j, double d2) {
@@ -102,6 +81,36 @@ void build_knn_graph(const Vec3_array& points, const Kd_tree& tree, std::size_t 
         ++pos;
       }
   });
+}
+
+template <class ConcurrencyTag>
+void build_knn_graph(const Vec3_array& points, const Kd_tree& tree, std::size_t k, Knn_graph& g) {
+  const std::size_t n = points.size();
+  k = std::min(k, n - 1);
+  g.n = n;
+  g.k = k;
+  g.knn.resize(n * k);
+  g.knn_d2.resize(n * k);
+  const std::vector<Index> order = spatial_order<ConcurrencyTag>(points);
+  // The k + 1 nearest points in Z-order through a Knn_chain (each query bounded by the previous
+  // one), i itself dropped: the k nearest other points, as Kd_tree::knn_excluding() gives them.
+  for_each_block<ConcurrencyTag>(n, normal_block_size, [&](std::size_t b, std::size_t e) {
+    Knn_buffer buf;
+    buf.reserve(k + 1);
+    Knn_chain chain;
+    for (std::size_t j = b; j < e; ++j) {
+      const std::size_t i = order[j];
+      chain.knn(tree, points[i], k + 1, buf);
+      std::size_t r = 0;
+      for (std::size_t q = 0; q < buf.size() && r < k; ++q) {
+        if (buf[q].index == Index(i)) continue;
+        g.knn[i * k + r] = buf[q].index;
+        g.knn_d2[i * k + r] = buf[q].squared_distance;
+        ++r;
+      }
+    }
+  });
+  build_knn_graph_edges<ConcurrencyTag>(g);
 }
 
 /// Union-find with path halving and union by size.

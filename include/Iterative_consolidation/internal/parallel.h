@@ -18,6 +18,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
+#include <tbb/task_group.h>
 #endif
 
 namespace ICon {
@@ -73,6 +74,32 @@ void sort_range(It begin, It end, Less less) {
   }
 #endif
   std::sort(begin, end, less);
+}
+
+/// Runs `f()` on the calling thread and, with a parallel `ConcurrencyTag`, `g()` beside it on
+/// another thread when one is free (each may run parallel loops of its own); else `f()` then
+/// `g()`. They must not write the same data. `f` stays on the caller's thread because the large
+/// arrays it allocates then come from the caller's malloc arena: run on a worker thread, the
+/// normals' orientation left 54 MB free in the worker's arena that the later stages, on the
+/// caller's thread, could not use (the 200k bench scan's peak growth 652 -> 827 bytes per point).
+template <typename ConcurrencyTag, typename F, typename G>
+void invoke_both(F&& f, G&& g) {
+#ifdef CGAL_LINKED_WITH_TBB
+  if constexpr (is_parallel<ConcurrencyTag>()) {
+    tbb::task_group group;
+    group.run(g);
+    try {
+      f();
+    } catch (...) {
+      group.wait();
+      throw;
+    }
+    group.wait();
+    return;
+  }
+#endif
+  f();
+  g();
 }
 
 /// Block size of the deterministic reductions: fixed, so results never depend on threads.
