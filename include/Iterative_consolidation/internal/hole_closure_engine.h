@@ -216,8 +216,10 @@ bool close_holes(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
   stats.cell = cell;
   if (!keep_going()) return false;
 
-  // 2. The implicit (its refinement and solver run on one thread; poisson_implicit.h).
+  // 2. The implicit (its refinement and solver run on one thread; poisson_implicit.h), and beside
+  // it the kd-tree of P that the later steps query.
   Poisson_implicit f;
+  Kd_tree tree;
   {
     std::vector<Vec3> sp, sn;
     sp.reserve(subset.size());
@@ -227,13 +229,16 @@ bool close_holes(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
       sn.push_back(PN[k]);
     }
     bool built = false;
-    try {
-      built = f.build<ConcurrencyTag>(sp, sn, Poisson_implicit_settings{}, keep_going);
-    } catch (const std::bad_alloc&) {
-      throw;
-    } catch (const std::exception&) {
-      built = false;
-    }
+    auto build_implicit = [&] {
+      try {
+        built = f.build<ConcurrencyTag>(sp, sn, Poisson_implicit_settings{}, keep_going);
+      } catch (const std::bad_alloc&) {
+        throw;
+      } catch (const std::exception&) {
+        built = false;
+      }
+    };
+    invoke_both<ConcurrencyTag>(build_implicit, [&] { tree.build<ConcurrencyTag>(P.data(), n); });
     if (!keep_going()) return false;
     if (!built) {
       stats.implicit_failed = true;
@@ -263,8 +268,6 @@ bool close_holes(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
   if (!(outward != 0.0) || !std::isfinite(outward)) return true;
   const double sign_out = outward > 0.0 ? 1.0 : -1.0;
 
-  Kd_tree tree;
-  tree.build<ConcurrencyTag>(P.data(), n);
   auto nearest_distance = [&](const Vec3& q, Knn_buffer& b) {
     tree.knn(q, 1, b);
     return b.empty() ? std::numeric_limits<double>::infinity() : std::sqrt(b[0].squared_distance);
