@@ -305,6 +305,65 @@ TEST_CASE("wlop: static particles stay fixed and weigh on the alive ones", "[wlo
   CHECK(diff > 1e-6);
 }
 
+TEST_CASE("wlop: few alive particles among statics: the densities they read only, the same bits", "[wlop]") {
+  // The engine computes the particle densities w_q and the input densities v_j only where the
+  // alive particles' sums read them when few are alive (wlop_few_alive_divisor); with the
+  // shortcut off (few_alive_divisor = 0) it computes them all. The two must agree bit for bit.
+  using namespace ICon::internal;
+  Point_with_normal_vector pwn = sample_shape(Sphere(), 12000, 21);
+  add_gaussian_noise_relative(pwn, 0.003, 22);
+  Vec3_array P, PN;
+  for (const auto& p : pwn) {
+    P.emplace_back(p.first.x(), p.first.y(), p.first.z());
+    PN.emplace_back(p.second.x(), p.second.y(), p.second.z());
+  }
+  Vec3_array X0, XN0;
+  std::vector<std::uint8_t> is_static;
+  for (std::size_t i = 0; i < P.size(); i += 20) {
+    X0.push_back(P[i]);
+    XN0.push_back(PN[i]);
+    is_static.push_back(X0.size() % 16 == 1 ? 0 : 1);  // 38 of 600 alive
+  }
+  const std::size_t alive = std::size_t(std::count(is_static.begin(), is_static.end(), std::uint8_t(0)));
+  REQUIRE(alive * wlop_few_alive_divisor <= X0.size());
+  Kd_tree tree(X0.data(), X0.size());
+  const double radius = mean_knn_spacing<CGAL::Sequential_tag>(X0, tree, 20);
+  struct Case {
+    const char* name;
+    ICon::Wlop_kernel kernel;
+    bool orientation_aware, input_density;
+  } cases[] = {{"OAWLOP", ICon::Wlop_kernel::WLOP, true, true},
+               {"WLOP", ICon::Wlop_kernel::WLOP, false, true},
+               {"WLOP without v_j", ICon::Wlop_kernel::WLOP, false, false},
+               {"CGAL_COMPATIBLE", ICon::Wlop_kernel::CGAL_COMPATIBLE, false, true}};
+  for (const Case& c : cases) {
+    Wlop_settings s;
+    s.kernel = c.kernel;
+    s.radius = c.kernel == ICon::Wlop_kernel::CGAL_COMPATIBLE ? 2.0 * radius : radius;
+    s.orientation_aware = c.orientation_aware;
+    s.input_density = c.input_density;
+    s.iterations = 12;
+    auto run = [&](std::size_t divisor, Vec3_array& X, Vec3_array& XN) {
+      s.few_alive_divisor = divisor;
+      Wlop_reference ref;
+      ref.build<CGAL::Parallel_tag>(P, &PN, s);
+      X = X0;
+      XN = XN0;
+      Progress progress;
+      REQUIRE(wlop_relax<CGAL::Parallel_tag>(ref, X, XN, is_static, s, true, progress));
+    };
+    Vec3_array X_all, XN_all, X_few, XN_few;
+    run(0, X_all, XN_all);
+    run(wlop_few_alive_divisor, X_few, XN_few);
+    INFO(c.name);
+    std::size_t moved = 0;
+    for (std::size_t i = 0; i < X0.size(); ++i) moved += X_all[i] != X0[i];
+    CHECK(moved == alive);
+    CHECK(std::memcmp(X_all.data(), X_few.data(), X_all.size() * sizeof(Vec3)) == 0);
+    CHECK(std::memcmp(XN_all.data(), XN_few.data(), XN_all.size() * sizeof(Vec3)) == 0);
+  }
+}
+
 TEST_CASE("wlop: deterministic for any concurrency tag and thread count", "[wlop]") {
   Point_with_normal_vector pwn = sample_shape(Torus(Point_3(0, 0, 0), Vector_3(0, 0, 1), 1.0, 0.35), 12000, 8);
   add_gaussian_noise_relative(pwn, 0.002, 9);

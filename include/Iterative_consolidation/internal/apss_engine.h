@@ -519,16 +519,27 @@ class Apss_surface {
 constexpr std::size_t apss_spacing_samples = 16384;
 
 /// Lexicographic order of the points (ties by index): the canonical order of the APSS operators.
-inline std::vector<Index> lexicographic_order(const Vec3_array& points) {
-  std::vector<Index> order(points.size());
-  std::iota(order.begin(), order.end(), Index(0));
-  std::sort(order.begin(), order.end(), [&](Index a, Index b) {
-    const double* pa = points[a].data();
-    const double* pb = points[b].data();
-    for (int k = 0; k < 3; ++k)
-      if (pa[k] != pb[k]) return pa[k] < pb[k];
-    return a < b;
+/// Sorts (coordinates, index) records, in parallel with a parallel tag (the order is total: the
+/// same permutation either way; the 200k bench scan: 13.7 ms for the indices sorted on one thread,
+/// 12.0 ms for the records, 6.2 ms on two threads; benchmarks.md, session 22).
+template <typename ConcurrencyTag>
+std::vector<Index> lexicographic_order(const Vec3_array& points) {
+  struct Key {
+    double x, y, z;
+    Index i;
+  };
+  std::vector<Key> keys(points.size());
+  for_each_index<ConcurrencyTag>(points.size(), [&](std::size_t i) {
+    keys[i] = Key{points[i].x(), points[i].y(), points[i].z(), Index(i)};
   });
+  sort_range<ConcurrencyTag>(keys.begin(), keys.end(), [](const Key& a, const Key& b) {
+    if (a.x != b.x) return a.x < b.x;
+    if (a.y != b.y) return a.y < b.y;
+    if (a.z != b.z) return a.z < b.z;
+    return a.i < b.i;
+  });
+  std::vector<Index> order(points.size());
+  for (std::size_t k = 0; k < keys.size(); ++k) order[k] = keys[k].i;
   return order;
 }
 
@@ -537,22 +548,30 @@ inline std::vector<Index> lexicographic_order(const Vec3_array& points) {
 /// all points), the per-point values summed in increasing order: the same bits for any order of
 /// the points (the APSS operators promise order-independent results, and h = 2 L_avg feeds every
 /// weight). Duplicated points are at distance 0, as in mean_knn_spacing.
+/// `tree`: a kd-tree of `points` when the caller has one (any index of the same points gives the
+/// same distances), else null (one is built).
 template <typename ConcurrencyTag>
-double order_independent_mean_knn_spacing(const Vec3_array& points, std::size_t k) {
+double order_independent_mean_knn_spacing(const Vec3_array& points, std::size_t k, const Kd_tree* tree = nullptr) {
   const std::size_t n = points.size();
   if (n < 2) return 0.0;
-  Kd_tree tree;
-  tree.build<ConcurrencyTag>(points.data(), n);
-  const std::vector<Index> order = lexicographic_order(points);
+  Kd_tree own_tree;
+  if (!tree) {
+    own_tree.build<ConcurrencyTag>(points.data(), n);
+    tree = &own_tree;
+  }
+  // Every point is a query when there are at most apss_spacing_samples: their order then does not
+  // matter (the values are sorted before they are summed).
+  const std::vector<Index> order =
+      n > apss_spacing_samples ? lexicographic_order<ConcurrencyTag>(points) : std::vector<Index>();
   const std::size_t samples = std::min(n, apss_spacing_samples);
   std::vector<double> s(samples, 0.0);
   Apss_knn_buffers buffers;
   for_each_index<ConcurrencyTag>(
       samples,
       [&](std::size_t j) {
-        const std::size_t i = order[(j * n) / samples];
+        const std::size_t i = order.empty() ? j : order[(j * n) / samples];
         Knn_buffer& buf = buffers.local();
-        tree.knn_excluding(points[i], Index(i), k, buf);
+        tree->knn_excluding(points[i], Index(i), k, buf);
         double sum = 0.0;
         for (const Neighbor& nb : buf) sum += std::sqrt(nb.squared_distance);
         s[j] = buf.empty() ? 0.0 : sum / double(buf.size());

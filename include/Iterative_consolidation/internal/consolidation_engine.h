@@ -656,9 +656,14 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
   std::size_t prev_new = N0;
   double last_l_avg_p = 0.0;  // L_avg of P at the last projection (reused by the rim extension)
   const bool any_anchor = std::any_of(PA.begin(), PA.end(), [](std::uint8_t a) { return a != 0; });
+  bool tree_is_stale = false;  // `tree` lacks the points the last selection added
   for (std::size_t it = 0;; ++it) {
     const auto t_start = Clock::now();
     Consolidation_iteration ir;
+    if (tree_is_stale) {
+      tree.build<ConcurrencyTag>(P.data(), P.size());
+      tree_is_stale = false;
+    }
     // Overall progress: iteration i covers [1 - 2^-i, 1 - 2^-(i+1)] of the loop, or the rest at the cap.
     const double lo = 1.0 - std::ldexp(1.0, -int(it));
     const double hi = it + 1 >= s.max_iterations ? 1.0 : 1.0 - std::ldexp(1.0, -int(it + 1));
@@ -839,7 +844,7 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
     // (consolidation.md, "Unsupported points": on the elk 201 of 592 selected points at iteration
     // 0, far points 0.196% -> 0.046% of the output). The rim extension has its own, wider fallback.
     if (s.project_added_points && !new_points.empty()) {
-      const double l_avg_p = order_independent_mean_knn_spacing<ConcurrencyTag>(P, l_avg_neighbors);
+      const double l_avg_p = order_independent_mean_knn_spacing<ConcurrencyTag>(P, l_avg_neighbors, &tree);
       last_l_avg_p = l_avg_p;
       if (l_avg_p > 0.0) {
         Apss_surface surface;
@@ -870,7 +875,7 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
     }
     const std::size_t added = P.size() - first_new;
     ir.selected_points = added;
-    if (added > 0) tree.build<ConcurrencyTag>(P.data(), P.size());
+    tree_is_stale = added > 0;  // rebuilt when the next iteration starts (no later stage reads it)
     const auto t_sel = Clock::now();
     ir.time_selection = seconds_between(t_noise, t_sel);
     ir.time_total = seconds_between(t_start, t_sel);

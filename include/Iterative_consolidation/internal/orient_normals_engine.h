@@ -402,12 +402,17 @@ struct Thinned_subset {
   Kd_tree tree;
 };
 
+/// Every f-th entry of `order` (f = max(step, 1)): the thinned subset's points.
+inline std::vector<Index> thinned_subset_indices(const std::vector<Index>& order, double step) {
+  std::vector<Index> subset;
+  for (double x = 0.0; std::size_t(x) < order.size(); x += std::max(step, 1.0)) subset.push_back(order[std::size_t(x)]);
+  return subset;
+}
+
 template <class ConcurrencyTag>
 void build_thinned_subset(const Vec3_array& points, const Vec3_array& normals, double step, Thinned_subset& t) {
-  const std::size_t n = points.size();
   t.order = spatial_order<ConcurrencyTag>(points);
-  t.subset.clear();
-  for (double x = 0.0; std::size_t(x) < n; x += std::max(step, 1.0)) t.subset.push_back(t.order[std::size_t(x)]);
+  t.subset = thinned_subset_indices(t.order, step);
   t.points.resize(t.subset.size());
   t.normals.resize(t.subset.size());
   for (std::size_t j = 0; j < t.subset.size(); ++j) {
@@ -484,8 +489,7 @@ Orientation_report pca_normals_priority_thinned(const Vec3_array& points, const 
   variation.resize(n);
   Thinned_subset t;
   t.order = spatial_order<ConcurrencyTag>(points);
-  const double step = std::max(thinning_step(k_wide, k_graph), 1.0);
-  for (double x = 0.0; std::size_t(x) < n; x += step) t.subset.push_back(t.order[std::size_t(x)]);
+  t.subset = thinned_subset_indices(t.order, thinning_step(k_wide, k_graph));
   const std::size_t s = t.subset.size();
   std::vector<Index> member(n, none);  // subset index of each point, or none
   t.points.resize(s);

@@ -51,6 +51,7 @@
 #include <Iterative_consolidation/internal/types.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <numeric>
@@ -89,6 +90,12 @@ constexpr std::size_t cgal_min_repulsion_hits = 3;          // "fewer than 3 bal
 /// (bench_wlop radius, 2 threads): relaxation 5% faster in CGAL_COMPATIBLE mode, 3% in OAWLOP,
 /// than cubic cells (2: about half of that).
 constexpr unsigned wlop_input_grid_x_subdivision = 4;
+/// A relaxation has few alive particles when at most 1 / wlop_few_alive_divisor of its particles
+/// are alive: then each iteration computes the particle densities w_q and the input densities v_j
+/// only where the alive particles' sums read them (found by gathering their balls first) instead
+/// of all of them; the same values either way. At 1/8, with 5% of the points as particles and 35
+/// iterations, the extra gathers are at most 35 / 160 of the input's.
+constexpr std::size_t wlop_few_alive_divisor = 8;
 /// Default percentage of the points drawn as initial particles (CGAL's `select_percentage`).
 constexpr double wlop_default_select_percentage = 5.0;
 /// CGAL's default neighbor_radius: 8 times compute_average_spacing over 6 neighbours (ALGORITHMS.md 1.4).
@@ -155,6 +162,9 @@ struct Wlop_settings {
   bool input_density = true;  ///< divide by v_j (wlop) / rho_j (CGAL_COMPATIBLE)
   std::size_t normal_neighbors = wlop_normal_neighbors;
   std::size_t reference_neighbors = wlop_reference_neighbors;
+  /// Few alive particles (see wlop_few_alive_divisor): at most 1 / few_alive_divisor of them alive;
+  /// 0: never (every density computed; the same result, for the tests).
+  std::size_t few_alive_divisor = wlop_few_alive_divisor;
 
   /// h: the WLOP support (2R), or R for CGAL_COMPATIBLE.
   double support() const { return kernel == Wlop_kernel::WLOP ? 2.0 * radius : radius; }
@@ -169,6 +179,11 @@ using Wlop_thread_buffers = Per_thread<Ball_buffer>;
 /// the ball sums read memory sequentially), its grid (also the kNN index of the particle normal
 /// orientation: Grid_knn_cursor) and the inverse input densities. Build once, relax any number of
 /// particle sets against it.
+///
+/// The densities are computed on demand (wlop_relax asks for those its alive particles read):
+/// every point's density is the same function of P whenever it is computed, so a relaxation of a
+/// few alive particles among static ones (the driver's later iterations: 27 of 9 799 on the 200k
+/// bench scan) need not pay for all of them (benchmarks.md, session 22).
 class Wlop_reference {
  public:
   /// Copies `points` (and `normals`, may be null) and prepares the sums of `s` (kernel, radius,
@@ -194,42 +209,66 @@ class Wlop_reference {
     grid_.build(points_.data(), points_.size(), ball_, wlop_input_grid_x_subdivision);
 
     inverse_density_.clear();
+    density_ready_.clear();
+    all_densities_ready_ = !s.input_density;
     if (!s.input_density) return;
     inverse_density_.assign(points_.size(), 1.0);
-    const double R = radius_;
-    Wlop_thread_buffers buffers;
-    if (kernel_ == Wlop_kernel::CGAL_COMPATIBLE) {
-      const double c = theta_coefficient_of_radius(R);
-      for_each_index<ConcurrencyTag>(points_.size(), [&](std::size_t j) {
-        Ball_buffer& buf = buffers.local();
-        grid_.gather_in_ball(points_[j], R, Uniform_grid::no_index, cgal_density_min_squared_distance, buf);
-        inverse_density_[j] = 1.0 / gaussian_weights(buf, c, 1.0);
-      });
-    } else {
-      const double h = support_;
-      const double c = theta_coefficient(h);
-      for_each_index<ConcurrencyTag>(points_.size(), [&](std::size_t j) {
-        Ball_buffer& buf = buffers.local();
-        grid_.gather_in_ball(points_[j], ball_, Index(j), 0.0, buf);
-        inverse_density_[j] = 1.0 / gaussian_weights(buf, c, 1.0);
-      });
-    }
+    density_ready_.assign(points_.size(), 0);
   }
+
+  /// Computes the inverse densities of every point not computed yet.
+  template <typename ConcurrencyTag>
+  void compute_all_densities() {
+    if (all_densities_ready_) return;
+    Wlop_thread_buffers buffers;
+    for_each_index<ConcurrencyTag>(points_.size(), [&](std::size_t j) {
+      if (!density_ready_[j]) compute_density(Index(j), buffers.local());
+    });
+    all_densities_ready_ = true;
+  }
+
+  /// Computes the inverse densities of the points `which` (distinct indices) not computed yet.
+  template <typename ConcurrencyTag>
+  void compute_densities(const std::vector<Index>& which) {
+    if (all_densities_ready_) return;
+    Wlop_thread_buffers buffers;
+    for_each_index<ConcurrencyTag>(which.size(), [&](std::size_t k) {
+      if (!density_ready_[which[k]]) compute_density(which[k], buffers.local());
+    });
+  }
+
+  /// Whether the inverse density of point j is computed (or not needed: no input_density).
+  bool density_ready(Index j) const { return all_densities_ready_ || density_ready_[j] != 0; }
 
   const Vec3_array& points() const { return points_; }
   const Vec3_array& normals() const { return normals_; }
   bool has_normals() const { return !normals_.empty(); }
   const Uniform_grid& grid() const { return grid_; }
+  /// Inverse densities (empty without input_density); only those computed are meaningful.
   const std::vector<double>& inverse_density() const { return inverse_density_; }
   Wlop_kernel kernel() const { return kernel_; }
   double radius() const { return radius_; }
 
  private:
+  // v_j = 1 + sum_{l != j} theta(|p_j - p_l|) (WLOP) or CGAL's rho_j, over the ball of the sums.
+  void compute_density(Index j, Ball_buffer& buf) {
+    if (kernel_ == Wlop_kernel::CGAL_COMPATIBLE) {
+      grid_.gather_in_ball(points_[j], radius_, Uniform_grid::no_index, cgal_density_min_squared_distance, buf);
+      inverse_density_[j] = 1.0 / gaussian_weights(buf, theta_coefficient_of_radius(radius_), 1.0);
+    } else {
+      grid_.gather_in_ball(points_[j], ball_, j, 0.0, buf);
+      inverse_density_[j] = 1.0 / gaussian_weights(buf, theta_coefficient(support_), 1.0);
+    }
+    density_ready_[j] = 1;
+  }
+
   Wlop_kernel kernel_ = Wlop_kernel::WLOP;
   double radius_ = 0.0, support_ = 0.0, ball_ = 0.0;
   Vec3_array points_, normals_;
   Uniform_grid grid_;
   std::vector<double> inverse_density_;
+  std::vector<std::uint8_t> density_ready_;  // per point (written by one task per point)
+  bool all_densities_ready_ = true;
 };
 
 /// Normals of `particles` by Algorithm 2 (PCA among particles, sign from the reference normals,
@@ -304,6 +343,24 @@ bool wlop_relax(Wlop_reference& ref, Vec3_array& particles, Vec3_array& particle
   const std::vector<double>& inv_v = ref.inverse_density();
   const bool use_v = !inv_v.empty();
   const Uniform_grid& input_grid = ref.grid();
+  const std::size_t alive_count =
+      statics ? std::size_t(std::count(is_static.begin(), is_static.end(), std::uint8_t(0))) : m;
+  // Few alive particles (wlop_few_alive_divisor): the input densities and the particle densities
+  // are computed only where the alive particles' sums read them, found by the same gathers.
+  const bool few_alive = s.few_alive_divisor > 0 && alive_count * s.few_alive_divisor <= m;
+  if (use_v && !few_alive) ref.template compute_all_densities<ConcurrencyTag>();
+  std::vector<std::atomic<std::uint8_t>> wanted(few_alive ? std::max(P.size(), m) : 0);
+  for (auto& f : wanted) f.store(0, std::memory_order_relaxed);
+  std::vector<Index> wanted_list;
+  // The indices flagged in `wanted`, in increasing order, flags cleared.
+  auto take_wanted = [&](std::size_t n) {
+    wanted_list.clear();
+    for (std::size_t j = 0; j < n; ++j)
+      if (wanted[j].load(std::memory_order_relaxed)) {
+        wanted_list.push_back(Index(j));
+        wanted[j].store(0, std::memory_order_relaxed);
+      }
+  };
 
   const double c_theta = cgal ? theta_coefficient_of_radius(R) : theta_coefficient(h);  // theta = exp(c r^2)
   const double skip2 = cgal ? cgal_min_squared_distance : (wlop_coincident_ratio * h) * (wlop_coincident_ratio * h);
@@ -314,6 +371,14 @@ bool wlop_relax(Wlop_reference& ref, Vec3_array& particles, Vec3_array& particle
   const double inv_R2 = 1.0 / (R * R);
   const double r_min_b = wlop_repulsion_min_distance_ratio * h;
 
+  // The balls of the sums of an alive particle (the same calls wherever its terms are read).
+  auto attraction_gather = [&](const Vec3& x, Ball_buffer& buf) {
+    return input_grid.gather_in_ball(x, ball, Uniform_grid::no_index, skip2, buf);
+  };
+  auto repulsion_gather = [&](Index i, Ball_buffer& buf) {
+    return particle_grid.gather_in_ball(cur[i], ball, cgal ? Uniform_grid::no_index : i, skip2, buf);
+  };
+
   for (unsigned it = 0; it < s.iterations; ++it) {
     if (oa && it > 0 && it % s.normal_update_period == 0)
       wlop_particle_normals<ConcurrencyTag>(cur, ref, s, particle_tree, normals);
@@ -323,13 +388,39 @@ bool wlop_relax(Wlop_reference& ref, Vec3_array& particles, Vec3_array& particle
     for (Index i : particle_grid.indices_in_cell_order())
       if (!statics || !is_static[i]) alive_order.push_back(i);
 
-    // Particle densities w_q (all particles: statics weigh on the alive ones).
+    // Particle densities w_q (statics weigh on the alive ones).
     // CGAL: self included (d = 0 adds exp(0) = 1); WLOP: self excluded.
-    for_each_index<ConcurrencyTag>(m, [&](std::size_t q) {
+    auto particle_density = [&](std::size_t q) {
       Ball_buffer& buf = buffers.local();
       particle_grid.gather_in_ball(cur[q], ball, cgal ? Uniform_grid::no_index : Index(q), 0.0, buf);
       w[q] = gaussian_weights(buf, c_theta, 1.0);
-    });
+    };
+    if (few_alive) {
+      // Only the w_q that the alive particles' repulsion sums read, and the input densities their
+      // attraction sums read that are not computed yet.
+      for_each_index<ConcurrencyTag>(alive_order.size(), [&](std::size_t k) {
+        const Index i = alive_order[k];
+        Ball_buffer& buf = buffers.local();
+        repulsion_gather(i, buf);
+        for (std::size_t e = 0; e < buf.size(); ++e) wanted[buf.indices()[e]].store(1, std::memory_order_relaxed);
+      });
+      take_wanted(m);
+      for_each_index<ConcurrencyTag>(wanted_list.size(), [&](std::size_t k) { particle_density(wanted_list[k]); });
+      if (use_v) {
+        for_each_index<ConcurrencyTag>(alive_order.size(), [&](std::size_t k) {
+          Ball_buffer& buf = buffers.local();
+          attraction_gather(cur[alive_order[k]], buf);
+          for (std::size_t e = 0; e < buf.size(); ++e) {
+            const Index j = buf.indices()[e];
+            if (!ref.density_ready(j)) wanted[j].store(1, std::memory_order_relaxed);
+          }
+        });
+        take_wanted(P.size());
+        ref.template compute_densities<ConcurrencyTag>(wanted_list);
+      }
+    } else {
+      for_each_index<ConcurrencyTag>(m, particle_density);
+    }
 
     if (cgal) {
       for_each_index<ConcurrencyTag>(
@@ -341,7 +432,7 @@ bool wlop_relax(Wlop_reference& ref, Vec3_array& particles, Vec3_array& particle
             // than CGAL's epsilon dropped (no hit left: weight_sum = 0, average = x). Scalar
             // accumulators keep the loop in registers.
             Ball_buffer& buf = buffers.local();
-            input_grid.gather_in_ball(x, R, Uniform_grid::no_index, skip2, buf);
+            attraction_gather(x, buf);
             gaussian_weights(buf, c_theta, 0.0);
             const Index* ids = buf.indices();
             const double* theta = buf.values();
@@ -360,7 +451,7 @@ bool wlop_relax(Wlop_reference& ref, Vec3_array& particles, Vec3_array& particle
             else
               average = average / weight_sum;
             // Repulsion: theta / r^2 times the sample density, self among the ball hits.
-            const std::size_t sample_hits = particle_grid.gather_in_ball(x, R, Uniform_grid::no_index, skip2, buf);
+            const std::size_t sample_hits = repulsion_gather(i, buf);
             gaussian_weights(buf, c_theta, 0.0);
             Vec3 repulsion = Vec3::Zero();
             double repulsion_sum = 0.0;
@@ -388,7 +479,7 @@ bool wlop_relax(Wlop_reference& ref, Vec3_array& particles, Vec3_array& particle
             // (translation-exact), coincident terms dropped by the gather. Scalar accumulators and
             // raw pointers keep the loop in registers.
             Ball_buffer& buf = buffers.local();
-            input_grid.gather_in_ball(x, ball, Uniform_grid::no_index, skip2, buf);
+            attraction_gather(x, buf);
             const Index* ids = buf.indices();
             const double* d2s = buf.squared_distances();
             const std::size_t n = buf.size();
@@ -420,7 +511,7 @@ bool wlop_relax(Wlop_reference& ref, Vec3_array& particles, Vec3_array& particle
             // mode: a particle of the opposite sheet (n_i . n_q <= 0) repels only within the tangent
             // plane of x_i, so that it spaces the sheets' particles without pushing x_i off its own
             // sheet (extension of Eq. 3.4, measured in the manual).
-            particle_grid.gather_in_ball(x, ball, i, skip2, buf);
+            repulsion_gather(i, buf);
             gaussian_weights(buf, c_theta, 0.0);
             Vec3 repulsion = Vec3::Zero();
             double b_sum = 0.0;
