@@ -307,8 +307,9 @@ TEST_CASE("wlop: static particles stay fixed and weigh on the alive ones", "[wlo
 
 TEST_CASE("wlop: few alive particles among statics: the densities they read only, the same bits", "[wlop]") {
   // The engine computes the particle densities w_q and the input densities v_j only where the
-  // alive particles' sums read them when few are alive (wlop_few_alive_divisor); with the
-  // shortcut off (few_alive_divisor = 0) it computes them all. The two must agree bit for bit.
+  // alive particles' sums read them when few are alive (wlop_few_alive_divisor), and after a first
+  // full estimate redoes only the particle normals that can change; with the shortcut off
+  // (few_alive_divisor = 0) it computes them all. The two must agree bit for bit.
   using namespace ICon::internal;
   Point_with_normal_vector pwn = sample_shape(Sphere(), 12000, 21);
   add_gaussian_noise_relative(pwn, 0.003, 22);
@@ -331,37 +332,48 @@ TEST_CASE("wlop: few alive particles among statics: the densities they read only
   struct Case {
     const char* name;
     ICon::Wlop_kernel kernel;
-    bool orientation_aware, input_density;
-  } cases[] = {{"OAWLOP", ICon::Wlop_kernel::WLOP, true, true},
-               {"WLOP", ICon::Wlop_kernel::WLOP, false, true},
-               {"WLOP without v_j", ICon::Wlop_kernel::WLOP, false, false},
-               {"CGAL_COMPATIBLE", ICon::Wlop_kernel::CGAL_COMPATIBLE, false, true}};
-  for (const Case& c : cases) {
-    Wlop_settings s;
-    s.kernel = c.kernel;
-    s.radius = c.kernel == ICon::Wlop_kernel::CGAL_COMPATIBLE ? 2.0 * radius : radius;
-    s.orientation_aware = c.orientation_aware;
-    s.input_density = c.input_density;
-    s.iterations = 12;
-    auto run = [&](std::size_t divisor, Vec3_array& X, Vec3_array& XN) {
-      s.few_alive_divisor = divisor;
-      Wlop_reference ref;
-      ref.build<CGAL::Parallel_tag>(P, &PN, s);
-      X = X0;
-      XN = XN0;
-      Progress progress;
-      REQUIRE(wlop_relax<CGAL::Parallel_tag>(ref, X, XN, is_static, s, true, progress));
-    };
-    Vec3_array X_all, XN_all, X_few, XN_few;
-    run(0, X_all, XN_all);
-    run(wlop_few_alive_divisor, X_few, XN_few);
-    INFO(c.name);
-    std::size_t moved = 0;
-    for (std::size_t i = 0; i < X0.size(); ++i) moved += X_all[i] != X0[i];
-    CHECK(moved == alive);
-    CHECK(std::memcmp(X_all.data(), X_few.data(), X_all.size() * sizeof(Vec3)) == 0);
-    CHECK(std::memcmp(XN_all.data(), XN_few.data(), XN_all.size() * sizeof(Vec3)) == 0);
-  }
+    bool orientation_aware, input_density, initial_normals;
+  } cases[] = {{"OAWLOP", ICon::Wlop_kernel::WLOP, true, true, true},
+               {"OAWLOP, particle normals estimated first", ICon::Wlop_kernel::WLOP, true, true, false},
+               {"WLOP", ICon::Wlop_kernel::WLOP, false, true, true},
+               {"WLOP without v_j", ICon::Wlop_kernel::WLOP, false, false, true},
+               {"CGAL_COMPATIBLE", ICon::Wlop_kernel::CGAL_COMPATIBLE, false, true, true}};
+  // The alive particles start on the input points, or 0.7 radius off the surface, pulled back into
+  // the neighbourhoods of statics; 25 iterations: normals at iterations 10 and 20 and at the end.
+  // Off the surface, they enter statics' neighbourhoods that held no alive particle (ignoring
+  // that case in the normals' update fails 4 checks here).
+  for (const double offset : {0.0, 0.7})
+    for (const Case& c : cases) {
+      Vec3_array X_start = X0;
+      for (std::size_t i = 0; i < X0.size(); ++i)
+        if (!is_static[i]) X_start[i] += offset * radius * XN0[i];
+      Wlop_settings s;
+      s.kernel = c.kernel;
+      s.radius = c.kernel == ICon::Wlop_kernel::CGAL_COMPATIBLE ? 2.0 * radius : radius;
+      s.orientation_aware = c.orientation_aware;
+      s.input_density = c.input_density;
+      s.iterations = 25;
+      auto run = [&](std::size_t divisor, Vec3_array& X, Vec3_array& XN) {
+        s.few_alive_divisor = divisor;
+        Wlop_reference ref;
+        ref.build<CGAL::Parallel_tag>(P, &PN, s);
+        X = X_start;
+        XN = c.initial_normals ? XN0 : Vec3_array();
+        Progress progress;
+        REQUIRE(wlop_relax<CGAL::Parallel_tag>(ref, X, XN, is_static, s, true, progress));
+      };
+      Vec3_array X_all, XN_all, X_few, XN_few;
+      run(0, X_all, XN_all);
+      run(wlop_few_alive_divisor, X_few, XN_few);
+      INFO(c.name << ", alive particles offset by " << offset << " radius");
+      std::size_t moved = 0;
+      for (std::size_t i = 0; i < X0.size(); ++i) moved += X_all[i] != X_start[i];
+      CHECK(moved == alive);
+      CHECK(std::memcmp(X_all.data(), X_few.data(), X_all.size() * sizeof(Vec3)) == 0);
+      REQUIRE(XN_all.size() == X0.size());
+      REQUIRE(XN_few.size() == X0.size());
+      CHECK(std::memcmp(XN_all.data(), XN_few.data(), XN_all.size() * sizeof(Vec3)) == 0);
+    }
 }
 
 TEST_CASE("wlop: deterministic for any concurrency tag and thread count", "[wlop]") {

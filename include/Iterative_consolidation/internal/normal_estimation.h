@@ -21,6 +21,7 @@
 #include <Iterative_consolidation/internal/neighbor_search.h>
 #include <Iterative_consolidation/internal/parallel.h>
 #include <Iterative_consolidation/internal/spatial_order.h>
+#include <Iterative_consolidation/internal/thread_buffers.h>
 #include <Iterative_consolidation/internal/types.h>
 
 #include <CGAL/tags.h>
@@ -399,7 +400,7 @@ template <class ConcurrencyTag, class ReferenceIndex>
 void orient_from_reference_in_order(const Vec3_array& particles, Vec3_array& particle_normals,
                                     const Vec3_array& reference_normals, const ReferenceIndex& reference_index,
                                     std::size_t k_ref, double h, const std::vector<Index>& order) {
-  const std::size_t n = particles.size();
+  const std::size_t n = order.size();  // the particles order[0..): all of them, or those to redo
   for_each_block<ConcurrencyTag>(n, normal_block_size, [&](std::size_t b, std::size_t e) {
     Knn_buffer buf;
     buf.reserve(k_ref);
@@ -439,28 +440,102 @@ void orient_from_reference(const Vec3_array& particles, Vec3_array& particle_nor
                                                  h, spatial_order<ConcurrencyTag>(particles));
 }
 
+/// What estimate_particle_normals() computed besides the normals, kept so that a later call after
+/// only some particles moved redoes only the particles whose normals can change
+/// (update_particle_normals()).
+struct Particle_normal_state {
+  Neighbor_lists lists;  ///< each particle's k + 1 nearest particles (itself included), nearest first
+  Vec3_array oriented;   ///< the PCA normals signed from the reference: the OAPCA pass's input
+};
+
 /// \brief Algorithm 2 in full (ALGORITHMS.md section 2.3): PCA normals of the particles from their
 /// k nearest particles (`particle_tree` built on `particles`), signs from the reference normals
 /// (orient_from_reference with k_ref and h; `reference_index`: a Kd_tree or a Uniform_grid built on
 /// the reference points, same result), then one OAPCA pass among the particles on the same
 /// neighbourhoods (the particles have not moved). `particle_normals` is resized to particles.size().
+/// `state` (optional) receives the neighbourhoods and the signed PCA normals.
 template <class ConcurrencyTag, class ReferenceIndex>
 void estimate_particle_normals(const Vec3_array& particles, const Kd_tree& particle_tree, std::size_t k,
                                const Vec3_array& reference_normals, const ReferenceIndex& reference_index,
-                               std::size_t k_ref, double h, Vec3_array& particle_normals) {
+                               std::size_t k_ref, double h, Vec3_array& particle_normals,
+                               Particle_normal_state* state = nullptr) {
   // One spatial order and one set of neighbourhoods for the three passes (called every few OAWLOP
   // iterations).
   const std::size_t n = particles.size();
   const std::vector<Index> order = spatial_order<ConcurrencyTag>(particles);
   particle_normals.resize(n);
-  Neighbor_lists lists;
-  lists.stride = std::min(k + 1, n);
-  lists.index.resize(n * lists.stride);
-  pca_normals_in_range<ConcurrencyTag>(particles, particle_tree, k, particle_normals, order, 0, n, nullptr, &lists);
+  Particle_normal_state local;
+  Particle_normal_state& st = state ? *state : local;
+  st.lists.stride = std::min(k + 1, n);
+  st.lists.index.resize(n * st.lists.stride);
+  pca_normals_in_range<ConcurrencyTag>(particles, particle_tree, k, particle_normals, order, 0, n, nullptr, &st.lists);
   orient_from_reference_in_order<ConcurrencyTag>(particles, particle_normals, reference_normals, reference_index, k_ref,
                                                  h, order);
-  const Vec3_array old = particle_normals;
-  orientation_aware_pca_normals_on_lists<ConcurrencyTag>(particles, lists, old, particle_normals, order);
+  st.oriented = particle_normals;
+  orientation_aware_pca_normals_on_lists<ConcurrencyTag>(particles, st.lists, st.oriented, particle_normals, order);
+}
+
+/// Relative margin of update_particle_normals()'s test that a particle's neighbourhood is
+/// unchanged (rounding of the distances it compares; a larger margin only redoes more particles).
+constexpr double particle_normal_update_margin = 1e-9;
+
+/// \brief estimate_particle_normals() again after only the particles flagged in `moved` moved since
+/// the estimate that filled `state` (and wrote `particle_normals`), with the same k, reference,
+/// k_ref and h; `particle_tree` built on the current `particles`. The result is that of a full
+/// estimate, bit for bit: a particle's normal depends on its own neighbourhood (its PCA and
+/// sign) and on its neighbours' signed PCA normals (the OAPCA pass), so only the particles whose
+/// neighbourhood may have changed (a moved particle is in it, or is now no farther than its
+/// farthest member) have their PCA and sign redone, and only those or their neighbours their
+/// OAPCA; every other value is the same function of the same unmoved points.
+template <class ConcurrencyTag, class ReferenceIndex>
+void update_particle_normals(const Vec3_array& particles, const Kd_tree& particle_tree,
+                             const std::vector<std::uint8_t>& moved, std::size_t k, const Vec3_array& reference_normals,
+                             const ReferenceIndex& reference_index, std::size_t k_ref, double h,
+                             Particle_normal_state& state, Vec3_array& particle_normals) {
+  const std::size_t n = particles.size();
+  Vec3_array moved_points;
+  for (std::size_t i = 0; i < n; ++i)
+    if (moved[i]) moved_points.push_back(particles[i]);
+  if (moved_points.empty()) return;
+  const Kd_tree moved_tree(moved_points.data(), moved_points.size());
+  const std::size_t stride = state.lists.stride;
+  std::vector<std::uint8_t> redo(n, 0), redo_oapca(n, 0);
+  {
+    Per_thread<Knn_buffer> buffers;
+    for_each_index<ConcurrencyTag>(n, [&](std::size_t i) {
+      const Index* row = state.lists.row(i);
+      bool changed = moved[i] != 0;
+      for (std::size_t q = 0; q < stride && !changed; ++q) changed = moved[row[q]] != 0;
+      if (!changed) {
+        // Unmoved members: their distances are as before; a moved particle enters the list only
+        // if it is now no farther than its last member.
+        const double reach2 = (particles[row[stride - 1]] - particles[i]).squaredNorm();
+        Knn_buffer& buf = buffers.local();
+        moved_tree.knn(particles[i], 1, buf);
+        changed = buf[0].squared_distance <= reach2 * (1.0 + particle_normal_update_margin);
+      }
+      redo[i] = changed ? 1 : 0;
+    });
+  }
+  const std::vector<Index> order = spatial_order<ConcurrencyTag>(particles);
+  std::vector<Index> redo_order;
+  for (Index i : order)
+    if (redo[i]) redo_order.push_back(i);
+  pca_normals_in_range<ConcurrencyTag>(particles, particle_tree, k, state.oriented, redo_order, 0, redo_order.size(),
+                                       nullptr, &state.lists);
+  orient_from_reference_in_order<ConcurrencyTag>(particles, state.oriented, reference_normals, reference_index, k_ref,
+                                                 h, redo_order);
+  for_each_index<ConcurrencyTag>(n, [&](std::size_t i) {
+    const Index* row = state.lists.row(i);
+    bool changed = redo[i] != 0;
+    for (std::size_t q = 0; q < stride && !changed; ++q) changed = redo[row[q]] != 0;
+    redo_oapca[i] = changed ? 1 : 0;
+  });
+  redo_order.clear();
+  for (Index i : order)
+    if (redo_oapca[i]) redo_order.push_back(i);
+  orientation_aware_pca_normals_on_lists<ConcurrencyTag>(particles, state.lists, state.oriented, particle_normals,
+                                                         redo_order);
 }
 
 }  // namespace internal

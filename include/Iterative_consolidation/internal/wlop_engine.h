@@ -275,12 +275,20 @@ class Wlop_reference {
 /// one OAPCA pass), h = support. The 18 nearest reference points come from the reference grid
 /// (the same neighbours as a kd-tree's; measured as fast, and no kd-tree over P to build: 27 ms and
 /// 32 bytes per input point saved on the 200k benchmark).
+/// With `state` and `moved` and a state filled by an earlier call on the same particles: only the
+/// particles flagged in `moved` have moved since, and only the normals that can change are redone
+/// (update_particle_normals(): the same result). With `state` only: a full estimate that fills it.
 template <typename ConcurrencyTag>
 void wlop_particle_normals(const Vec3_array& particles, Wlop_reference& ref, const Wlop_settings& s,
-                           Kd_tree& particle_tree, Vec3_array& normals) {
+                           Kd_tree& particle_tree, Vec3_array& normals, Particle_normal_state* state = nullptr,
+                           const std::vector<std::uint8_t>* moved = nullptr) {
   particle_tree.build<ConcurrencyTag>(particles.data(), particles.size());
-  estimate_particle_normals<ConcurrencyTag>(particles, particle_tree, s.normal_neighbors, ref.normals(), ref.grid(),
-                                            s.reference_neighbors, 2.0 * s.radius, normals);
+  if (state && moved && !state->lists.index.empty())
+    update_particle_normals<ConcurrencyTag>(particles, particle_tree, *moved, s.normal_neighbors, ref.normals(),
+                                            ref.grid(), s.reference_neighbors, 2.0 * s.radius, *state, normals);
+  else
+    estimate_particle_normals<ConcurrencyTag>(particles, particle_tree, s.normal_neighbors, ref.normals(), ref.grid(),
+                                              s.reference_neighbors, 2.0 * s.radius, normals, state);
 }
 
 static_assert(sizeof(Vec3) == 3 * sizeof(double), "the hot loops read Vec3 arrays as packed doubles");
@@ -320,14 +328,31 @@ bool wlop_relax(Wlop_reference& ref, Vec3_array& particles, Vec3_array& particle
   const double mu = s.repulsion_weight;
   const bool statics = !is_static.empty();
 
+  const std::size_t alive_count =
+      statics ? std::size_t(std::count(is_static.begin(), is_static.end(), std::uint8_t(0))) : m;
+  // Few alive particles (wlop_few_alive_divisor): the input densities and the particle densities
+  // are computed only where the alive particles' sums read them, found by the same gathers, and
+  // the particle normals, after a first full estimate, only where they can change.
+  const bool few_alive = s.few_alive_divisor > 0 && alive_count * s.few_alive_divisor <= m;
+
   Vec3_array cur = particles, next = particles;
   Vec3_array normals;
   Kd_tree particle_tree;
+  Particle_normal_state normal_state;  // few alive: what the last estimate computed
+  std::vector<std::uint8_t> alive_flags;
+  if (few_alive)
+    for (std::size_t i = 0; i < m; ++i) alive_flags.push_back(is_static[i] ? 0 : 1);
+  auto estimate_normals = [&] {
+    if (few_alive)
+      wlop_particle_normals<ConcurrencyTag>(cur, ref, s, particle_tree, normals, &normal_state, &alive_flags);
+    else
+      wlop_particle_normals<ConcurrencyTag>(cur, ref, s, particle_tree, normals);
+  };
   if (oa) {
     if (particle_normals.size() == m)
       normals = particle_normals;
     else
-      wlop_particle_normals<ConcurrencyTag>(cur, ref, s, particle_tree, normals);
+      estimate_normals();
   }
 
   // Alive particles, listed in particle-grid cell order each iteration (neighbouring queries touch
@@ -343,11 +368,6 @@ bool wlop_relax(Wlop_reference& ref, Vec3_array& particles, Vec3_array& particle
   const std::vector<double>& inv_v = ref.inverse_density();
   const bool use_v = !inv_v.empty();
   const Uniform_grid& input_grid = ref.grid();
-  const std::size_t alive_count =
-      statics ? std::size_t(std::count(is_static.begin(), is_static.end(), std::uint8_t(0))) : m;
-  // Few alive particles (wlop_few_alive_divisor): the input densities and the particle densities
-  // are computed only where the alive particles' sums read them, found by the same gathers.
-  const bool few_alive = s.few_alive_divisor > 0 && alive_count * s.few_alive_divisor <= m;
   if (use_v && !few_alive) ref.template compute_all_densities<ConcurrencyTag>();
   std::vector<std::atomic<std::uint8_t>> wanted(few_alive ? std::max(P.size(), m) : 0);
   for (auto& f : wanted) f.store(0, std::memory_order_relaxed);
@@ -380,8 +400,7 @@ bool wlop_relax(Wlop_reference& ref, Vec3_array& particles, Vec3_array& particle
   };
 
   for (unsigned it = 0; it < s.iterations; ++it) {
-    if (oa && it > 0 && it % s.normal_update_period == 0)
-      wlop_particle_normals<ConcurrencyTag>(cur, ref, s, particle_tree, normals);
+    if (oa && it > 0 && it % s.normal_update_period == 0) estimate_normals();
 
     particle_grid.build(cur.data(), m, ball);
     alive_order.clear();
@@ -535,8 +554,7 @@ bool wlop_relax(Wlop_reference& ref, Vec3_array& particles, Vec3_array& particle
     if (!progress.report(double(it + 1) / double(s.iterations + (want_normals || oa ? 1 : 0)))) return false;
   }
 
-  if (oa || (want_normals && ref.has_normals()))
-    wlop_particle_normals<ConcurrencyTag>(cur, ref, s, particle_tree, normals);
+  if (oa || (want_normals && ref.has_normals())) estimate_normals();
   if (!progress.report(1.0)) return false;
   particles.swap(cur);
   if (oa || (want_normals && ref.has_normals())) particle_normals.swap(normals);
