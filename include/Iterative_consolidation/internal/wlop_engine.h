@@ -93,8 +93,9 @@ constexpr unsigned wlop_input_grid_x_subdivision = 4;
 /// A relaxation has few alive particles when at most 1 / wlop_few_alive_divisor of its particles
 /// are alive: then each iteration computes the particle densities w_q and the input densities v_j
 /// only where the alive particles' sums read them (found by gathering their balls first) instead
-/// of all of them; the same values either way. At 1/8, with 5% of the points as particles and 35
-/// iterations, the extra gathers are at most 35 / 160 of the input's.
+/// of all of them, and the particle normals, after a first full estimate, only where they can
+/// change (update_particle_normals()); the same values either way. At 1/8, with 5% of the points
+/// as particles and 35 iterations, the extra gathers are at most 35 / 160 of the input's.
 constexpr std::size_t wlop_few_alive_divisor = 8;
 /// Default percentage of the points drawn as initial particles (CGAL's `select_percentage`).
 constexpr double wlop_default_select_percentage = 5.0;
