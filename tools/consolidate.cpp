@@ -306,7 +306,8 @@ std::string json_report(const Options& o, const ICon::Consolidation_report& r) {
   s << "},\n";
   s << "  \"input_points\": " << r.input_points << ", \"context_points\": " << r.context_points
     << ", \"removed_input_points\": " << r.removed_input_points
-    << ", \"removed_component_points\": " << r.removed_component_points << ", \"added_points\": " << r.added_points
+    << ", \"removed_component_points\": " << r.removed_component_points
+    << ", \"restored_noise_points\": " << r.restored_noise_points << ", \"added_points\": " << r.added_points
     << ", \"rim_extension_points\": " << r.rim_extension_points
     << ", \"rim_interpolated_points\": " << r.rim_interpolated_points
     << ", \"rim_pocket_points\": " << r.rim_pocket_points << ", \"densified_points\": " << r.densified_points

@@ -182,10 +182,12 @@ static int run_demo(const Options& opt) {
   std::printf("  (*) on the points within 1%% of the diagonal from the mesh\n");
   std::printf("\n  time: normals %.2f s, iterative consolidation %.2f s (%u threads max)\n", t_normals, t_consolidation,
               std::thread::hardware_concurrency());
-  std::printf("  %zu iterations: %zu input points removed (%zu as noise, %zu in small components), %zu points added\n",
-              report.iterations.size(), report.removed_input_points,
-              report.removed_input_points - report.removed_component_points, report.removed_component_points,
-              report.added_points);
+  std::printf(
+      "  %zu iterations: %zu input points removed (%zu as noise, %zu in small components; %zu more taken as noise "
+      "were given back as thin parts' tips), %zu points added\n",
+      report.iterations.size(), report.removed_input_points,
+      report.removed_input_points - report.removed_component_points, report.removed_component_points,
+      report.restored_noise_points, report.added_points);
   for (std::size_t i = 0; i < report.iterations.size(); ++i) {
     const ICon::Consolidation_iteration& it = report.iterations[i];
     std::printf(

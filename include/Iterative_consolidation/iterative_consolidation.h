@@ -118,7 +118,13 @@ std::size_t estimate_consolidation_normals(const Vec3_array& points, const Kd_tr
 ///  - `remove_particle_outliers` (default `true`): mean-shift removal at iteration 0 (factor
 ///    `mean_shift_factor`, default 3).
 ///  - `remove_sample_noise` (default `true`): removal, at iteration 0, of the input points farther
-///    than `threshold_distance` from the up-sampled set (anchors exempt).
+///    than `threshold_distance` from the up-sampled set (anchors exempt; a point on a flat sheet of
+///    its 18 nearest points stays). After the loop, the removed points that a chain of points, each
+///    link at most 2 target spacings, joins to the remaining points are given back (counted in
+///    `Consolidation_report::restored_noise_points`): the up-sampled particle surface stops short
+///    of thin parts' tips, whose samples continue the surface (ours; consolidation.md, "Thin
+///    parts' tips are given back"). The loop runs without them; they are not centres of the rim
+///    extension or the densification.
 ///  - `threshold_distance` (default: 3h/8 of iteration 0, measured; the thesis uses h): the
 ///    distance of the sample-noise removal.
 ///  - `number_of_repulsion_passes` (default 2): APSS repulsion passes per iteration, in [0, 1000].

@@ -39,7 +39,23 @@ constexpr std::size_t ci_viewpoints = 4;
 struct Measured {
   std::optional<Surface_mesh> mesh;
   End_to_end_evaluation e;
+  std::size_t removed_inliers = 0;  ///< scan points within 0.5% of the diagonal from the mesh not in our output
 };
+
+/// The scan's points within 0.5% of the diagonal from the mesh (the depth noise is 0.25%) that our
+/// output does not hold: inliers the driver removed.
+std::size_t count_removed_inliers(const Scan& s, const Mesh_reference& ref, const Point_with_normal_vector& out) {
+  std::vector<Point_3> kept;
+  kept.reserve(out.size());
+  for (const auto& pn : out) kept.push_back(pn.first);
+  std::sort(kept.begin(), kept.end());
+  const std::vector<double> d = distances_to(ref, s.points);
+  const double diag = bbox_diagonal(ref);
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < s.points.size(); ++i)
+    if (d[i] <= 0.005 * diag && !std::binary_search(kept.begin(), kept.end(), s.points[i])) ++n;
+  return n;
+}
 
 Measured measure(const std::string& name, std::size_t resolution) {
   Measured m;
@@ -53,6 +69,9 @@ Measured measure(const std::string& name, std::size_t resolution) {
   // inserted on surface"); on the bear it gave a Chamfer distance of 10.3% of the diagonal.
   o.poisson_raw = false;
   m.e = evaluate_end_to_end(ref, s, o);
+  m.removed_inliers = count_removed_inliers(s, ref, m.e.outputs.back().points);
+  std::printf("%s: %zu scan points within 0.5%% of the diagonal from the mesh removed by ours\n", name.c_str(),
+              m.removed_inliers);
   std::printf("%s", print(m.e, name + " (resolution " + std::to_string(resolution) + ")").c_str());
   std::fflush(stdout);
   return m;
@@ -66,8 +85,14 @@ struct Requirements {
   bool far_at_most_0_2_percent = true;
 };
 
-void check_requirements(const End_to_end_evaluation& e, const Requirements& req) {
+void check_requirements(const Measured& measured, const Requirements& req) {
+  const End_to_end_evaluation& e = measured.e;
   const End_to_end_row& ours = e.row(Method::OURS);
+  // Details kept: the driver removes noise and outliers, not the scan's inliers. The thin parts'
+  // tips that the sample-noise removal takes are given back after the loop (consolidation.md,
+  // "Thin parts' tips are given back"; measured: none removed on any of the six development scans,
+  // 75 on the cow before).
+  CHECK(measured.removed_inliers <= e.scan_points / 5000);
   for (Method m : {Method::RAW, Method::CGAL_CON, Method::CGAL_CLEANING}) {
     INFO(method_name(m));
     CHECK(ours.completeness > e.row(m).completeness);
@@ -99,7 +124,7 @@ TEST_CASE("end to end on a scan of the cow against the raw scan and CGAL CON and
     return;
   }
   Requirements req;  // all of issue 12's: outward measured 99.06% (priority-propagation normals), far 0.068%
-  check_requirements(m.e, req);
+  check_requirements(m, req);
 }
 
 TEST_CASE("end to end on a scan of the bear against the raw scan and CGAL CON and cleaning", "[consolidation]") {
@@ -113,7 +138,7 @@ TEST_CASE("end to end on a scan of the bear against the raw scan and CGAL CON an
   // asserted. Far: 0.011% since the small-component removal (0.282% before).
   Requirements req;
   req.chamfer_below_cleaning = false;
-  check_requirements(m.e, req);
+  check_requirements(m, req);
 }
 
 TEST_CASE("end to end on a scan of the triceratops against the raw scan and CGAL CON and cleaning", "[consolidation]") {
@@ -127,7 +152,7 @@ TEST_CASE("end to end on a scan of the triceratops against the raw scan and CGAL
   // small-component removal (0.395% before: one outlier cluster and the points added around it).
   Requirements req;
   req.chamfer_below_cleaning = false;
-  check_requirements(m.e, req);
+  check_requirements(m, req);
 }
 
 TEST_CASE("end to end on a scan of the homer against the raw scan and CGAL CON and cleaning", "[consolidation]") {
@@ -140,7 +165,7 @@ TEST_CASE("end to end on a scan of the homer against the raw scan and CGAL CON a
   // (measured: 0.1137% against 0.0922% of the diagonal): printed, not asserted.
   Requirements req;
   req.chamfer_below_cleaning = false;
-  check_requirements(m.e, req);
+  check_requirements(m, req);
 }
 
 // Every mesh of the development set, printed only (hidden: run with

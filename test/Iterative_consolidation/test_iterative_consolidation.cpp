@@ -1709,4 +1709,48 @@ TEST_CASE("iterative_consolidation: the sample-noise removal keeps points on a s
   CHECK(sheet_kept < sheet / 2);
 }
 
+TEST_CASE("iterative_consolidation: the sample-noise removal gives back the points chained to the surface",
+          "[consolidation]") {
+  using ICon::internal::Vec3;
+  // A 30 x 30 sheet of spacing 1 (not far), a thin strip leaving its border at the sheet's spacing
+  // (a thin part's tip: 8 points along x, flagged far, 1 apart), a point 3 above the sheet, a ball
+  // of 30 points of radius 1 centred 6 above it and 20 scattered points 10 apart (all far). The
+  // chains give back the whole strip, one link per round, and nothing else (keep_chained_samples:
+  // links of at most 2 spacings). Every point far: nothing to join to, nothing given back.
+  ICon::internal::Vec3_array P;
+  for (int i = 0; i < 30; ++i)
+    for (int j = 0; j < 30; ++j) P.emplace_back(double(i), double(j), 0.0);
+  const std::size_t sheet = P.size();
+  for (int i = 0; i < 8; ++i) P.emplace_back(30.0 + double(i), 15.0, 0.1 * double(i % 2));
+  const std::size_t strip_end = P.size();
+  P.emplace_back(15.3, 15.4, 3.0);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  while (P.size() < strip_end + 31) {
+    const Vec3 d(uni(rng), uni(rng), uni(rng));
+    if (d.norm() <= 1.0) P.push_back(Vec3(10.0, 10.0, 6.0) + d);
+  }
+  for (int i = 0; i < 20; ++i) P.emplace_back(-20.0 - 10.0 * i, 50.0, 30.0);
+  ICon::internal::Kd_tree tree;
+  tree.build<CGAL::Sequential_tag>(P.data(), P.size());
+  std::vector<std::uint8_t> far(P.size(), 1);
+  std::fill(far.begin(), far.begin() + std::ptrdiff_t(sheet), std::uint8_t(0));
+  std::vector<std::uint8_t> far_sequential = far;
+  ICon::internal::keep_chained_samples<CGAL::Parallel_tag>(P, tree, 1.0, far);
+  ICon::internal::keep_chained_samples<CGAL::Sequential_tag>(P, tree, 1.0, far_sequential);
+  CHECK(far == far_sequential);
+  for (std::size_t i = 0; i < sheet; ++i) CHECK(far[i] == 0);
+  for (std::size_t i = sheet; i < strip_end; ++i) CHECK(far[i] == 0);
+  for (std::size_t i = strip_end; i < P.size(); ++i) CHECK(far[i] == 1);
+  // The link: a strip whose points are 2.5 spacings apart is not given back beyond the sheet's reach.
+  for (std::size_t i = sheet; i < strip_end; ++i) P[i] = Vec3(29.0 + 2.5 * double(i - sheet + 1), 15.0, 0.0);
+  tree.build<CGAL::Sequential_tag>(P.data(), P.size());
+  std::fill(far.begin() + std::ptrdiff_t(sheet), far.end(), std::uint8_t(1));
+  ICon::internal::keep_chained_samples<CGAL::Parallel_tag>(P, tree, 1.0, far);
+  for (std::size_t i = sheet; i < P.size(); ++i) CHECK(far[i] == 1);
+  std::fill(far.begin(), far.end(), std::uint8_t(1));
+  ICon::internal::keep_chained_samples<CGAL::Parallel_tag>(P, tree, 1.0, far);
+  for (std::size_t i = 0; i < P.size(); ++i) CHECK(far[i] == 1);
+}
+
 }  // namespace test_iterative_consolidation_cpp

@@ -116,6 +116,7 @@ struct Consolidation_report {
   std::size_t context_points = 0;            ///< context-only points among them (never moved, removed or output)
   std::size_t removed_input_points = 0;      ///< input points removed (sample noise, small components)
   std::size_t removed_component_points = 0;  ///< of them, removed after the loop as small components
+  std::size_t restored_noise_points = 0;     ///< sample-noise points given back after the loop (thin parts' tips)
   std::size_t added_points = 0;              ///< up-sampled points appended (rim extension included)
   std::size_t rim_extension_points = 0;      ///< of them, added by the rim extension after the loop
   std::size_t rim_interpolated_points = 0;   ///< of those, placed by its interpolation across the hole
@@ -210,6 +211,56 @@ void keep_sheet_samples(const Vec3_array& P, const Kd_tree& tree, double spacing
         std::abs(c.dot(pn.normal)) <= consolidation_sheet_max_height_over_spacing * spacing)
       far[i] = 0;
   });
+}
+
+/// Sample-noise give-back (ours): after the loop, a point the sample-noise removal took is given back
+/// when a chain of points joins it to P, each link at most consolidation_chain_link_over_spacing
+/// target spacings (looked for among the consolidation_chain_neighbors nearest points). The loop
+/// runs without these points, as before (measured: keeping them in the loop made its later
+/// iterations grow the elk's holes off the surface). The up-sampled particle surface
+/// stops short of the tips of thin parts (the cow's tail and horns, the elk's legs and antlers),
+/// whose samples are then farther than the threshold from it yet continue the scanned surface at its
+/// spacing: on the tests' cow scan, of the 79 points that only the sample-noise removal took (the
+/// others go with their outlier clusters anyway), 76 were such inliers (within 0.6% of the diagonal
+/// from the mesh; their 6th nearest neighbour within 2.8 spacings), 3 outliers more than 5% of the
+/// diagonal away (their nearest neighbour 9 spacings or more away). A uniform outlier is farther than a link from every point; an outlier
+/// cluster joins only when it nearly touches the surface.
+constexpr double consolidation_chain_link_over_spacing = 2.0;
+constexpr std::size_t consolidation_chain_neighbors = 16;
+
+/// Clears far[i] for the points joined to a point that is not far (consolidation_chain_*). Rounds
+/// of joins from the state at the round's start, so the result is the chains' closure whatever
+/// the order or the threads.
+template <class ConcurrencyTag>
+void keep_chained_samples(const Vec3_array& P, const Kd_tree& tree, double spacing, std::vector<std::uint8_t>& far) {
+  std::vector<Index> pending;
+  for (std::size_t i = 0; i < P.size(); ++i)
+    if (far[i]) pending.push_back(Index(i));
+  if (pending.size() == P.size()) return;  // nothing to join to
+  const double link = consolidation_chain_link_over_spacing * spacing;
+  Per_thread<Knn_buffer> bufs;
+  std::vector<std::uint8_t> joins;
+  while (!pending.empty()) {
+    joins.assign(pending.size(), 0);
+    for_each_index<ConcurrencyTag>(pending.size(), [&](std::size_t k) {
+      Knn_buffer& b = bufs.local();
+      tree.knn(P[pending[k]], consolidation_chain_neighbors, b);
+      for (const Neighbor& q : b)
+        if (q.squared_distance <= link * link && !far[q.index]) {
+          joins[k] = 1;
+          break;
+        }
+    });
+    std::size_t w = 0;
+    for (std::size_t k = 0; k < pending.size(); ++k) {
+      if (joins[k])
+        far[pending[k]] = 0;
+      else
+        pending[w++] = pending[k];
+    }
+    if (w == pending.size()) break;
+    pending.resize(w);
+  }
 }
 
 /// Selection guard (ours, not in the thesis): an up-sampled point q far from P (selection radius)
@@ -632,6 +683,13 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
   rep.context_points = N_all - N0;
   std::vector<std::size_t> src(N_all);
   for (std::size_t i = 0; i < N_all; ++i) src[i] = i;
+  // The input points the sample-noise removal took (keep_chained_samples may give some back after
+  // the loop), and those it gave back (thin parts' tips): never centres of the rim extension or the
+  // densification, which would extrapolate beyond the tip (measured on the cow with a first
+  // version that gave them back in the loop: far points 0.112% with them as centres, 0.082% without).
+  Vec3_array noise_points, noise_normals;
+  std::vector<std::size_t> noise_src;
+  std::vector<std::uint8_t> restored_input(N_all, 0);
 
   Kd_tree tree;
   tree.build<ConcurrencyTag>(P.data(), P.size());
@@ -776,7 +834,12 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
         keep_sheet_samples<ConcurrencyTag>(P, tree, spacing, far);
         std::size_t w = 0;
         for (std::size_t k = 0; k < P.size(); ++k) {
-          if (far[k]) continue;
+          if (far[k]) {
+            noise_points.push_back(P[k]);
+            noise_normals.push_back(PN[k]);
+            noise_src.push_back(src[k]);
+            continue;
+          }
           P[w] = P[k];
           PN[w] = PN[k];
           PA[w] = PA[k];
@@ -908,6 +971,29 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
     }
   }
 
+  // ---- after the loop: the sample-noise removal's points that a chain of points joins to P are
+  // given back (thin parts' tips; keep_chained_samples). The loop ran without them, as before.
+  if (!noise_points.empty()) {
+    Vec3_array C(P.begin(), P.end());
+    C.insert(C.end(), noise_points.begin(), noise_points.end());
+    std::vector<std::uint8_t> far(C.size(), 0);
+    std::fill(far.begin() + std::ptrdiff_t(P.size()), far.end(), std::uint8_t(1));
+    Kd_tree joined_tree;
+    joined_tree.build<ConcurrencyTag>(C.data(), C.size());
+    keep_chained_samples<ConcurrencyTag>(C, joined_tree, spacing, far);
+    const std::size_t n_before = P.size();
+    for (std::size_t k = 0; k < noise_points.size(); ++k) {
+      if (far[n_before + k]) continue;
+      // appended after P's points; kept input points are handed back in the input's order anyway
+      P.push_back(noise_points[k]);
+      PN.push_back(noise_normals[k]);
+      PX.push_back(0);
+      src.push_back(noise_src[k]);
+      restored_input[noise_src[k]] = 1;
+      ++rep.restored_noise_points;
+    }
+  }
+
   // ---- after the loop: small connected components of P (outlier clusters, isolated outliers, the
   // points added around them); anchors and context points are never removed (they count in the
   // components' sizes)
@@ -966,7 +1052,7 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
   if (rim_l_avg_p > 0.0) {
     const auto t_rim = Clock::now();
     std::vector<std::uint8_t> centre(P.size());
-    for (std::size_t k = 0; k < P.size(); ++k) centre[k] = src[k] != npos && !PX[k] ? 1 : 0;
+    for (std::size_t k = 0; k < P.size(); ++k) centre[k] = src[k] != npos && !PX[k] && !restored_input[src[k]] ? 1 : 0;
     rep.rim_interpolation_reach = rs.interpolation_reach;
     Vec3_array rim_points, rim_normals;
     if (!extend_rims<ConcurrencyTag>(
@@ -992,7 +1078,10 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
     blocked.resize(P.size(), 0);
     for (std::size_t k = 0; k < P.size(); ++k) {
       if (k < first_rim) {
-        centre[k] = d.context.empty() || src[k] == npos || !d.context[src[k]] ? 1 : 0;
+        centre[k] =
+            (d.context.empty() || src[k] == npos || !d.context[src[k]]) && (src[k] == npos || !restored_input[src[k]])
+                ? 1
+                : 0;
       } else {
         extrapolated[k] = 1;
       }
@@ -1027,7 +1116,8 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
       blocked.resize(P.size(), 0);
       std::vector<std::uint8_t> rim_centre(P.size(), 0);
       for (std::size_t k = 0; k < P.size(); ++k) {
-        const bool eligible = k < first_rim ? src[k] != npos : k >= first_dense && firm[k - first_dense];
+        const bool eligible =
+            k < first_rim ? src[k] != npos && !restored_input[src[k]] : k >= first_dense && firm[k - first_dense];
         rim_centre[k] = eligible && !blocked[k] && near_new[k].load(std::memory_order_relaxed) ? 1 : 0;
       }
       Vec3_array rim_points, rim_normals;
@@ -1077,6 +1167,7 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
   }
   rep.removed_input_points = rep.removed_component_points;
   for (const auto& ir : rep.iterations) rep.removed_input_points += ir.removed_input_points;
+  rep.removed_input_points -= rep.restored_noise_points;
   rep.added_points = d.added_points.size();
   return true;
 }
