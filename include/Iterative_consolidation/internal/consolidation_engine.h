@@ -690,6 +690,7 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
   Vec3_array noise_points, noise_normals;
   std::vector<std::size_t> noise_src;
   std::vector<std::uint8_t> restored_input(N_all, 0);
+  auto restored = [&](std::size_t k) { return src[k] != npos && restored_input[src[k]] != 0; };
 
   Kd_tree tree;
   tree.build<ConcurrencyTag>(P.data(), P.size());
@@ -1052,7 +1053,7 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
   if (rim_l_avg_p > 0.0) {
     const auto t_rim = Clock::now();
     std::vector<std::uint8_t> centre(P.size());
-    for (std::size_t k = 0; k < P.size(); ++k) centre[k] = src[k] != npos && !PX[k] && !restored_input[src[k]] ? 1 : 0;
+    for (std::size_t k = 0; k < P.size(); ++k) centre[k] = src[k] != npos && !PX[k] && !restored(k) ? 1 : 0;
     rep.rim_interpolation_reach = rs.interpolation_reach;
     Vec3_array rim_points, rim_normals;
     if (!extend_rims<ConcurrencyTag>(
@@ -1078,10 +1079,7 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
     blocked.resize(P.size(), 0);
     for (std::size_t k = 0; k < P.size(); ++k) {
       if (k < first_rim) {
-        centre[k] =
-            (d.context.empty() || src[k] == npos || !d.context[src[k]]) && (src[k] == npos || !restored_input[src[k]])
-                ? 1
-                : 0;
+        centre[k] = (d.context.empty() || src[k] == npos || !d.context[src[k]]) && !restored(k) ? 1 : 0;
       } else {
         extrapolated[k] = 1;
       }
@@ -1117,7 +1115,7 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
       std::vector<std::uint8_t> rim_centre(P.size(), 0);
       for (std::size_t k = 0; k < P.size(); ++k) {
         const bool eligible =
-            k < first_rim ? src[k] != npos && !restored_input[src[k]] : k >= first_dense && firm[k - first_dense];
+            k < first_rim ? src[k] != npos && !restored(k) : k >= first_dense && firm[k - first_dense];
         rim_centre[k] = eligible && !blocked[k] && near_new[k].load(std::memory_order_relaxed) ? 1 : 0;
       }
       Vec3_array rim_points, rim_normals;
