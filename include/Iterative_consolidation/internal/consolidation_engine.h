@@ -116,7 +116,7 @@ struct Consolidation_report {
   std::size_t context_points = 0;            ///< context-only points among them (never moved, removed or output)
   std::size_t removed_input_points = 0;      ///< input points removed (sample noise, small components)
   std::size_t removed_component_points = 0;  ///< of them, removed after the loop as small components
-  std::size_t restored_noise_points = 0;     ///< sample-noise points given back after the loop (thin parts' tips)
+  std::size_t restored_noise_points = 0;     ///< noise points given back (tips); components may still take some
   std::size_t added_points = 0;              ///< up-sampled points appended (rim extension included)
   std::size_t rim_extension_points = 0;      ///< of them, added by the rim extension after the loop
   std::size_t rim_interpolated_points = 0;   ///< of those, placed by its interpolation across the hole
