@@ -336,6 +336,42 @@ TEST_CASE("upsample: deterministic for any concurrency tag and thread count", "[
   }
 }
 
+TEST_CASE("upsample: the fans skipped as unchanged since the last pass leave the result bit-identical", "[upsample]") {
+  // A plane with a hole and 30 isolated points above it (outliers): the fans of the isolated
+  // points and of the rims span gaps that no candidate fills, pass after pass, and are skipped
+  // (as on the 1M bench scan). The refinement engine run directly, with and without the skip.
+  namespace ii = ICon::internal;
+  Point_with_normal_vector in = planar_grid(0.05, Point_3(0.1, -0.05, 0), 0.4, 21);
+  Random rng(4);
+  for (int i = 0; i < 30; ++i)
+    in.emplace_back(Point_3(rng.uniform(-0.8, 0.8), rng.uniform(-0.8, 0.8), rng.uniform(0.1, 0.5)), Vector_3(0, 0, 1));
+  auto run = [&](bool reuse, ii::Refinement_report& report) {
+    ii::Refinement_state st;
+    for (const auto& p : in) {
+      st.points.push_back(ii::Vec3(p.first.x(), p.first.y(), p.first.z()));
+      st.normals.push_back(ii::Vec3(p.second.x(), p.second.y(), p.second.z()));
+    }
+    st.can_be_centre.assign(st.points.size(), 1);
+    st.original_count = st.points.size();
+    ii::Refinement_settings rs;
+    rs.target_spacing = 0.03;
+    rs.reuse_unchanged_fans = reuse;
+    ii::Progress progress;
+    report = ii::refine_points<CGAL::Parallel_tag>(st, rs, progress);
+    return st.points;
+  };
+  ii::Refinement_report with_skip, without_skip;
+  const ii::Vec3_array a = run(true, with_skip), b = run(false, without_skip);
+  std::cout << "[upsample] unchanged fans: " << with_skip.reused_fans << " skipped over " << with_skip.passes
+            << " passes, " << a.size() - in.size() << " points inserted\n";
+  CHECK(without_skip.reused_fans == 0);
+  CHECK(with_skip.reused_fans > 100);  // the skip is exercised
+  CHECK(with_skip.passes == without_skip.passes);
+  REQUIRE(a.size() == b.size());
+  REQUIRE(a.size() > in.size() + 3000);
+  CHECK(std::memcmp(a.data(), b.data(), a.size() * sizeof(ii::Vec3)) == 0);
+}
+
 TEST_CASE("upsample: invariant under scaling by 1000 and translation by 1e6", "[upsample]") {
   const Point_with_normal_vector in = sample_shape(Sphere(), 1500, 9);
   Point_with_normal_vector moved;

@@ -13,6 +13,9 @@
 //  2. for each active centre c (in parallel, one result slot per centre): its k nearest other
 //     points; c is *refinable* only if its nearest one is at least `target_spacing` away (T-3.18:
 //     the thesis' stopping test; a duplicate at distance 0 makes c non-refinable for good).
+//     A centre whose fan of an earlier pass reached no farther than every point inserted since
+//     has the same fan, all of whose triangles were tried already: it is skipped (same result;
+//     see `reach2` in refine_points()).
 //     Candidates: neighbours q with n_c . n_q > 0 and height |(q - c) . n_c| not above their
 //     tangential distance |u_q|, u_q = (q - c) - ((q - c) . n_c) n_c. One-ring pruning by
 //     increasing |u_q|: q is dropped when it lies beyond an accepted a, (u_q - u_a) . u_a > 0.
@@ -105,6 +108,8 @@ struct Refinement_settings {
   double min_separation_ratio = refinement_min_separation_over_target;
   unsigned max_passes = refinement_max_passes;
   std::size_t max_new_points = std::numeric_limits<std::size_t>::max();  ///< inserted points, over all runs
+  /// Skip the fans that cannot have changed since the last pass (same result; off: tests only).
+  bool reuse_unchanged_fans = true;
 };
 
 /// The refinement set S and its bookkeeping. Fill `points`, `normals` (unit, oriented) and
@@ -126,6 +131,7 @@ struct Refinement_report {
   std::size_t inserted = 0;  ///< points inserted by this run
   bool capped = false;       ///< stopped by max_new_points or max_passes
   bool cancelled = false;
+  std::size_t reused_fans = 0;  ///< fans skipped as unchanged since the previous pass (statistics)
 };
 
 namespace refinement_detail {
@@ -309,8 +315,11 @@ inline std::size_t fan_from_knn(const Refinement_state& st, Index c, const Refin
 /// many; sets `refinable` to false when c's nearest neighbour is closer than the target. A fan
 /// with a gap wider than max_fan_angle (the rim of a hole, or an open boundary) is rebuilt from
 /// the `gap_neighbors` nearest points, which reach across holes of a radius up to about 4 spacings.
+/// `reach2` receives the squared distance of the farthest neighbour the fan was built from
+/// (infinity when the query returned fewer points than it asked for): a point inserted later can
+/// change the fan only if it lies within that distance.
 inline std::size_t build_fan(const Refinement_state& st, const Growing_kd_index& tree, Index c,
-                             const Refinement_settings& s, Fan_buffer& buf, Key* out, bool& refinable) {
+                             const Refinement_settings& s, Fan_buffer& buf, Key* out, bool& refinable, double& reach2) {
   // The nearest point first: most centres of a late pass are no longer refinable, and one
   // neighbour tells (the 200k bear scan, fourth pass of the first iteration: 71 000 centres that
   // were refinable in the pass before gave 3 300 triangles).
@@ -319,12 +328,16 @@ inline std::size_t build_fan(const Refinement_state& st, const Growing_kd_index&
   if (buf.knn.empty() || !(buf.knn[0].squared_distance >= s.target_spacing * s.target_spacing)) return 0;
   tree.knn_excluding(st.points[c], c, s.neighbors, buf.knn, buf.scratch);
   refinable = true;
+  std::size_t asked = s.neighbors;
   bool has_gap = false;
   std::size_t count = fan_from_knn(st, c, s, buf, out, has_gap);
   if (has_gap && s.gap_neighbors > s.neighbors) {
     tree.knn_excluding(st.points[c], c, s.gap_neighbors, buf.knn, buf.scratch);
+    asked = s.gap_neighbors;
     count = fan_from_knn(st, c, s, buf, out, has_gap);
   }
+  reach2 =
+      buf.knn.size() < asked ? std::numeric_limits<double>::infinity() : buf.knn[buf.knn.size() - 1].squared_distance;
   return count;
 }
 
@@ -347,11 +360,23 @@ Refinement_report refine_points(Refinement_state& st, const Refinement_settings&
   std::size_t already = st.points.size() - st.original_count;
 
   Growing_kd_index tree;
+  // Per point: the reach of its last fan (build_fan), -1 before its first. A centre none of whose
+  // points inserted since lies within its reach has the same neighbours, hence the same fan: its
+  // triangles were all tried in an earlier pass, and such a triangle is never accepted again
+  // (accepted, it is a point of S; rejected, a point of S lies within min_separation of it, and S
+  // only grows). Its fan is skipped: the result is the same, bit for bit. Measured on the 1M bench
+  // scan (benchmarks.md, "Unchanged fans skipped"): passes 11-19 of the first up-sampling rebuilt
+  // the same 1 300-2 800 fans of 128 neighbours, 0.06 s a pass, for a few hundred points each
+  // (the rims of sheets grown from outlier particles); the stage took 3.57 -> 2.91 s.
+  std::vector<double> reach2(st.points.size(), -1.0);
+  Kd_tree last_inserted;  // the points the previous pass accepted
+  std::size_t last_begin = st.points.size();
   Per_thread<Fan_buffer> fan_buffers;
   Per_thread<std::pair<Knn_buffer, Knn_buffer>> knn_buffers;
   std::vector<Index> centres;
   std::vector<Key> slots;
   std::vector<std::uint32_t> slot_count;
+  std::vector<std::uint8_t> reused;
   std::vector<Key> keys;
   std::vector<Candidate> cands;
   std::vector<std::uint32_t> order;
@@ -364,6 +389,8 @@ Refinement_report refine_points(Refinement_state& st, const Refinement_settings&
     }
     const std::size_t n = st.points.size();
     tree.update<ConcurrencyTag>(st.points.data(), n, refinement_tree_rebuild_fraction);
+    if (pass > 0) last_inserted.build<ConcurrencyTag>(st.points.data() + last_begin, n - last_begin);
+    reach2.resize(n, -1.0);
     centres.clear();
     for (std::size_t i = 0; i < n; ++i)
       if (st.can_be_centre[i] && !st.retired[i]) centres.push_back(Index(i));
@@ -373,15 +400,28 @@ Refinement_report refine_points(Refinement_state& st, const Refinement_settings&
     const std::size_t K = refinement_max_fan_triangles;
     slots.resize(centres.size() * K);
     slot_count.assign(centres.size(), 0);
+    reused.assign(centres.size(), 0);
     for_each_index<ConcurrencyTag>(
         centres.size(),
         [&](std::size_t ci) {
+          const Index centre = centres[ci];
+          Fan_buffer& buf = fan_buffers.local();
+          slot_count[ci] = 0;
+          if (s.reuse_unchanged_fans && reach2[centre] >= 0.0 && !last_inserted.empty()) {
+            last_inserted.knn(st.points[centre], 1, buf.knn);
+            if (!buf.knn.empty() && buf.knn[0].squared_distance > reach2[centre]) {  // the same fan
+              reused[ci] = 1;
+              return;
+            }
+          }
           bool refinable = false;
-          const std::size_t c = build_fan(st, tree, centres[ci], s, fan_buffers.local(), &slots[ci * K], refinable);
+          const std::size_t c = build_fan(st, tree, centre, s, buf, &slots[ci * K], refinable, reach2[centre]);
           slot_count[ci] = std::uint32_t(c);
-          if (!refinable) st.retired[centres[ci]] = 1;  // slot of this centre only
+          if (!refinable) st.retired[centre] = 1;  // slots of this centre only
         },
         64);
+
+    for (std::uint8_t r : reused) report.reused_fans += r;
 
     // 3. unique triangles
     keys.clear();
@@ -439,6 +479,7 @@ Refinement_report refine_points(Refinement_state& st, const Refinement_settings&
       ++accepted;
     }
     already += accepted;
+    last_begin = n;
     report.passes = pass + 1;
     if (accepted == 0) break;
     if (!progress.report(1.0 - std::ldexp(1.0, -int(pass + 1)))) {
