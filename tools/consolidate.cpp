@@ -324,6 +324,7 @@ std::string json_report(const Options& o, const ICon::Consolidation_report& r) {
     const auto& it = r.iterations[i];
     s << (i ? ",\n" : "\n") << "    {\"alive_particles\": " << it.alive_particles
       << ", \"static_particles\": " << it.static_particles << ", \"removed_particles\": " << it.removed_particles
+      << ", \"unsupported_particles\": " << it.unsupported_particles
       << ", \"upsampled_points\": " << it.upsampled_points << ", \"selected_points\": " << it.selected_points
       << ", \"unsupported_points\": " << it.unsupported_points
       << ", \"removed_input_points\": " << it.removed_input_points << ", \"h\": " << it.h

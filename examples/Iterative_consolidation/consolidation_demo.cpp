@@ -191,10 +191,10 @@ static int run_demo(const Options& opt) {
   for (std::size_t i = 0; i < report.iterations.size(); ++i) {
     const ICon::Consolidation_iteration& it = report.iterations[i];
     std::printf(
-        "    iteration %zu: %zu alive + %zu static particles (%zu outliers removed), %zu up-sampled, "
-        "%zu selected (%zu more had no surface of the scan under them), %.2f s\n",
-        i, it.alive_particles, it.static_particles, it.removed_particles, it.upsampled_points, it.selected_points,
-        it.unsupported_points, it.time_total);
+        "    iteration %zu: %zu alive + %zu static particles (%zu outliers removed; %zu not up-sampled: too few "
+        "scan points nearby), %zu up-sampled, %zu selected (%zu more had no surface of the scan under them), %.2f s\n",
+        i, it.alive_particles, it.static_particles, it.removed_particles, it.unsupported_particles, it.upsampled_points,
+        it.selected_points, it.unsupported_points, it.time_total);
   }
   std::printf(
       "    after the loop: %zu points added by the rim extension (%zu interpolated across holes, %zu in pockets), "

@@ -1753,4 +1753,51 @@ TEST_CASE("iterative_consolidation: the sample-noise removal gives back the poin
   for (std::size_t i = 0; i < P.size(); ++i) CHECK(far[i] == 1);
 }
 
+TEST_CASE("iterative_consolidation: particles with almost no input points nearby are not up-sampling centres",
+          "[consolidation]") {
+  using ICon::internal::Vec3;
+  // A 60 x 60 grid of spacing 1 on z = 0 (the scan) and, 20 above it, isolated points 10 apart
+  // (uniform outliers), plus a group of 2 and a group of 3 points 40 above it. Particles: every 4th
+  // grid point (15 x 15), one on each isolated point and one on each group. With r = 4 a plane
+  // particle away from the border has 51 points within r, the median is 51 and a centre needs
+  // ceil(0.05 * 51) = 3: the particles on single points and on the pair lose their centre flag,
+  // the one on the triple keeps it, a static particle (not a centre) stays so and is not counted.
+  ICon::internal::Vec3_array P, X;
+  for (int i = 0; i < 60; ++i)
+    for (int j = 0; j < 60; ++j) P.emplace_back(double(i), double(j), 0.0);
+  for (int i = 0; i < 6; ++i) P.emplace_back(5.0 + 10.0 * i, 30.0, 20.0);
+  P.emplace_back(10.0, 10.0, 40.0);
+  P.emplace_back(10.5, 10.0, 40.0);
+  P.emplace_back(40.0, 10.0, 40.0);
+  P.emplace_back(40.5, 10.0, 40.0);
+  P.emplace_back(40.0, 10.5, 40.0);
+  for (int i = 2; i < 60; i += 4)
+    for (int j = 2; j < 60; j += 4) X.emplace_back(double(i) + 0.3, double(j) + 0.2, 0.1);
+  const std::size_t plane = X.size();
+  for (int i = 0; i < 6; ++i) X.emplace_back(5.0 + 10.0 * i + 0.2, 30.0, 20.3);
+  X.emplace_back(10.2, 10.1, 40.2);  // on the pair
+  X.emplace_back(40.2, 10.1, 40.2);  // on the triple
+  X.emplace_back(5.2, 30.0, 20.1);   // a static particle on an isolated point
+  ICon::internal::Kd_tree tree;
+  tree.build<CGAL::Sequential_tag>(P.data(), P.size());
+  std::vector<std::uint8_t> centre(X.size(), 1);
+  centre.back() = 0;
+  std::vector<std::uint8_t> centre_sequential = centre;
+  const std::size_t cleared = ICon::internal::exclude_unsupported_centres<CGAL::Parallel_tag>(X, tree, 4.0, centre);
+  const std::size_t cleared_sequential =
+      ICon::internal::exclude_unsupported_centres<CGAL::Sequential_tag>(X, tree, 4.0, centre_sequential);
+  CHECK(centre == centre_sequential);
+  CHECK(cleared == cleared_sequential);
+  CHECK(cleared == 7);
+  for (std::size_t i = 0; i < plane; ++i) CHECK(centre[i] == 1);
+  for (std::size_t i = plane; i < plane + 7; ++i) CHECK(centre[i] == 0);
+  CHECK(centre[plane + 7] == 1);
+  CHECK(centre.back() == 0);
+  // With a radius at which every plane particle's ball is empty of scan points but its own
+  // neighbourhood (r = 0.2), the median is 0 and nothing is cleared.
+  std::fill(centre.begin(), centre.end(), std::uint8_t(1));
+  CHECK(ICon::internal::exclude_unsupported_centres<CGAL::Sequential_tag>(X, tree, 0.2, centre) == 0);
+  for (std::uint8_t c : centre) CHECK(c == 1);
+}
+
 }  // namespace test_iterative_consolidation_cpp

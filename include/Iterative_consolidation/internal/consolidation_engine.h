@@ -95,9 +95,12 @@ enum class Consolidation_termination {
 /// \ingroup PkgIconRef
 /// What one iteration of iterative_consolidation() did; times in seconds (wall clock).
 struct Consolidation_iteration {
-  std::size_t alive_particles = 0;       ///< particles that moved (after outlier removal)
-  std::size_t static_particles = 0;      ///< particles that only took part in the sums (incl. anchors)
-  std::size_t removed_particles = 0;     ///< particle outliers removed by mean shift (iteration 0)
+  std::size_t alive_particles = 0;    ///< particles that moved (after outlier removal)
+  std::size_t static_particles = 0;   ///< particles that only took part in the sums (incl. anchors)
+  std::size_t removed_particles = 0;  ///< particle outliers removed by mean shift (iteration 0)
+  /// Particles kept as neighbours but not up-sampling centres: fewer input points within h/2 than
+  /// 5% of the particles' median (iteration 0, with the particle outlier removal).
+  std::size_t unsupported_particles = 0;
   std::size_t upsampled_points = 0;      ///< points inserted by the up-sampling
   std::size_t selected_points = 0;       ///< up-sampled points added to P (|P^{i+1}|)
   std::size_t unsupported_points = 0;    ///< selected points not added: no APSS of P there (projection)
@@ -154,6 +157,59 @@ constexpr double consolidation_default_drop_ratio = 0.4;
 constexpr double consolidation_default_min_new_fraction = 1e-3;
 /// m_i is at least this many particles (ALGORITHMS.md 6.2 guard m_min).
 constexpr std::size_t consolidation_min_new_particles = 10;
+/// Unsupported particles (ours, iteration 0 with the particle outlier removal): a particle with
+/// fewer than consolidation_centre_support_over_median times the particles' median count of input
+/// points within h/2 stays a neighbour of the up-sampling but is never its centre. Where uniform
+/// outliers are dense, a particle among them has other outlier particles as its 20 nearest, its
+/// mean shift stays small and the mean-shift removal keeps it; each such particle has 1-2 input
+/// points within h/2, a particle on the surface at least 15 (median about 200) on the six test
+/// scans. As centres they grew sheets far from the surface for 17 of the 1M bench scan's 20
+/// up-sampling passes, which the selection then discarded (consolidation.md, "Outlier particles
+/// that the mean shift keeps"). Removing them instead moved the neighbours of particles near holes
+/// and cost recovered hole area (elk, knot1). The median is taken over at most
+/// consolidation_centre_support_sample particles, every (n / sample)-th one.
+constexpr double consolidation_centre_support_over_median = 0.05;
+constexpr std::size_t consolidation_centre_support_sample = 1024;
+constexpr std::size_t consolidation_centre_support_max_neighbors = 512;
+
+/// Clears can_be_centre[i] for the particles X[i] that consolidation_centre_support_* calls
+/// unsupported by the input points in `tree` (ball of radius r); returns how many it cleared.
+template <class ConcurrencyTag>
+std::size_t exclude_unsupported_centres(const Vec3_array& X, const Kd_tree& tree, double r,
+                                        std::vector<std::uint8_t>& can_be_centre) {
+  const std::size_t n = X.size();
+  if (n == 0 || tree.empty() || !(r > 0.0)) return 0;
+  const double r2 = r * r;
+  Per_thread<Knn_buffer> bufs;
+  // Median count over an index-strided sample (deterministic), counts capped at the k searched.
+  const std::size_t stride = std::max<std::size_t>(1, n / consolidation_centre_support_sample);
+  const std::size_t samples = (n + stride - 1) / stride;
+  const std::size_t k_cap = std::min(consolidation_centre_support_max_neighbors, tree.size());
+  std::vector<std::size_t> counts(samples);
+  for_each_index<ConcurrencyTag>(samples, [&](std::size_t j) {
+    Knn_buffer& b = bufs.local();
+    tree.knn(X[j * stride], k_cap, b);
+    std::size_t c = 0;
+    for (const Neighbor& q : b) c += q.squared_distance < r2;
+    counts[j] = c;
+  });
+  std::nth_element(counts.begin(), counts.begin() + std::ptrdiff_t(samples / 2), counts.end());
+  const double median = double(counts[samples / 2]);
+  const std::size_t need = std::size_t(std::ceil(consolidation_centre_support_over_median * median));
+  if (need == 0) return 0;
+  std::vector<std::uint8_t> cleared(n, 0);
+  for_each_index<ConcurrencyTag>(n, [&](std::size_t i) {
+    if (!can_be_centre[i]) return;
+    Knn_buffer& b = bufs.local();
+    tree.knn(X[i], need, b);
+    if (b.size() < need || !(b[need - 1].squared_distance < r2)) {
+      can_be_centre[i] = 0;
+      cleared[i] = 1;
+    }
+  });
+  return std::size_t(std::count(cleared.begin(), cleared.end(), std::uint8_t(1)));
+}
+
 /// Fewest initial particles: L_avg is a mean over 20 neighbours (thesis section 6.2), and the
 /// mean-shift kNN uses k = 20.
 constexpr std::size_t consolidation_min_particles = 24;
@@ -804,6 +860,8 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
     st.normals = XN;
     st.can_be_centre.resize(X.size());
     for (std::size_t i = 0; i < X.size(); ++i) st.can_be_centre[i] = XS[i] ? 0 : 1;
+    if (it == 0 && s.remove_particle_outliers)
+      ir.unsupported_particles = exclude_unsupported_centres<ConcurrencyTag>(X, tree, 0.5 * ir.h, st.can_be_centre);
     st.original_count = X.size();
     {
       Refinement_settings rf;
