@@ -1793,8 +1793,8 @@ TEST_CASE("iterative_consolidation: particles with almost no input points nearby
   for (std::size_t i = plane; i < plane + 7; ++i) CHECK(centre[i] == 0);
   CHECK(centre[plane + 7] == 1);
   CHECK(centre.back() == 0);
-  // With a radius at which every plane particle's ball is empty of scan points but its own
-  // neighbourhood (r = 0.2), the median is 0 and nothing is cleared.
+  // With r = 0.2 no scan point lies within r of a particle (the nearest is 0.22 or more away):
+  // the median is 0 and nothing is cleared.
   std::fill(centre.begin(), centre.end(), std::uint8_t(1));
   CHECK(ICon::internal::exclude_unsupported_centres<CGAL::Sequential_tag>(X, tree, 0.2, centre) == 0);
   for (std::uint8_t c : centre) CHECK(c == 1);
