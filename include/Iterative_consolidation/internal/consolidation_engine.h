@@ -159,16 +159,17 @@ constexpr double consolidation_default_min_new_fraction = 1e-3;
 constexpr std::size_t consolidation_min_new_particles = 10;
 /// Unsupported particles (ours, iteration 0 with the particle outlier removal): a particle with
 /// fewer than consolidation_centre_support_over_median times the particles' median count of input
-/// points within h/2 stays a neighbour of the up-sampling but is never its centre. Where uniform
-/// outliers are dense, a particle among them has other outlier particles as its 20 nearest, its
-/// mean shift stays small and the mean-shift removal keeps it; each such particle has 1-2 input
-/// points within h/2, a particle on the surface at least 15 (median about 200) on the six test
-/// scans. As centres they grew sheets far from the surface for 17 of the 1M bench scan's 20
-/// up-sampling passes, which the selection then discarded (consolidation.md, "Outlier particles
-/// that the mean shift keeps"). Removing them instead moved the neighbours of particles near holes
-/// and cost recovered hole area (elk, knot1). The median is taken over at most
-/// consolidation_centre_support_sample particles, every (n / sample)-th one.
+/// points within h/2 (consolidation_centre_support_radius_over_h) stays a neighbour of the
+/// up-sampling but is never its centre. Where uniform outliers are dense, a particle among them has
+/// other outlier particles as its 20 nearest, its mean shift stays small and the mean-shift removal
+/// keeps it; each such particle has 1-2 input points within h/2, a particle on the surface at least
+/// 15 (median about 200) on the six test scans. As centres they grew sheets far from the surface
+/// for 17 of the 1M bench scan's 20 up-sampling passes, which the selection then discarded
+/// (consolidation.md, "Outlier particles that the mean shift keeps"). Removing them instead moved
+/// the neighbours of particles near holes and cost recovered hole area (elk, knot1). The median is
+/// taken over at most consolidation_centre_support_sample particles, every (n / sample)-th one.
 constexpr double consolidation_centre_support_over_median = 0.05;
+constexpr double consolidation_centre_support_radius_over_h = 0.5;
 constexpr std::size_t consolidation_centre_support_sample = 1024;
 constexpr std::size_t consolidation_centre_support_max_neighbors = 512;
 
@@ -197,17 +198,15 @@ std::size_t exclude_unsupported_centres(const Vec3_array& X, const Kd_tree& tree
   const double median = double(counts[samples / 2]);
   const std::size_t need = std::size_t(std::ceil(consolidation_centre_support_over_median * median));
   if (need == 0) return 0;
-  std::vector<std::uint8_t> cleared(n, 0);
+  const auto centres = [&] { return n - std::size_t(std::count(can_be_centre.begin(), can_be_centre.end(), 0)); };
+  const std::size_t centres_before = centres();
   for_each_index<ConcurrencyTag>(n, [&](std::size_t i) {
     if (!can_be_centre[i]) return;
     Knn_buffer& b = bufs.local();
     tree.knn(X[i], need, b);
-    if (b.size() < need || !(b[need - 1].squared_distance < r2)) {
-      can_be_centre[i] = 0;
-      cleared[i] = 1;
-    }
+    if (b.size() < need || !(b[need - 1].squared_distance < r2)) can_be_centre[i] = 0;
   });
-  return std::size_t(std::count(cleared.begin(), cleared.end(), std::uint8_t(1)));
+  return centres_before - centres();
 }
 
 /// Fewest initial particles: L_avg is a mean over 20 neighbours (thesis section 6.2), and the
@@ -861,7 +860,8 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
     st.can_be_centre.resize(X.size());
     for (std::size_t i = 0; i < X.size(); ++i) st.can_be_centre[i] = XS[i] ? 0 : 1;
     if (it == 0 && s.remove_particle_outliers)
-      ir.unsupported_particles = exclude_unsupported_centres<ConcurrencyTag>(X, tree, 0.5 * ir.h, st.can_be_centre);
+      ir.unsupported_particles = exclude_unsupported_centres<ConcurrencyTag>(
+          X, tree, consolidation_centre_support_radius_over_h * ir.h, st.can_be_centre);
     st.original_count = X.size();
     {
       Refinement_settings rf;

@@ -366,8 +366,10 @@ Refinement_report refine_points(Refinement_state& st, const Refinement_settings&
   // (accepted, it is a point of S; rejected, a point of S lies within min_separation of it, and S
   // only grows). Its fan is skipped: the result is the same, bit for bit. Measured on the 1M bench
   // scan (benchmarks.md, "Unchanged fans skipped"): passes 11-19 of the first up-sampling rebuilt
-  // the same 1 300-2 800 fans of 128 neighbours, 0.06 s a pass, for a few hundred points each
-  // (the rims of sheets grown from outlier particles); the stage took 3.57 -> 2.91 s.
+  // the same 1 250-2 800 fans of 128 neighbours, 0.06 s a pass, for a few hundred points each
+  // (the rims of sheets grown from outlier particles, which are no longer centres since session
+  // 26: exclude_unsupported_centres); the stage took 3.57 -> 2.91 s. The densification's
+  // refinement there still skips about 3 100-3 500 fans a pass in its passes 4-8.
   std::vector<double> reach2(st.points.size(), -1.0);
   Kd_tree last_inserted;  // the points the previous pass accepted
   std::size_t last_begin = st.points.size();
