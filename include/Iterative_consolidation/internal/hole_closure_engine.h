@@ -199,15 +199,28 @@ bool close_holes(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
   double cell = std::max(s.spacing, extent / double((1 << 20) - 8));
   std::vector<Index> subset;
   {
-    std::unordered_set<std::uint64_t> seen;
+    // Each attempt counts the distinct cells from the sorted keys (in parallel: a hash set of the
+    // keys took 0.10-0.19 s at 200k points); the last one keeps the lowest index of each cell, in
+    // increasing order of index (the points a sequential first-come pass over P would keep).
+    std::vector<std::uint64_t> keys(n);
+    std::vector<std::pair<std::uint64_t, Index>> keyed;
     for (unsigned attempt = 0;; ++attempt) {
-      seen.clear();
-      subset.clear();
-      for (std::size_t k = 0; k < n; ++k)
-        if (seen.insert(cell_of(P[k], cell)).second) subset.push_back(Index(k));
-      if (subset.size() <= s.max_implicit_points) break;
+      for_each_index<ConcurrencyTag>(n, [&](std::size_t k) { keys[k] = cell_of(P[k], cell); });
+      sort_range<ConcurrencyTag>(keys.begin(), keys.end(), std::less<std::uint64_t>());
+      const std::size_t cells = std::size_t(std::unique(keys.begin(), keys.end()) - keys.begin());
+      if (cells <= s.max_implicit_points) {
+        std::vector<std::uint64_t>().swap(keys);
+        keyed.resize(n);
+        for_each_index<ConcurrencyTag>(n, [&](std::size_t k) { keyed[k] = {cell_of(P[k], cell), Index(k)}; });
+        sort_range<ConcurrencyTag>(keyed.begin(), keyed.end(), std::less<std::pair<std::uint64_t, Index>>());
+        subset.reserve(cells);
+        for (std::size_t j = 0; j < n; ++j)
+          if (j == 0 || keyed[j].first != keyed[j - 1].first) subset.push_back(keyed[j].second);
+        std::sort(subset.begin(), subset.end());
+        break;
+      }
       // A surface's cell count falls as the square of the cell size.
-      cell *= std::max(1.05, std::sqrt(double(subset.size()) / double(s.max_implicit_points)));
+      cell *= std::max(1.05, std::sqrt(double(cells) / double(s.max_implicit_points)));
       if (attempt > 64) return true;
     }
   }

@@ -209,6 +209,7 @@ class Poisson_implicit {
         if (!(b.aspect > max_sq_ratio)) return;
       }
       for (int i = 0; i < 4; ++i) b.v[i] = c->vertex(i);
+      b.cell = c;
       b.serial = serial++;
       queue.push(b);
     };
@@ -221,8 +222,8 @@ class Poisson_implicit {
         const Bad_cell b = queue.top();
         queue.pop();
         if (dt_.number_of_vertices() >= max_vertices) continue;
-        Cell_handle c;
-        if (!dt_.is_cell(b.v[0], b.v[1], b.v[2], b.v[3], c)) continue;  // destroyed since
+        if (!still_a_cell(b)) continue;  // destroyed since
+        const Cell_handle c = b.cell;
         const Point cc =
             circumcenter(c->vertex(0)->point(), c->vertex(1)->point(), c->vertex(2)->point(), c->vertex(3)->point());
         const std::size_t before = dt_.number_of_vertices();
@@ -289,7 +290,20 @@ class Poisson_implicit {
     double size = 0.0, aspect = 0.0;
     std::uint64_t serial = 0;
     std::array<Vertex_handle, 4> v;
+    Cell_handle cell;  // the cell when it was queued; its slot may hold another cell since
   };
+
+  /// Whether the cell `b` was queued for still exists: its slot is in use and holds the same four
+  /// vertices. Only insertions happen here, so a slot reused by a later cell holds other vertices
+  /// (a cell destroyed by an insertion has that point inside its circumsphere and can never be
+  /// Delaunay again). Equivalent to `dt_.is_cell(v0, v1, v2, v3)`, which walks the cells around
+  /// v0 (it took 0.07 s for the 65 000 queue entries of a thinned 200k-point scan).
+  bool still_a_cell(const Bad_cell& b) const {
+    if (!dt_.tds().cells().is_used(b.cell)) return false;
+    for (const Vertex_handle& v : b.v)
+      if (!b.cell->has_vertex(v)) return false;
+    return true;
+  }
 
   Point circumcenter(const Point& p, const Point& q, const Point& r, const Point& t) const {
     return dt_.geom_traits().construct_circumcenter_3_object()(p, q, r, t);
