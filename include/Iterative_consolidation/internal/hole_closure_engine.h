@@ -200,7 +200,7 @@ bool close_holes(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
   std::vector<Index> subset;
   {
     // Each attempt counts the distinct cells from the sorted keys (in parallel: a hash set of the
-    // keys took 0.10-0.19 s at 200k points); the last one keeps the lowest index of each cell, in
+    // keys took 0.10-0.20 s at 200k points); the last one keeps the lowest index of each cell, in
     // increasing order of index (the points a sequential first-come pass over P would keep).
     std::vector<std::uint64_t> keys(n);
     std::vector<std::pair<std::uint64_t, Index>> keyed;
