@@ -42,9 +42,10 @@
 //      from P, none closer than the spacing to another.
 //
 // Deterministic for any ConcurrencyTag and thread count: f's refinement and solver and the walk's
-// evaluations of f run on one thread in a fixed order; f's assembly, the walk's reach tests, the
-// coverage and elevation queries run in parallel, each writing its own slot, and the sorts that
-// find the components sort unique keys.
+// evaluations of f run on one thread in a fixed order; the thinning's keys, f's assembly, the
+// walk's reach tests, the coverage and elevation queries run in parallel, each writing its own
+// slot; the sorts that find the components sort unique keys, and the thinning's count sorts keys
+// whose equal ones are identical.
 #ifndef ICON_INTERNAL_HOLE_CLOSURE_ENGINE_H
 #define ICON_INTERNAL_HOLE_CLOSURE_ENGINE_H
 
@@ -199,9 +200,10 @@ bool close_holes(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
   double cell = std::max(s.spacing, extent / double((1 << 20) - 8));
   std::vector<Index> subset;
   {
-    // Each attempt counts the distinct cells from the sorted keys (in parallel: a hash set of the
-    // keys took 0.10-0.20 s at 200k points); the last one keeps the lowest index of each cell, in
-    // increasing order of index (the points a sequential first-come pass over P would keep).
+    // Each attempt counts the distinct cells from the sorted keys (computed and sorted in
+    // parallel; the serial hash set of the keys this replaces took 0.10-0.20 s at 200k points);
+    // the last one keeps the lowest index of each cell, in increasing order of index (the points
+    // a sequential first-come pass over P keeps).
     std::vector<std::uint64_t> keys(n);
     std::vector<std::pair<std::uint64_t, Index>> keyed;
     for (unsigned attempt = 0;; ++attempt) {

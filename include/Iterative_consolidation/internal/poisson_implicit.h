@@ -294,10 +294,12 @@ class Poisson_implicit {
   };
 
   /// Whether the cell `b` was queued for still exists: its slot is in use and holds the same four
-  /// vertices. Only insertions happen here, so a slot reused by a later cell holds other vertices
-  /// (a cell destroyed by an insertion has that point inside its circumsphere and can never be
-  /// Delaunay again). Equivalent to `dt_.is_cell(v0, v1, v2, v3)`, which walks the cells around
-  /// v0 (it took 0.07 s for the 65 000 queue entries of a thinned 200k-point scan).
+  /// vertices. Only insertions happen here (CGAL's Delaunay insertion creates the new cells, each
+  /// with the new vertex, then deletes the cells in conflict; none is edited in place), so every
+  /// cell made after `b` was queued has a vertex newer than `b`'s four: no cell but the queued
+  /// one can hold those four, in its slot or another. Equivalent to `dt_.is_cell(v0, v1, v2, v3)`,
+  /// which collects the cells around v0 (0.07 s for the 65 000 queue entries of a thinned
+  /// 200k-point scan).
   bool still_a_cell(const Bad_cell& b) const {
     if (!dt_.tds().cells().is_used(b.cell)) return false;
     for (const Vertex_handle& v : b.v)
