@@ -205,14 +205,13 @@ bool close_holes(const Vec3_array& P, const Vec3_array& PN, const std::vector<st
     // the last one keeps the lowest index of each cell, in increasing order of index (the points
     // a sequential first-come pass over P keeps).
     std::vector<std::uint64_t> keys(n);
-    std::vector<std::pair<std::uint64_t, Index>> keyed;
     for (unsigned attempt = 0;; ++attempt) {
       for_each_index<ConcurrencyTag>(n, [&](std::size_t k) { keys[k] = cell_of(P[k], cell); });
       sort_range<ConcurrencyTag>(keys.begin(), keys.end(), std::less<std::uint64_t>());
       const std::size_t cells = std::size_t(std::unique(keys.begin(), keys.end()) - keys.begin());
       if (cells <= s.max_implicit_points) {
         std::vector<std::uint64_t>().swap(keys);
-        keyed.resize(n);
+        std::vector<std::pair<std::uint64_t, Index>> keyed(n);
         for_each_index<ConcurrencyTag>(n, [&](std::size_t k) { keyed[k] = {cell_of(P[k], cell), Index(k)}; });
         sort_range<ConcurrencyTag>(keyed.begin(), keyed.end(), std::less<std::pair<std::uint64_t, Index>>());
         subset.reserve(cells);
