@@ -21,6 +21,7 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 // Its own namespace: test files are compiled together (unity build, see CMakeLists.txt).
@@ -204,6 +205,35 @@ Surface_mesh half_mesh(const Surface_mesh& m, double cut) {
 }
 
 }  // namespace
+
+TEST_CASE("end to end on a denser scan: the hole closure still closes the bear's largest hole", "[consolidation]") {
+  // At grid 400 (about 170k points, depth noise above the spacing) the last iteration's h is 3.6% of
+  // the diagonal against 8.8% at grid 160, and the bear's largest hole is an annulus within it:
+  // without the reach's floor (consolidation_closure_min_reach_over_diagonal) 50.7% of the area the
+  // scan misses was recovered, with it 97.4% (99.6% at grid 160).
+  std::optional<Surface_mesh> bear = load_development_mesh("bear");
+  if (!bear) {
+    FAIL("CGAL's data set not found under ICON_DATA_DIR (libcgal-demo, installed by scripts/install-dependencies.sh)");
+    return;
+  }
+  const Mesh_reference ref(*bear);
+  const Scan s = scan(*bear, end_to_end_scanner(400, ci_viewpoints));
+  End_to_end_options o;
+  o.poisson = false;
+  o.poisson_raw = false;
+  End_to_end_evaluation e;
+  e.scan_points = s.size();
+  e.raw_inlier_accuracy = accuracy(s.inlier_points(), ref).mean;
+  Pipeline_result raw;  // the scan as it is: no Poisson here, so no normals (run_raw's take 5 s)
+  raw.method = Method::RAW;
+  evaluate_method(e, std::move(raw), ref, s, o);
+  evaluate_method(e, run_ours(s.points), ref, s, o);
+  std::printf("%s", print(e, "bear (resolution 400)").c_str());
+  const End_to_end_row& ours = e.row(Method::OURS);
+  CHECK(ours.recovered >= 0.9);
+  CHECK(ours.far_fraction <= 0.002);
+  CHECK(ours.completeness > e.row(Method::RAW).completeness);
+}
 
 TEST_CASE("end to end on an open surface: the output does not grow past the open border", "[consolidation]") {
   std::optional<Surface_mesh> bear = load_development_mesh("bear");

@@ -424,8 +424,18 @@ constexpr bool consolidation_default_densify_sparse_regions = true;
 /// The last stage (ours; consolidation.md "Closing the remaining holes"): the holes that the local
 /// stages leave are closed by the zero set of CGAL's Poisson implicit of P (thinned to
 /// hole_closure_default_max_implicit_points), where that surface is a disk within the reach (the
-/// last iteration's h) in front of the points around it (hole_closure_engine.h).
+/// last iteration's h, at least consolidation_closure_min_reach_over_diagonal of the diagonal) in
+/// front of the points around it (hole_closure_engine.h).
 constexpr bool consolidation_default_close_holes = true;
+/// The closure's reach (how far from P a closing surface may lie, which bounds the holes it closes:
+/// a hole wider than twice the reach is an annulus within it) is the last iteration's h, and at
+/// least this fraction of P's bounding-box diagonal (ours). h follows the particles' spacing, so
+/// on its own it shrinks as the scan gets denser while the holes keep their size: on the tests'
+/// scans (grid 160) h is 8.4-9.7% of the diagonal, at grid 400 3.5-3.8%, and there the bear's
+/// largest hole (an annulus within h) stayed open: recovered area 50.7% against 99.6% at grid 160.
+/// With the floor: 97.4% (consolidation.md, "The closure's reach on denser scans"); the 18 grid-160
+/// scans of the six development meshes, seeds 1-3, are the same bit for bit.
+constexpr double consolidation_closure_min_reach_over_diagonal = 0.08;
 /// A point of P is a centre of the densification only when its
 /// consolidation_densification_centre_neighbors-th nearest neighbour is at least
 /// consolidation_densification_centre_radius_over_spacing target spacings away (the refinement's
@@ -1188,8 +1198,17 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
 
   // ---- last: closure of the remaining holes (the zero set of a watertight implicit of P, where it
   // is a disk in front of the points around it; nothing near an anchor or a context point)
-  // Its reach is the last iteration's WLOP support h (the interpolation's default reach too).
-  const double closure_reach = rep.iterations.empty() ? 0.0 : rep.iterations.back().h;
+  // Its reach is the last iteration's WLOP support h (the interpolation's default reach too), and
+  // at least consolidation_closure_min_reach_over_diagonal of P's bounding-box diagonal.
+  double closure_reach = rep.iterations.empty() ? 0.0 : rep.iterations.back().h;
+  if (closure_reach > 0.0 && !P.empty()) {
+    Vec3 lo = P[0], hi = P[0];
+    for (const Vec3& q : P) {
+      lo = lo.cwiseMin(q);
+      hi = hi.cwiseMax(q);
+    }
+    closure_reach = std::max(closure_reach, consolidation_closure_min_reach_over_diagonal * (hi - lo).norm());
+  }
   if (s.close_holes && closure_reach > 0.0 && P.size() >= hole_closure_min_points) {
     const auto t_close = Clock::now();
     std::vector<std::uint8_t> blocked = PX;
