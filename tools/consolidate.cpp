@@ -86,6 +86,9 @@ const char* usage_text =
     "                           is a disk in front of the points around it; default: closed)\n"
     "  --hole-closure-points N  points of that implicit at most (default 10000; more resolves\n"
     "                           narrower holes, at about 30 microseconds per point)\n"
+    "  --hole-closure-reach L   how far from the points a closing surface may lie, which bounds the\n"
+    "                           holes closed (default the larger of h, the WLOP support of the last\n"
+    "                           iteration, and 8% of the points' bounding-box diagonal; 0: that)\n"
     "  --spacing S              target spacing of the up-sampling (default the input's spacing)\n"
     "  --radius R               WLOP ball radius, h = 2R (default L_avg of the particles)\n"
     "  --drop-ratio F           stop when new points drop by less than F per iteration (default 0.4)\n"
@@ -112,7 +115,7 @@ struct Options {
   std::string input, output, report, anchors, context;
   ICon::Orientation_policy policy = ICon::Orientation_policy::PRIORITY_PROPAGATION;
   std::optional<double> mean_shift_factor, particles, noise_distance, selection_radius, rim_reach, spacing, radius,
-      drop_ratio, min_new_fraction, min_component_fraction;
+      drop_ratio, min_new_fraction, min_component_fraction, hole_closure_reach;
   std::optional<long long> iterations, wlop_iterations, repulsion_passes, rim_steps, normal_neighbors, threads,
       hole_closure_points;
   std::optional<unsigned long long> seed;
@@ -171,6 +174,8 @@ Options parse(int argc, char** argv, bool& help) {
       o.no_close_holes = true;
     else if (a == "--hole-closure-points")
       o.hole_closure_points = parse_integer(a, value());
+    else if (a == "--hole-closure-reach")
+      o.hole_closure_reach = parse_real(a, value());
     else if (a == "--noise-distance")
       o.noise_distance = parse_real(a, value());
     else if (a == "--normal-neighbors")
@@ -293,7 +298,7 @@ std::string json_report(const Options& o, const ICon::Consolidation_report& r) {
     << ", \"densify_sparse_regions\": " << (o.no_densify ? "false" : "true")
     << ", \"close_holes\": " << (o.no_close_holes ? "false" : "true") << ", \"hole_closure_max_points\": "
     << o.hole_closure_points.value_or(static_cast<long long>(ICon::internal::hole_closure_default_max_implicit_points))
-    << ", \"spacing\": " << r.spacing
+    << ", \"hole_closure_reach\": " << r.hole_closure_reach << ", \"spacing\": " << r.spacing
     << ", \"drop_ratio\": " << o.drop_ratio.value_or(ICon::internal::consolidation_default_drop_ratio)
     << ", \"min_new_fraction\": " << o.min_new_fraction.value_or(ICon::internal::consolidation_default_min_new_fraction)
     << ", \"min_component_fraction\": "
@@ -387,6 +392,7 @@ ICon::Consolidation_report run(std::vector<Point_with_normal>& points, const Opt
                 .hole_closure_max_points(std::size_t(std::max(  // a negative count: refused as 0
                     0LL, o.hole_closure_points.value_or(
                              static_cast<long long>(ICon::internal::hole_closure_default_max_implicit_points)))))
+                .hole_closure_reach(o.hole_closure_reach.value_or(0.0))  // 0: the default reach
                 .number_of_rim_extension_steps(o.rim_steps.value_or(
                     static_cast<long long>(ICon::internal::consolidation_default_rim_extension_steps)))
                 .number_of_repulsion_passes(

@@ -201,8 +201,9 @@ std::size_t estimate_consolidation_normals(const Vec3_array& points, const Kd_tr
 ///    a Poisson implicit function (solved once; discretised as `CGAL::Poisson_reconstruction_function`
 ///    is, in our code so that it depends on the points only, not on addresses); its
 ///    zero set, walked on a grid of the thinning's cell size within the reach (the last iteration's
-///    h, at least 8% of the points' bounding-box diagonal, so that denser scans do not close smaller
-///    holes) of the points, is cut where no point lies within 1.5 target spacings: the holes' surfaces.
+///    h, at least 8% of the points' bounding-box diagonal, so that denser scans still close the
+///    same holes; option `hole_closure_reach`) of the points, is cut where no point lies within 1.5
+///    target spacings: the holes' surfaces.
 ///    One is kept when it is a disk (a bridge between two close sheets, or the closure of an open
 ///    border wider than twice the reach, is an annulus), lies on average neither far behind nor far
 ///    in front of the tangent planes of its 8 nearest points (mean elevation between -0.5 and 0.5:
@@ -215,6 +216,11 @@ std::size_t estimate_consolidation_normals(const Vec3_array& points, const Kd_tr
 ///    input's size; the whole stage took 0.37 s on a 200k-point scan and 0.84 s on a 1M one.
 ///  - `hole_closure_max_points` (default 10 000, at least 100): the size of the implicit's input;
 ///    more resolves narrower holes and costs proportionally more.
+///  - `hole_closure_reach` (default 0: the larger of the last iteration's h and 8% of the
+///    bounding-box diagonal of the points; a length in [0, inf)): how far from the points a closing
+///    surface may lie, which bounds the holes closed (one wider than twice the reach is an annulus
+///    within it, not added); reported in `Consolidation_report::hole_closure_reach`; fixed from
+///    outside for a tiled run (the diagonal is the tile's and its context's).
 ///  - `target_spacing` (default: the input's mean positive nearest-neighbour distance): spacing of
 ///    the up-sampling; fixed from outside for a tiled run.
 ///  - `neighbor_radius` (default: L_avg of the particles, recomputed each iteration): WLOP ball
@@ -300,6 +306,8 @@ Consolidation_report iterative_consolidation(PointRange& points,
                             consolidation_default_rim_extension_steps, 0, 100));
   s.rim_interpolation_reach = real_option(fn, "rim_interpolation_reach", np, ICon::internal_np::rim_interpolation_reach,
                                           -1.0, non_negative_reals());
+  s.hole_closure_reach =
+      real_option(fn, "hole_closure_reach", np, ICon::internal_np::hole_closure_reach, 0.0, non_negative_reals());
   s.fill_pockets = value_option(np, ICon::internal_np::fill_pockets, consolidation_default_fill_pockets);
   s.densify_sparse_regions =
       value_option(np, ICon::internal_np::densify_sparse_regions, consolidation_default_densify_sparse_regions);

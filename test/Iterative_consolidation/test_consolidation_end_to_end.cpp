@@ -224,7 +224,7 @@ TEST_CASE("end to end on a denser scan: the hole closure still closes the bear's
   End_to_end_evaluation e;
   e.scan_points = s.size();
   e.raw_inlier_accuracy = accuracy(s.inlier_points(), ref).mean;
-  Pipeline_result raw;  // the scan as it is: no Poisson here, so no normals (run_raw's take 5 s)
+  Pipeline_result raw;  // the scan as it is: no Poisson here, so no jet normals + MST (5 s here)
   raw.method = Method::RAW;
   evaluate_method(e, std::move(raw), ref, s, o);
   evaluate_method(e, run_ours(s.points), ref, s, o);

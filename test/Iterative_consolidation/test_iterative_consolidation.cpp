@@ -1114,6 +1114,33 @@ TEST_CASE("iterative_consolidation: the hole closure closes a cap hole and leave
   CHECK(r1.added_points == r0.added_points + r1.closed_hole_points);
   REQUIRE(with.size() == without.size() + r1.closed_hole_points);
   CHECK(std::equal(without.begin(), without.end(), with.begin()));
+
+  // The reach: by default the larger of the last iteration's h and 8% of the points' diagonal (no
+  // outliers in this scan: the diagonal is the input's within the added points' reach); fixed from
+  // outside with hole_closure_reach, reported as used; a negative reach is refused.
+  Vec3 lo = Vec3::Constant(HUGE_VAL), hi = -lo;
+  for (const auto& pn : s.points) {
+    const Vec3 q(pn.first.x(), pn.first.y(), pn.first.z());
+    lo = lo.cwiseMin(q);
+    hi = hi.cwiseMax(q);
+  }
+  const double floor = ICon::internal::consolidation_closure_min_reach_over_diagonal * (hi - lo).norm();
+  const double h_last = r1.iterations.back().h;
+  std::printf("triceratops scan: closure reach %.5f, h %.5f, 8%% of the diagonal %.5f\n", r1.hole_closure_reach, h_last,
+              floor);
+  CHECK(r1.hole_closure_reach >= h_last);
+  CHECK(r1.hole_closure_reach >= 0.99 * floor);
+  CHECK(r1.hole_closure_reach <= std::max(h_last, 1.01 * floor));
+  std::vector<Point_with_normal> fixed = s.points;
+  // Closing samples lie more than 1.5 target spacings from the points and within the reach: none
+  // within a reach of one spacing.
+  const auto r2 = ICon::iterative_consolidation(fixed, maps().hole_closure_reach(r1.spacing));
+  CHECK(r2.hole_closure_reach == r1.spacing);
+  CHECK(r2.closed_hole_points == 0);
+  CHECK(r2.added_points == r0.added_points);
+  std::vector<Point_with_normal> refused = s.points;
+  CHECK_THROWS_AS(ICon::iterative_consolidation(refused, maps().hole_closure_reach(-1.0)), ICon::Invalid_input);
+  CHECK(refused == s.points);
 }
 
 namespace {

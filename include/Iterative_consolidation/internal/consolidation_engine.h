@@ -133,6 +133,7 @@ struct Consolidation_report {
   double spacing = 0.0;                      ///< target spacing of the up-sampling (P0's mean NN distance)
   double selection_radius = 0.0;             ///< radius of the selection of up-sampled points
   double rim_interpolation_reach = 0.0;      ///< reach of the rim extension's interpolation (0: none)
+  double hole_closure_reach = 0.0;           ///< reach of the hole closure (0: the stage did not run)
   bool input_normals_used = false;           ///< false: normals were estimated (PCA) and oriented
   std::size_t normal_neighbors = 0;          ///< k of that PCA estimation (0 when the input's normals were used)
   Consolidation_termination termination = Consolidation_termination::MAXIMUM_ITERATIONS;
@@ -434,7 +435,8 @@ constexpr bool consolidation_default_close_holes = true;
 /// scans (grid 160) h is 8.4-9.7% of the diagonal, at grid 400 3.5-3.8%, and there the bear's
 /// largest hole (an annulus within h) stayed open: recovered area 50.7% against 99.6% at grid 160.
 /// With the floor: 97.4% (consolidation.md, "The closure's reach on denser scans"); the 18 grid-160
-/// scans of the six development meshes, seeds 1-3, are the same bit for bit.
+/// scans of the six development meshes, seeds 1-3, are the same bit for bit; over grids 220-400 the
+/// recovered area gains 4.1 points on average, but two scans of grid 300 lose 8.2 and 14.8.
 constexpr double consolidation_closure_min_reach_over_diagonal = 0.08;
 /// A point of P is a centre of the densification only when its
 /// consolidation_densification_centre_neighbors-th nearest neighbour is at least
@@ -505,6 +507,9 @@ struct Consolidation_settings {
   bool densify_sparse_regions = consolidation_default_densify_sparse_regions;
   bool close_holes = consolidation_default_close_holes;  ///< the last stage
   std::size_t hole_closure_max_implicit_points = hole_closure_default_max_implicit_points;
+  /// The closure's reach; 0: the last iteration's h, at least
+  /// consolidation_closure_min_reach_over_diagonal of P's bounding-box diagonal.
+  double hole_closure_reach = 0.0;
   double noise_threshold = 0.0;  ///< sample-noise removal distance; 0: 3h/8 of iteration 0
   double max_elevation_sine = consolidation_max_elevation_sine;                  ///< >= 1: no elevation guard
   double min_component_fraction = consolidation_default_min_component_fraction;  ///< 0: no component removal
@@ -1201,7 +1206,9 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
   // Its reach is the last iteration's WLOP support h (the interpolation's default reach too), and
   // at least consolidation_closure_min_reach_over_diagonal of P's bounding-box diagonal.
   double closure_reach = rep.iterations.empty() ? 0.0 : rep.iterations.back().h;
-  if (closure_reach > 0.0 && !P.empty()) {
+  if (s.hole_closure_reach > 0.0) {
+    closure_reach = s.hole_closure_reach;  // fixed from outside (a tiled run)
+  } else if (closure_reach > 0.0 && !P.empty()) {
     Vec3 lo = P[0], hi = P[0];
     for (const Vec3& q : P) {
       lo = lo.cwiseMin(q);
@@ -1225,6 +1232,7 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
     append_added(closing_points, closing_normals);
     rep.closed_hole_points = closing_points.size();
     rep.closed_holes = stats.closed_components;
+    rep.hole_closure_reach = closure_reach;
     rep.time_hole_closure = seconds_between(t_close, Clock::now());
   }
 

@@ -71,3 +71,6 @@ ICON_add_named_parameter(repulsion_weight_t, repulsion_weight, repulsion_weight)
                                                     ICON_add_named_parameter(hole_closure_max_points_t,
                                                                              hole_closure_max_points,
                                                                              hole_closure_max_points)
+                                                        ICON_add_named_parameter(hole_closure_reach_t,
+                                                                                 hole_closure_reach,
+                                                                                 hole_closure_reach)
