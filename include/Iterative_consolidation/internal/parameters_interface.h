@@ -72,5 +72,4 @@ ICON_add_named_parameter(repulsion_weight_t, repulsion_weight, repulsion_weight)
                                                                              hole_closure_max_points,
                                                                              hole_closure_max_points)
                                                         ICON_add_named_parameter(hole_closure_reach_t,
-                                                                                 hole_closure_reach,
-                                                                                 hole_closure_reach)
+                                                                                 hole_closure_reach, hole_closure_reach)
