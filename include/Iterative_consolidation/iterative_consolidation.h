@@ -201,8 +201,8 @@ std::size_t estimate_consolidation_normals(const Vec3_array& points, const Kd_tr
 ///    a Poisson implicit function (solved once; discretised as `CGAL::Poisson_reconstruction_function`
 ///    is, in our code so that it depends on the points only, not on addresses); its
 ///    zero set, walked on a grid of the thinning's cell size within the reach (the last iteration's
-///    h, at least 8% of the points' bounding-box diagonal, so that denser scans still close the
-///    same holes; option `hole_closure_reach`) of the points, is cut where no point lies within 1.5
+///    h, at least 8% of the points' bounding-box diagonal, so that the reach does not shrink as the
+///    scan gets denser; option `hole_closure_reach`) of the points, is cut where no point lies within 1.5
 ///    target spacings: the holes' surfaces.
 ///    One is kept when it is a disk (a bridge between two close sheets, or the closure of an open
 ///    border wider than twice the reach, is an annulus), lies on average neither far behind nor far
@@ -213,7 +213,8 @@ std::size_t estimate_consolidation_normals(const Vec3_array& points, const Kd_tr
 ///    tangent planes of more than 60% of the points within 4 target spacings (counted in
 ///    `Consolidation_report::closed_hole_points`, the holes in `closed_holes`). The implicit costs
 ///    about 30 microseconds per point of its input (about 0.3 s at the default), whatever the
-///    input's size; the whole stage took 0.37 s on a 200k-point scan and 0.84 s on a 1M one.
+///    input's size; the whole stage took 0.68-0.69 s on a 200k-point scan and 0.86-0.92 s on a 1M
+///    one (session 28's bench scans).
 ///  - `hole_closure_max_points` (default 10 000, at least 100): the size of the implicit's input;
 ///    more resolves narrower holes and costs proportionally more.
 ///  - `hole_closure_reach` (default 0: the larger of the last iteration's h and 8% of the

@@ -1115,22 +1115,34 @@ TEST_CASE("iterative_consolidation: the hole closure closes a cap hole and leave
   REQUIRE(with.size() == without.size() + r1.closed_hole_points);
   CHECK(std::equal(without.begin(), without.end(), with.begin()));
 
-  // The reach: by default the larger of the last iteration's h and 8% of the points' diagonal (no
-  // outliers in this scan: the diagonal is the input's within the added points' reach); fixed from
-  // outside with hole_closure_reach, reported as used; a negative reach is refused.
-  Vec3 lo = Vec3::Constant(HUGE_VAL), hi = -lo;
-  for (const auto& pn : s.points) {
-    const Vec3 q(pn.first.x(), pn.first.y(), pn.first.z());
+  // The reach: by default the larger of the last iteration's h and 8% of the diagonal of P's box,
+  // which lies between the scan inliers' box and the whole scan's (its 3 outlier clusters are
+  // placed in the mesh's box grown by 10%); fixed from outside with hole_closure_reach, reported
+  // as used; a negative reach is refused.
+  Vec3 lo = Vec3::Constant(HUGE_VAL), hi = -lo, lo_all = lo, hi_all = hi;
+  for (std::size_t i = 0; i < s.points.size(); ++i) {
+    const Vec3 q(s.points[i].first.x(), s.points[i].first.y(), s.points[i].first.z());
+    lo_all = lo_all.cwiseMin(q);
+    hi_all = hi_all.cwiseMax(q);
+    if (s.scan.is_outlier[i]) continue;
     lo = lo.cwiseMin(q);
     hi = hi.cwiseMax(q);
   }
-  const double floor = ICon::internal::consolidation_closure_min_reach_over_diagonal * (hi - lo).norm();
+  const double fraction = ICon::internal::consolidation_closure_min_reach_over_diagonal;
+  const double floor_inliers = fraction * (hi - lo).norm(), floor_all = fraction * (hi_all - lo_all).norm();
   const double h_last = r1.iterations.back().h;
-  std::printf("triceratops scan: closure reach %.5f, h %.5f, 8%% of the diagonal %.5f\n", r1.hole_closure_reach, h_last,
-              floor);
+  std::printf("triceratops scan: closure reach %.5f, h %.5f, 8%% of the diagonal %.5f (inliers) - %.5f (all)\n",
+              r1.hole_closure_reach, h_last, floor_inliers, floor_all);
   CHECK(r1.hole_closure_reach >= h_last);
-  CHECK(r1.hole_closure_reach >= 0.99 * floor);
-  CHECK(r1.hole_closure_reach <= std::max(h_last, 1.01 * floor));
+  CHECK(r1.hole_closure_reach >= 0.99 * floor_inliers);
+  CHECK(r1.hole_closure_reach <= std::max(h_last, 1.01 * floor_all));
+  // With h fixed at half the floor (h = 2R), the floor is the reach.
+  std::vector<Point_with_normal> small = s.points;
+  const auto r3 = ICon::iterative_consolidation(small, maps().neighbor_radius(0.25 * floor_inliers));
+  std::printf("triceratops scan, h fixed at %.5f: closure reach %.5f\n", r3.iterations.back().h, r3.hole_closure_reach);
+  CHECK(r3.hole_closure_reach > r3.iterations.back().h);
+  CHECK(r3.hole_closure_reach >= 0.99 * floor_inliers);
+  CHECK(r3.hole_closure_reach <= 1.01 * floor_all);
   std::vector<Point_with_normal> fixed = s.points;
   // Closing samples lie more than 1.5 target spacings from the points and within the reach: none
   // within a reach of one spacing.
