@@ -201,9 +201,9 @@ std::size_t estimate_consolidation_normals(const Vec3_array& points, const Kd_tr
 ///    a Poisson implicit function (solved once; discretised as `CGAL::Poisson_reconstruction_function`
 ///    is, in our code so that it depends on the points only, not on addresses); its
 ///    zero set, walked on a grid of the thinning's cell size within the reach (the last iteration's
-///    h, at least 8% of the points' bounding-box diagonal, so that the reach does not shrink as the
-///    scan gets denser; option `hole_closure_reach`) of the points, is cut where no point lies within 1.5
-///    target spacings: the holes' surfaces.
+///    h, at least 8% of the points' bounding-box diagonal, so that the reach does not shrink as
+///    the scan gets denser; option `hole_closure_reach`) of the points, is cut where no point lies
+///    within 1.5 target spacings: the holes' surfaces.
 ///    One is kept when it is a disk (a bridge between two close sheets, or the closure of an open
 ///    border wider than twice the reach, is an annulus), lies on average neither far behind nor far
 ///    in front of the tangent planes of its 8 nearest points (mean elevation between -0.5 and 0.5:
