@@ -1119,17 +1119,14 @@ TEST_CASE("iterative_consolidation: the hole closure closes a cap hole and leave
   // which lies between the scan inliers' box and the whole scan's (its 3 outlier clusters are
   // placed in the mesh's box grown by 10%); fixed from outside with hole_closure_reach, reported
   // as used; a negative reach is refused.
-  Vec3 lo = Vec3::Constant(HUGE_VAL), hi = -lo, lo_all = lo, hi_all = hi;
+  Bounding_box inliers, whole_scan;
   for (std::size_t i = 0; i < s.points.size(); ++i) {
     const Vec3 q(s.points[i].first.x(), s.points[i].first.y(), s.points[i].first.z());
-    lo_all = lo_all.cwiseMin(q);
-    hi_all = hi_all.cwiseMax(q);
-    if (s.scan.is_outlier[i]) continue;
-    lo = lo.cwiseMin(q);
-    hi = hi.cwiseMax(q);
+    whole_scan.extend(q);
+    if (!s.scan.is_outlier[i]) inliers.extend(q);
   }
-  const double fraction = ICon::internal::consolidation_closure_min_reach_over_diagonal;
-  const double floor_inliers = fraction * (hi - lo).norm(), floor_all = fraction * (hi_all - lo_all).norm();
+  const double fraction = consolidation_closure_min_reach_over_diagonal;
+  const double floor_inliers = fraction * inliers.diagonal(), floor_all = fraction * whole_scan.diagonal();
   const double h_last = r1.iterations.back().h;
   std::printf("triceratops scan: closure reach %.5f, h %.5f, 8%% of the diagonal %.5f (inliers) - %.5f (all)\n",
               r1.hole_closure_reach, h_last, floor_inliers, floor_all);

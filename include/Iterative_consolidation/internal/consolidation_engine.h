@@ -1208,13 +1208,8 @@ bool consolidate_points(Consolidation_data& d, const Consolidation_settings& s, 
   double closure_reach = rep.iterations.empty() ? 0.0 : rep.iterations.back().h;
   if (s.hole_closure_reach > 0.0) {
     closure_reach = s.hole_closure_reach;  // fixed from outside (a tiled run)
-  } else if (closure_reach > 0.0 && !P.empty()) {
-    Vec3 lo = P[0], hi = P[0];
-    for (const Vec3& q : P) {
-      lo = lo.cwiseMin(q);
-      hi = hi.cwiseMax(q);
-    }
-    closure_reach = std::max(closure_reach, consolidation_closure_min_reach_over_diagonal * (hi - lo).norm());
+  } else if (closure_reach > 0.0) {
+    closure_reach = std::max(closure_reach, consolidation_closure_min_reach_over_diagonal * bounding_box(P).diagonal());
   }
   if (s.close_holes && closure_reach > 0.0 && P.size() >= hole_closure_min_points) {
     const auto t_close = Clock::now();
