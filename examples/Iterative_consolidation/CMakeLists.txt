@@ -18,6 +18,13 @@ foreach(source ${ICON_EXAMPLE_SOURCES})
       add_test(NAME example_${name} COMMAND ${name})
     endif()
     set_tests_properties(example_${name} PROPERTIES TIMEOUT 600)
+    # A bad spacing factor is refused before anything is read or written.
+    if(name STREQUAL "consolidate_and_reconstruct")
+      add_test(NAME example_${name}_refuses_a_bad_spacing_factor
+               COMMAND ${name} "${ICON_DATA_DIR}/data/points_3/kitten.xyz" refused_poisson.off 0)
+      set_tests_properties(example_${name}_refuses_a_bad_spacing_factor PROPERTIES
+        PASS_REGULAR_EXPRESSION "SPACING_FACTOR must be a number of at least")
+    endif()
     # The demo's table must show a sane result, not only run: normals outward (>= 95%) before and
     # after the consolidation, then completeness higher and outliers fewer than the scan's.
     if(name STREQUAL "consolidation_demo")

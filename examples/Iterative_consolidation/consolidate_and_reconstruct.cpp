@@ -8,7 +8,7 @@
 //   INPUT           .xyz / .pwn / .off / .ply (default: CGAL's kitten.xyz scan from the data set);
 //   OUTPUT          default consolidated_poisson.off;
 //   SPACING_FACTOR  the spacing given to CGAL's Poisson, as a fraction of the consolidated points'
-//                   average spacing (default 0.5; 1 is CGAL's example).
+//                   average spacing (default 0.5; 1 is CGAL's example; at least 0.1).
 #include <Iterative_consolidation/IO/read_points.h>
 #include <Iterative_consolidation/iterative_consolidation.h>
 
@@ -36,13 +36,14 @@ using Mesh = CGAL::Surface_mesh<K::Point_3>;
 /// Neighbours of CGAL's average spacing, the scale of the Poisson meshing (CGAL's Poisson example).
 constexpr unsigned spacing_neighbors = 6;
 /// CGAL's mesher criteria scale with the spacing it is given (facet radius 30 spacings, distance to
-/// the implicit 0.375 spacing), so the spacing sets the surface's resolution. The consolidated points
-/// are evenly spread: their average spacing is larger than a clumpier set's of the same size, and
-/// CGAL's example (the average spacing itself) meshes them coarsely. Half of it, measured on the
-/// tests' scans of the cow, bear, triceratops and homer: Chamfer distance to the true mesh 20-35%
-/// smaller, 2.4-2.6 times the faces, 1.3-1.8 times the Poisson's time (consolidation.md, "Poisson
-/// Chamfer").
+/// the implicit 0.375 spacing), so the spacing sets the surface's resolution. The consolidation
+/// keeps about the scan's density, and with the average spacing itself (CGAL's example) the surface
+/// is coarse. Half of it, measured on the tests' scans of the cow, bear, triceratops and homer:
+/// Chamfer distance to the true mesh 20-35% smaller, 2.4-2.6 times the faces, 1.3-1.8 times the
+/// Poisson's time (consolidation.md, "Poisson Chamfer").
 constexpr double default_spacing_factor = 0.5;
+/// Below this the mesher's criteria shrink with the factor and its work grows without bound.
+constexpr double min_spacing_factor = 0.1;
 
 int main(int argc, char** argv) {
 #ifdef ICON_DATA_DIR
@@ -50,15 +51,19 @@ int main(int argc, char** argv) {
 #else
   const std::string default_input = "kitten.xyz";
 #endif
+  if (argc > 4) {
+    std::fprintf(stderr, "usage: consolidate_and_reconstruct [INPUT [OUTPUT.off [SPACING_FACTOR]]]\n");
+    return 1;
+  }
   const std::string input = argc >= 2 ? argv[1] : default_input;
   const std::string output = argc >= 3 ? argv[2] : "consolidated_poisson.off";
   double spacing_factor = default_spacing_factor;
   if (argc >= 4) {
     char* end = nullptr;
     spacing_factor = std::strtod(argv[3], &end);
-    if (end == argv[3] || *end != '\0' || !std::isfinite(spacing_factor) || !(spacing_factor > 0.0)) {
-      std::fprintf(stderr, "consolidate_and_reconstruct: SPACING_FACTOR must be a positive number, got '%s'\n",
-                   argv[3]);
+    if (end == argv[3] || *end != '\0' || !std::isfinite(spacing_factor) || !(spacing_factor >= min_spacing_factor)) {
+      std::fprintf(stderr, "consolidate_and_reconstruct: SPACING_FACTOR must be a number of at least %g, got '%s'\n",
+                   min_spacing_factor, argv[3]);
       return 1;
     }
   }
