@@ -42,7 +42,8 @@ constexpr unsigned spacing_neighbors = 6;
 /// Chamfer distance to the true mesh 20-35% smaller, 2.4-2.6 times the faces, 1.3-1.8 times the
 /// Poisson's time (consolidation.md, "Poisson Chamfer").
 constexpr double default_spacing_factor = 0.5;
-/// Below this the mesher's criteria shrink with the factor and its work grows without bound.
+/// A floor against typos: the mesher's work grows about as the inverse square of the factor
+/// (measured: 1.6-1.75 times the faces from 0.5 to 0.35).
 constexpr double min_spacing_factor = 0.1;
 
 int main(int argc, char** argv) {
